@@ -39,7 +39,7 @@ def _cli_wall(raw: dict[str, Any], *, orbits: float, runs: int) -> dict[str, Any
     import sys
     import tempfile
 
-    from magstab.validation.starter_cases import case_toml
+    from magstab.validation.cases.starter_cases import case_toml
 
     exe = [str(Path(sys.executable).with_name("magstab"))]  # the console script the user runs
     with tempfile.TemporaryDirectory() as tmp:

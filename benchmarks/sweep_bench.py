@@ -6,11 +6,11 @@ half, every 5th step), and a Latin hypercube over the gain (±20 %), the largest
 the three initial rates (normal, 1.1 ± 0.3 omega0): ``--runs`` cases (default 1,000).  Measured:
 
 ``one core``
-    One batch (about an eighth of the runs) through :func:`~magstab.validation.sweep.run_batch` in
+    One batch (about an eighth of the runs) through :func:`~magstab.validation.sweeps.batch.run_batch` in
     this process, against the same runs one call each: the gain of batching without any process
     start or scheduling.
 ``batched``
-    :func:`magstab.validation.sweep_run.run_sweep` on local processes (one per core): batches of
+    :func:`magstab.validation.sweeps.run.run_sweep` on local processes (one per core): batches of
     cases through one compiled model each; end to end (process start, imports, loading the
     compiled code, writing the Parquet parts and the manifest), without the HTML report.
 ``per-run-tasks``
@@ -60,7 +60,7 @@ SPECS = [
 
 _FRESH = r"""
 import json, sys
-from magstab.validation.sweep import run_batch
+from magstab.validation.sweeps.batch import run_batch
 task = json.load(open(sys.argv[1]))
 rows = run_batch(task)
 print(json.dumps([r["status"] for r in rows]))
@@ -69,7 +69,7 @@ print(json.dumps([r["status"] for r in rows]))
 
 def short_case(folder: Path) -> Path:
     """``bdot-60-direct`` cut to a quarter orbit (window: its second half)."""
-    from magstab.validation.config import scenario_paths
+    from magstab.validation.cases.config import scenario_paths
 
     out = []
     for line in scenario_paths()["bdot-60-direct"].read_text().splitlines():
@@ -87,7 +87,7 @@ def short_case(folder: Path) -> Path:
 
 
 def _sweep(plan, folder: Path, **kw) -> dict:
-    from magstab.validation.sweep_run import run_sweep
+    from magstab.validation.sweeps.run import run_sweep
 
     t0 = time.perf_counter()
     res = run_sweep(plan, folder, report=False, progress=None, **kw)
@@ -97,7 +97,7 @@ def _sweep(plan, folder: Path, **kw) -> dict:
 
 
 def _fresh(plan, n: int, workers: int, folder: Path) -> dict:
-    from magstab.validation.sweep_run import batch_task
+    from magstab.validation.sweeps.run import batch_task
 
     tasks = []
     for rid in range(n):
@@ -141,7 +141,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.quick:
         args.runs, args.fresh = 100, 4
-    from magstab.validation.sweep_plan import plan_sweep
+    from magstab.validation.sweeps.plan import plan_sweep
 
     workers = os.cpu_count() or 1
     results: dict = {"machine": {"cores": workers, "platform": platform.platform(), "python": platform.python_version(),
@@ -153,8 +153,8 @@ def main(argv=None) -> int:
         case = short_case(tmp)
         plan = plan_sweep(case, SPECS, runs=args.runs, seed=1)
         # warm the compiled-code cache once, so no measurement includes a gcc run
-        from magstab.validation.sweep import run_batch
-        from magstab.validation.sweep_run import batch_task
+        from magstab.validation.sweeps.batch import run_batch
+        from magstab.validation.sweeps.run import batch_task
 
         run_batch(batch_task(plan, 0))
         # one core, no process start: a whole batch vs the same runs one per call

@@ -21,7 +21,7 @@ This module gives ``N`` for a rod of length ``L`` and diameter ``d`` (elongation
     ``(ln(1.2 p) - 1)/p^2`` = 1.759e-4 reproduces both (see :func:`munin_printed`).
 ``kovalenko``
     The same printed formula under the name of the paper's source (the name
-    ``validation.config`` uses).
+    ``validation.cases.config`` uses).
 ``none``
     ``N = 0`` (a loop already measured on the rod, "apparent" data).
 """

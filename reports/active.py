@@ -31,7 +31,7 @@ def active_margins(cfg: Any) -> dict[str, Any]:
 
     Parameters
     ----------
-    cfg : magstab.validation.config.CaseConfig
+    cfg : magstab.validation.cases.config.CaseConfig
         An active case.
     """
     return active_numbers(cfg).to_dict()

@@ -294,7 +294,7 @@ def active_numbers(cfg: Any) -> ActiveNumbers:
 
     Parameters
     ----------
-    cfg : magstab.validation.config.CaseConfig
+    cfg : magstab.validation.cases.config.CaseConfig
         An active case (with ``[control]``).
 
     Returns

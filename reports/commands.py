@@ -5,15 +5,15 @@ from __future__ import annotations
 import argparse
 from typing import Callable
 
-from magstab.validation.output_folder import add_force_argument
+from magstab.validation.runs.output_folder import add_force_argument
 
 
 def _report_cmd(args: argparse.Namespace) -> int:
     import sys
 
     from magstab.reports.report import write_report
-    from magstab.validation.output_folder import OutputFolder
-    from magstab.validation.interrupts import stop_on_signals
+    from magstab.validation.runs.output_folder import OutputFolder
+    from magstab.validation.runs.interrupts import stop_on_signals
 
     folder = OutputFolder(args.out, force=args.force, command="report")  # checked before any work
     with stop_on_signals("report") as stop:

@@ -4,7 +4,7 @@ The -Bdot sections (:mod:`magstab.reports.active`: final-spin stability, exponen
 gain, periodic final motion) are derived for the continuous -Bdot law, ``m = -k dB/dt``
 with the analytic ``dB/dt``; for any other law (``bdot-sign``, ``bcross``, a sampled law) the report
 says so and shows what a full simulation answers for every law: the detumble time and the
-dipole the torquers gave (:mod:`magstab.validation.answers`, from the run's ``summary.json``).
+dipole the torquers gave (:mod:`magstab.validation.runs.answers`, from the run's ``summary.json``).
 """
 
 from __future__ import annotations

@@ -75,7 +75,7 @@ def final_motion_multipliers(
     """
     from magstab.numeric.integrators import simulate
     from magstab.numeric.periodic import flow_map
-    from magstab.validation.case_model import build_system, initial_state_for
+    from magstab.validation.cases.case_model import build_system, initial_state_for
 
     if cfg.field.model not in ("direct-dipole", "simplified-dipole"):
         raise ValueError(f"field.model = {cfg.field.model!r}: the one-orbit map repeats only for dipoles fixed to the Earth's axis")

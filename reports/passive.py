@@ -34,7 +34,7 @@ def passive_margins(cfg: Any) -> dict[str, Any]:
 
     Parameters
     ----------
-    cfg : magstab.validation.config.CaseConfig
+    cfg : magstab.validation.cases.config.CaseConfig
         A passive case (``cfg.kind == "passive"``).
 
     Returns

@@ -12,7 +12,7 @@
   this satellite's eta to the nearest resonance; the Floquet multipliers of its own forced motion;
 - the transient: the averaged decay law on the circular cone, ``munin.theta.cone`` (the
   derivation, which differs from the printed (16)), the time to reach a given deviation, beside a
-  full simulation of the case with rods (:func:`magstab.validation.magnet_offset_run.magnet_offset_run`);
+  full simulation of the case with rods (:func:`magstab.validation.runs.magnet_offset_run.magnet_offset_run`);
 - rod design checks: demagnetisation (``munin.rods.demagnetisation``, the derived reading of the
   misprinted formula), apparent permeability (``munin.rods.apparent_permeability``), the magnet's
   field along a rod (``munin.rods.magnet_field_along_rod``, (17)) and the damping-time estimate
@@ -333,7 +333,7 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
     length), takes to acquire the field: a full simulation, and the averaged fast path beside it.
 
     Both report the time after which the per-orbit maximum magnet-to-field angle stays below
-    each of :data:`magstab.validation.answers.ACQUIRE_DEG` (hours and days), the residual rate
+    each of :data:`magstab.validation.runs.answers.ACQUIRE_DEG` (hours and days), the residual rate
     about the magnet axis and the pointing over the last orbit.  The averaged path runs
     :data:`AVERAGED_DAYS` days (it costs milliseconds); where it does not apply (no rods, a field
     model other than the direct dipole) the reason is given instead.
@@ -342,7 +342,7 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
         return None
     from magstab.errors import InputError
     from magstab.validation import passive_transients as PT
-    from magstab.validation.answers import ACQUIRE_DEG, field_acquisition
+    from magstab.validation.runs.answers import ACQUIRE_DEG, field_acquisition
 
     period = cfg.orbit.period_s
     if SETTLING_MAX_ORBITS is not None and cfg.run.orbits > SETTLING_MAX_ORBITS:
@@ -388,7 +388,7 @@ def _full_simulation(cfg: Any, start_deg: float) -> dict[str, Any] | None:
     ``start_deg`` from the field (None without rods: nothing to damp)."""
     if not cfg.rods:
         return None
-    from magstab.validation.magnet_offset_run import magnet_offset_run
+    from magstab.validation.runs.magnet_offset_run import magnet_offset_run
 
     run = magnet_offset_run(cfg, start_deg, SIM_ORBITS)
     return {
@@ -643,7 +643,7 @@ def passive_numbers(cfg: Any) -> PassiveNumbers:
 
     Parameters
     ----------
-    cfg : magstab.validation.config.CaseConfig
+    cfg : magstab.validation.cases.config.CaseConfig
         A passive case (``cfg.kind == "passive"``).
 
     Returns

@@ -2,7 +2,7 @@
 
 Writes ``DIR/report.html`` (self-contained), ``DIR/report.md`` (with its figures) and
 ``DIR/margins.json`` (every number in the report) through
-:class:`~magstab.validation.output_folder.OutputFolder`: everything is written into a staging
+:class:`~magstab.validation.runs.output_folder.OutputFolder`: everything is written into a staging
 folder and moved into place at the end, so a failure leaves no half-written report, and an
 existing folder is used only with ``force`` -- then only magstab's own files in it are replaced.
 
@@ -131,8 +131,8 @@ def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
     list of Path
         The files magstab wrote.
     """
-    from magstab.validation.config import load_config
-    from magstab.validation.output_folder import OutputFolder
+    from magstab.validation.cases.config import load_config
+    from magstab.validation.runs.output_folder import OutputFolder
 
     cfg = load_config(config_path)
     folder = out_dir if isinstance(out_dir, OutputFolder) else OutputFolder(Path(out_dir), force=force, command="report")

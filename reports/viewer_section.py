@@ -2,9 +2,9 @@
 
 ``magstab report`` derives margins and plots them with matplotlib; this section adds what a
 person sees when opening the same case in rerun: a full simulation at the case's settings
-(:func:`magstab.validation.simulate.simulate_case`) written to ``DIR/run/`` (``run.rrd`` for
+(:func:`magstab.validation.runs.simulate.simulate_case`) written to ``DIR/run/`` (``run.rrd`` for
 rerun, ``run.mcap`` for Foxglove, ``summary.json``), and pictures of the viewer's default
-blueprint at a transient and a steady moment (:func:`magstab.validation.pictures.run_pictures`).
+blueprint at a transient and a steady moment (:func:`magstab.validation.viewer.pictures.run_pictures`).
 
 How long the run is. The brief for this section asked for "a few orbits"; that is too short
 for a steady picture of the papers' -Bdot cases (measured on ``bdot-polar-75-direct``: the
@@ -42,9 +42,9 @@ def viewer_moments(cfg: Any) -> tuple[float, dict[str, float]]:
         at most the case's own length.
     moments : dict
         ``{"transient": t1, "steady": t2}`` in seconds
-        (:func:`magstab.validation.pictures.case_moments`).
+        (:func:`magstab.validation.viewer.pictures.case_moments`).
     """
-    from magstab.validation.pictures import case_moments
+    from magstab.validation.viewer.pictures import case_moments
 
     period = cfg.orbit.period_s
     orbits = min(cfg.run.orbits, cfg.analysis.window_s[0] / period + 2.0)
@@ -74,8 +74,8 @@ def viewer_section(cfg: Any, run_dir: str | Path, *, shown_dir: str | Path | Non
         A paragraph on the run, then the viewer pictures (whole window and the 3-D view at each
         moment, checked), or the one sentence saying why there are none.
     """
-    from magstab.validation.pictures import run_pictures
-    from magstab.validation.simulate import simulate_case
+    from magstab.validation.viewer.pictures import run_pictures
+    from magstab.validation.runs.simulate import simulate_case
 
     orbits, moments = viewer_moments(cfg)
     run = simulate_case(cfg, run_dir, orbits=orbits, should_stop=should_stop)

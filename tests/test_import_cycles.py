@@ -82,7 +82,7 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
 
 def test_no_import_cycles_among_magstab_modules() -> None:
     graph = module_graph()
-    assert "magstab.validation.case_model" in graph and graph["magstab.validation.simulate"]
+    assert "magstab.validation.cases.case_model" in graph and graph["magstab.validation.runs.simulate"]
     found = cycles(graph)
     assert not found, f"import cycles: {[sorted(c) for c in found]}"
 

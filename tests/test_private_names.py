@@ -84,7 +84,7 @@ def private_uses(module: str, source: str, modules: set[str]) -> list[str]:
     for node in ast.walk(tree):
         if not (isinstance(node, ast.Attribute) and _is_private(node.attr)):
             continue
-        # the dotted name the attribute hangs on: S._x, magstab.validation.sweep._x
+        # the dotted name the attribute hangs on: S._x, magstab.validation.sweeps.batch._x
         parts, base = [], node.value
         while isinstance(base, ast.Attribute):
             parts.append(base.attr)

@@ -146,7 +146,7 @@ def judge(
     pred : Prediction
     case : str
     statistics : dict, optional
-        Series name -> window statistics (:func:`magstab.validation.simulate.window_statistics`);
+        Series name -> window statistics (:func:`magstab.validation.runs.simulate.window_statistics`);
         not needed for ``statistic == "value"`` predictions.
     remaining_drift : float, optional
         :func:`settling` of the compared series.

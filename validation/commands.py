@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 from magstab.errors import InputError
-from magstab.validation.output_folder import add_force_argument
+from magstab.validation.runs.output_folder import add_force_argument
 
 if TYPE_CHECKING:  # the schema module is imported by the handlers, not at parse time
-    from magstab.validation.config import CaseConfig
+    from magstab.validation.cases.config import CaseConfig
 
 # --------------------------------------------------------------------------------------------
 # magstab check-config
@@ -49,7 +49,7 @@ def check_config(paths: Sequence[str], *, as_json: bool = False, all_scenarios: 
     InputError
         On the first invalid file (the CLI exits 2).
     """
-    from magstab.validation.config import scenario_paths, validate_config_file
+    from magstab.validation.cases.config import scenario_paths, validate_config_file
 
     targets = list(paths)
     if all_scenarios:
@@ -57,7 +57,7 @@ def check_config(paths: Sequence[str], *, as_json: bool = False, all_scenarios: 
     if not targets:
         raise InputError("check-config: give at least one FILE (or a scenario name), or --all")
     resolved = {}
-    from magstab.validation.starter_cases import unit_warnings
+    from magstab.validation.cases.starter_cases import unit_warnings
 
     for p in targets:
         cfg = validate_config_file(p)
@@ -78,7 +78,7 @@ def check_config(paths: Sequence[str], *, as_json: bool = False, all_scenarios: 
 
 def _check_config_cmd(args: argparse.Namespace) -> int:
     if args.schema:
-        from magstab.validation.config_docs import record_schema, schema_markdown
+        from magstab.validation.cases.config_docs import record_schema, schema_markdown
 
         print(json.dumps(record_schema(), indent=2) if args.json else schema_markdown(), end="" if not args.json else "\n")
         return 0
@@ -109,7 +109,7 @@ def _add_check_config(sub: argparse._SubParsersAction) -> None:
 
 
 def _init_cmd(args: argparse.Namespace) -> int:
-    from magstab.validation.starter_cases import write_starter
+    from magstab.validation.cases.starter_cases import write_starter
 
     path = write_starter(args.kind, args.file)
     print(f"wrote {path}: a commented {args.kind} case; check it with `magstab check-config {path}`")
@@ -222,7 +222,7 @@ def view(path: str | Path, *, web: bool = False, web_port: int = 9090, grpc_port
         print(" ".join(cmd))
         return 0
     if web:  # loopback only; prints the URL, stops only its own server on Ctrl-C / SIGTERM
-        from magstab.validation.web_viewer import serve_until_stopped
+        from magstab.validation.viewer.web import serve_until_stopped
 
         return serve_until_stopped(p, web_port=web_port, grpc_port=grpc_port, announce=lambda s: print(s, flush=True))
     if not display_available():
@@ -311,11 +311,11 @@ def _answer_lines(a: dict[str, Any]) -> list[str]:
 def _simulate_cmd(args: argparse.Namespace) -> int:
     if getattr(args, "averaged", False):
         return _simulate_averaged_cmd(args)
-    from magstab.validation.config import load_config
-    from magstab.validation.interrupts import stop_on_signals
-    from magstab.validation.output_folder import OutputFolder
-    from magstab.validation.simulate import simulate_case
-    from magstab.validation.starter_cases import unit_warnings
+    from magstab.validation.cases.config import load_config
+    from magstab.validation.runs.interrupts import stop_on_signals
+    from magstab.validation.runs.output_folder import OutputFolder
+    from magstab.validation.runs.simulate import simulate_case
+    from magstab.validation.cases.starter_cases import unit_warnings
 
     cfg = load_config(args.case)
     out = Path(args.out) if args.out else Path("runs") / cfg.name
@@ -367,7 +367,7 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
     """
     import time
 
-    from magstab.validation.config import load_config
+    from magstab.validation.cases.config import load_config
     from magstab.validation.passive_transients import averaged_answer
 
     cfg = load_config(args.case)
@@ -395,7 +395,7 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
     print("  not in the averaged model: the field direction's turning along the orbit (forced oscillations), gravity "
           "gradient; measured error against full simulations: README, 'Passive transients and the averaged fast path'")
     if args.out:
-        from magstab.validation.output_folder import OutputFolder
+        from magstab.validation.runs.output_folder import OutputFolder
 
         folder = OutputFolder(Path(args.out), force=args.force, command="simulate --averaged")
         with folder.staging() as tmp:
@@ -443,8 +443,8 @@ def _add_simulate(sub: argparse._SubParsersAction) -> None:
 
 
 def _compile_cmd(args: argparse.Namespace) -> int:
-    from magstab.validation.config import scenario_paths
-    from magstab.validation.simulate import compile_case
+    from magstab.validation.cases.config import scenario_paths
+    from magstab.validation.runs.simulate import compile_case
 
     cases = args.case or sorted(scenario_paths())
     for k, c in enumerate(cases, 1):
@@ -476,8 +476,8 @@ def _validate_cmd(args: argparse.Namespace) -> int:
     if args.quick and args.full:
         raise InputError("validate: --quick and --full exclude each other; allowed: one of them")
     from magstab.validation.claims import counts as claim_counts
-    from magstab.validation.interrupts import stop_on_signals
-    from magstab.validation.output_folder import OutputFolder
+    from magstab.validation.runs.interrupts import stop_on_signals
+    from magstab.validation.runs.output_folder import OutputFolder
     from magstab.validation.validate import validate
 
     folder = OutputFolder(args.out, force=args.force, command="validate")  # checked before any work
@@ -517,8 +517,8 @@ def _add_validate(sub: argparse._SubParsersAction) -> None:
 
 
 def _sweep_cmd(args: argparse.Namespace) -> int:
-    from magstab.validation.sweep_plan import plan_sweep
-    from magstab.validation.sweep_run import run_sweep
+    from magstab.validation.sweeps.plan import plan_sweep
+    from magstab.validation.sweeps.run import run_sweep
 
     plan = plan_sweep(
         args.case, args.vary or [], runs=args.runs, seed=args.seed, sampler=args.sampler,
@@ -543,7 +543,7 @@ def _sweep_cmd(args: argparse.Namespace) -> int:
 
 
 def _add_sweep(sub: argparse._SubParsersAction) -> None:
-    from magstab.validation.sweep_plan import SAMPLERS  # numpy and the config schema; no numerics
+    from magstab.validation.sweeps.plan import SAMPLERS  # numpy and the config schema; no numerics
 
     p = sub.add_parser(
         "sweep",

@@ -62,7 +62,7 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
         Length of each run (default the case's run length, at most 12 orbits).
     threshold_deg_s : float, optional
         |omega| threshold of the detumble time (default
-        :data:`magstab.validation.answers.DETUMBLE_DEG_S`).
+        :data:`magstab.validation.runs.answers.DETUMBLE_DEG_S`).
 
     Returns
     -------
@@ -79,9 +79,9 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
         The case's law has no gain (the sign law).
     """
     from magstab.numeric.integrators import simulate_batch
-    from magstab.validation.answers import DETUMBLE_DEG_S, stays_below_since
+    from magstab.validation.runs.answers import DETUMBLE_DEG_S, stays_below_since
     from magstab.numeric.attitude import body_to_reference
-    from magstab.validation.case_model import build_system, initial_state_for
+    from magstab.validation.cases.case_model import build_system, initial_state_for
 
     from magstab.errors import InputError
     from magstab.numeric.torques import CONTROL_LAWS

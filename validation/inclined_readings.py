@@ -47,8 +47,8 @@ def _deviation_series(cfg, phases_deg: tuple[float, ...], orbits: float, dt: flo
     """Deviation of the max-inertia axis from the orbit normal [deg] for each pole phase."""
     from magstab.numeric.integrators import simulate_batch
     from magstab.numeric.models import parameters
-    from magstab.validation.scan import member_series
-    from magstab.validation.case_model import build_system, initial_state_for
+    from magstab.validation.sweeps.scan import member_series
+    from magstab.validation.cases.case_model import build_system, initial_state_for
 
     system, orbit, rods = build_system(cfg)
     x0 = initial_state_for(cfg, system, rods)
@@ -94,7 +94,7 @@ def inclined_readings(
         mean ratio over the phases; the range over the phases in the reason) and the table of
         ratios per phase and reading.
     """
-    from magstab.validation.config import load_config
+    from magstab.validation.cases.config import load_config
 
     inc = load_config("bdot-polar-75-inclined")
     direct = load_config("bdot-polar-75-direct")

@@ -250,7 +250,7 @@ def compare_case(cfg, orbits: float = COMPARE_ORBITS) -> dict[str, Any]:
     if model is None:
         return {"max_state_difference": None, "tolerance": TOLERANCE, "ok": None, "note": why}
     from magstab.numeric.integrators import simulate
-    from magstab.validation.case_model import build_system, initial_state_for
+    from magstab.validation.cases.case_model import build_system, initial_state_for
 
     system, orbit, rods = build_system(cfg)
     x0 = initial_state_for(cfg, system, rods)

@@ -2,7 +2,7 @@
 
 Three experiments, each a case built here (:data:`BASE`, a 1U CubeSat with an isotropic inertia on a
 550 km circular orbit in the direct dipole, where the derivations' premises hold) and run by the
-compiled model :func:`magstab.validation.case_model.build_system` -- the same door ``simulate`` uses:
+compiled model :func:`magstab.validation.cases.case_model.build_system` -- the same door ``simulate`` uses:
 
 - :func:`bcross_claims`: the inertial rate projected on the eigenvectors of ``<b b^T>`` decays at
   ``k f_j / J`` (``bcross.averaged.damping_fractions``); tolerance ``eps_c`` of the rate (first order
@@ -31,7 +31,7 @@ from typing import Any, Callable
 import numpy as np
 
 from magstab.validation.claims import Claim, judge
-from magstab.validation.config import CaseConfig, config_from_dict
+from magstab.validation.cases.config import CaseConfig, config_from_dict
 from magstab.validation.predictions import Prediction, registry_value
 
 __all__ = ["BASE", "case", "run_rates", "bcross_claims", "sign_claims", "sampled_claims", "law_claims"]
@@ -96,7 +96,7 @@ def run_rates(cfg: CaseConfig, *, sample_s: float | None = None) -> dict[str, np
     """
     from magstab.numeric.attitude import body_to_reference, rot1
     from magstab.numeric.integrators import simulate
-    from magstab.validation.case_model import build_system, initial_state_for
+    from magstab.validation.cases.case_model import build_system, initial_state_for
 
     t0 = time.perf_counter()
     system, orbit, torques = build_system(cfg)

@@ -34,9 +34,9 @@ from typing import Any
 import numpy as np
 
 from magstab.numeric.attitude import dcm_from_quaternion
-from magstab.validation.answers import stays_below_since
+from magstab.validation.runs.answers import stays_below_since
 from magstab.validation.claims import Claim
-from magstab.validation.config import CaseConfig, config_from_dict, scenario_paths
+from magstab.validation.cases.config import CaseConfig, config_from_dict, scenario_paths
 
 __all__ = ["CUBESAT_1U", "AVERAGED_CASES", "case_from", "full_transient", "averaged_case", "compare_averaged",
            "top_case", "averaged_answer", "averaged_model_for", "AveragedAnswer",
@@ -119,7 +119,7 @@ def _field_rate_Y(cfg: CaseConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """
     from magstab.numeric.field import ORBIT_PARAMS, field_function
     from magstab.numeric.system_cache import cached_function
-    from magstab.validation.case_model import field_model_for
+    from magstab.validation.cases.case_model import field_model_for
 
     model = field_model_for(cfg)
     o = cfg.orbit
@@ -139,7 +139,7 @@ def _field_rate_Y(cfg: CaseConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarra
 def _full_run(cfg: CaseConfig, t_end_s: float, every: int):
     """The case's full model from its initial state: ``(system, orbit, t, x, outputs)``."""
     from magstab.numeric.integrators import simulate
-    from magstab.validation.case_model import build_system, initial_state_for
+    from magstab.validation.cases.case_model import build_system, initial_state_for
 
     system, orbit, torques = build_system(cfg)
     x0 = initial_state_for(cfg, system, torques)
@@ -172,7 +172,7 @@ def full_transient(cfg: CaseConfig, *, sample_s: float = 10.0) -> dict[str, np.n
         ``omega_perp`` the rate relative to the field-following frame at right angles to the magnet),
         ``wall_s``.
     """
-    from magstab.validation import simulate as S
+    from magstab.validation.runs import simulate as S
 
     t0 = time.perf_counter()
     every = max(1, int(round(sample_s / cfg.run.step_s)))
@@ -203,7 +203,7 @@ def averaged_case(cfg: CaseConfig):
     from magstab.errors import InputError
     from magstab.numeric.averaged_passive import AveragedCase, RodSpec
     from magstab.symbolic.constants import MU0
-    from magstab.validation.case_model import dcm_ref_to_Y, rods_for
+    from magstab.validation.cases.case_model import dcm_ref_to_Y, rods_for
 
     if cfg.magnet is None or not cfg.rods:
         raise InputError(f"{cfg.name}: the averaged passive path needs a magnet and rods (magnet = {cfg.magnet!r}, {len(cfg.rods)} rods)")
@@ -237,7 +237,7 @@ def top_case(cfg: CaseConfig):
     averaging's near-identity change of variables, measured instead of derived.
     """
     from magstab.numeric.averaged_top import TopCase
-    from magstab.validation.case_model import rods_for
+    from magstab.validation.cases.case_model import rods_for
 
     ac = averaged_case(cfg)  # the same checks, the same start energy
     J = np.asarray(cfg.satellite.inertia, dtype=float)
@@ -419,10 +419,10 @@ def _verdict(pred: float, tol: float, values: dict[str, float]) -> tuple[str, st
 
 
 def _logged_transient(cfg: CaseConfig, out_dir, sample_s: float = 10.0) -> dict[str, Any]:
-    """A run through :func:`~magstab.validation.simulate.simulate_case` (``run.rrd``, ``run.mcap``,
+    """A run through :func:`~magstab.validation.runs.simulate.simulate_case` (``run.rrd``, ``run.mcap``,
     ``summary.json`` in ``out_dir``): the angle and the rate about the magnet, which is all the
     Section 5 statistics need."""
-    from magstab.validation.simulate import simulate_case
+    from magstab.validation.runs.simulate import simulate_case
 
     t0 = time.perf_counter()
     every = max(1, int(round(sample_s / cfg.run.step_s)))
@@ -621,7 +621,7 @@ def dissipation_budget(name: str, *, orbits: float = 8.0) -> dict[str, Any]:
     from magstab.numeric.averaged_passive import loss_table
     from magstab.numeric.rainflow import rainflow
     from magstab.symbolic.constants import MU0
-    from magstab.validation.case_model import rods_for
+    from magstab.validation.cases.case_model import rods_for
 
     base, over = AVERAGED_CASES[name]
     cfg = case_from(base, name=name, **dict(over, orbits=orbits))

@@ -15,7 +15,7 @@ Every tolerance is an *order estimate with unit coefficient*, written next to th
   a pure second harmonic of the orbit for the direct dipole, and the second-order averaged term
   ``<K~ integral(K~)>`` of a single-harmonic coefficient has zero mean, so the mean of the full
   motion is expected within ``O(eps^2)`` of the averaged equilibrium.  The eps scan
-  (:mod:`magstab.validation.scan`) *measures* that order instead of trusting it.
+  (:mod:`magstab.validation.sweeps.scan`) *measures* that order instead of trusting it.
   Scale: ``eps^2 * value`` for rates, ``eps^2`` rad for angles.
 - limits in the inclination: ``Omega(i)`` and ``tan(deviation)/small`` are even in the small
   parameter (``i -> -i`` and ``delta -> -delta`` mirror the orbit), so the first neglected
@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from magstab.numeric.inertia import PrincipalAxes, principal_axes
-from magstab.validation.config import CaseConfig
+from magstab.validation.cases.config import CaseConfig
 
 __all__ = ["Prediction", "predictions_for", "registry_value", "small_parameters", "averaged_spin_for", "limit_values", "limit_tolerance", "in_domain", "LIMIT_FORMULAS"]
 
@@ -246,7 +246,7 @@ def averaged_spin_for(cfg: CaseConfig, window_s: tuple[float, float] | None = No
         The prediction and whether the field turns with the Earth.
     """
     from magstab.numeric.averaged_spin import averaged_spin
-    from magstab.validation.case_model import field_model_for
+    from magstab.validation.cases.case_model import field_model_for
 
     o = cfg.orbit
     orbit = {"r_orbit": o.radius_m, "incl": math.radians(o.inclination_deg), "raan": math.radians(o.raan_deg), "u0": math.radians(o.u0_deg)}
@@ -544,7 +544,7 @@ def _munin_predictions(cfg: CaseConfig) -> list[Prediction]:
     d = cfg.derived()
     if cfg.magnet is not None:
         # eta evaluated from the registry's expression (symbolic route) against the config's own
-        # arithmetic (validation.config.derived): two codes, one definition.
+        # arithmetic (validation.cases.config.derived): two codes, one definition.
         from magstab.symbolic.constants import MU0
 
         m = float(np.linalg.norm(cfg.magnet.dipole_A_m2))

@@ -30,7 +30,7 @@ def resonance_claims(case: str = "munin-planar-eta120", eta_range: tuple[float, 
     """
     from magstab.numeric import forced_motion as fm
     from magstab.numeric.inertia import transverse_moment
-    from magstab.validation.config import load_config
+    from magstab.validation.cases.config import load_config
 
     cfg = load_config(case)
     axis = [float(a) for a in cfg.magnet.dipole_A_m2]

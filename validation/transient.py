@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from magstab.numeric.attitude import quaternion_from_dcm, rot1
-from magstab.validation.config import CaseConfig, config_from_dict
+from magstab.validation.cases.config import CaseConfig, config_from_dict
 
 __all__ = ["TransientCase", "cone_case", "cone_laws", "compare_cone", "residual_line"]
 
@@ -60,7 +60,7 @@ class TransientCase:
 def _field_dir_and_rate(cfg: CaseConfig) -> tuple[np.ndarray, np.ndarray, float]:
     """Unit field h in Y at t = 0, its turning rate h x dh/dt [rad/s] and |B| [T]."""
     from magstab.numeric.field import ORBIT_PARAMS, field_function
-    from magstab.validation.case_model import field_model_for
+    from magstab.validation.cases.case_model import field_model_for
 
     model = field_model_for(cfg)
     o = cfg.orbit
@@ -248,7 +248,7 @@ def compare_cone(out_dir, case: TransientCase | None = None, *, every_orbits: fl
         compared numbers.
     """
     from magstab.validation.claims import Claim
-    from magstab.validation.simulate import simulate_case
+    from magstab.validation.runs.simulate import simulate_case
 
     case = case or cone_case()
     cfg = case.config

@@ -3,9 +3,9 @@
 Steps (progress on stderr):
 
 1. ``magstab derive --check`` (a subprocess with ``PYTHONHASHSEED=0``, as the CLI runs it);
-2. every shipped scenario through :func:`magstab.validation.simulate.simulate_case` -- each run
+2. every shipped scenario through :func:`magstab.validation.runs.simulate.simulate_case` -- each run
    folder ``DIR/runs/<case>/`` holds ``run.rrd``, ``run.mcap``, ``summary.json``;
-3. the inclination scan and the eps scan (:mod:`magstab.validation.scan`, batched);
+3. the inclination scan and the eps scan (:mod:`magstab.validation.sweeps.scan`, batched);
 4. ``DIR/summary.json`` (``claims``: ``{"name", "case", "prediction", "simulation", "tolerance",
    "verdict", ...}``), ``DIR/report.md`` and ``DIR/report.html`` (claim tables, plots of the runs
    with the predictions overlaid, the scans).
@@ -102,7 +102,7 @@ def derived_case(name: str):
     """
     import tomllib
 
-    from magstab.validation.config import config_from_dict, scenario_paths
+    from magstab.validation.cases.config import config_from_dict, scenario_paths
 
     base, changes, why = DERIVED_CASES[name]
     path = scenario_paths()[base]
@@ -335,7 +335,7 @@ def validate(
     ----------
     out_dir : str, Path or OutputFolder
         The output folder, checked before any work
-        (:class:`~magstab.validation.output_folder.OutputFolder`); everything is written into a
+        (:class:`~magstab.validation.runs.output_folder.OutputFolder`); everything is written into a
         staging folder inside it and moved into place at the end.
     quick : bool
         Short runs (see the module docstring); claims on unsettled statistics are inconclusive.
@@ -349,8 +349,8 @@ def validate(
     scan_orbits : float, optional
         Length of both scans (default :data:`SCAN_ORBITS` for the inclination scan, 40 for eps).
     inclinations_deg, eps_values : tuple of float, optional
-        Scan points (default :data:`~magstab.validation.scan.DEFAULT_INCLINATIONS`,
-        :data:`~magstab.validation.scan.DEFAULT_EPS`).
+        Scan points (default :data:`~magstab.validation.sweeps.scan.DEFAULT_INCLINATIONS`,
+        :data:`~magstab.validation.sweeps.scan.DEFAULT_EPS`).
     check_derivations : bool
         Run ``derive --check`` (default); when False it is reported as skipped.
     progress : callable
@@ -364,7 +364,7 @@ def validate(
     -------
     ValidationOutcome
     """
-    from magstab.validation.output_folder import OutputFolder
+    from magstab.validation.runs.output_folder import OutputFolder
 
     folder = out_dir if isinstance(out_dir, OutputFolder) else OutputFolder(
         Path(out_dir), force=overwrite, command="validate", flag="out_dir", force_flag="overwrite=True")
@@ -393,10 +393,10 @@ def _validate_in(
 ) -> ValidationOutcome:
     """The job of :func:`validate`, written into the staging folder ``out`` (``shown`` is where the
     reader will find it)."""
-    from magstab.validation.config import load_config, scenario_paths
+    from magstab.validation.cases.config import load_config, scenario_paths
     from magstab.validation.document import Callout, Document, Section, Table, fmt
-    from magstab.validation.scan import eps_scan, inclination_scan
-    from magstab.validation.simulate import simulate_case
+    from magstab.validation.sweeps.scan import eps_scan, inclination_scan
+    from magstab.validation.runs.simulate import simulate_case
 
     def final(path: Path | str) -> Path:
         """Where a file written into the staging folder will be after the move."""
@@ -424,7 +424,7 @@ def _validate_in(
         raise InputError(f"scenarios: {unknown} are not shipped or derived scenarios; allowed: {sorted(known) + sorted(DERIVED_CASES)}")
     runs: dict[str, dict[str, Any]] = {}
     figures = []
-    from magstab.validation.pictures import pictures_for_run, pictures_unavailable
+    from magstab.validation.viewer.pictures import pictures_for_run, pictures_unavailable
 
     no_pictures = pictures_unavailable()  # checked once: one sentence for the whole report
     if no_pictures is not None:
@@ -571,7 +571,7 @@ def _validate_in(
     scan_figs = []
     try:
         _skip_if(should_stop, "the inclination and eps scans")
-        from magstab.validation.scan import DEFAULT_EPS, DEFAULT_INCLINATIONS
+        from magstab.validation.sweeps.scan import DEFAULT_EPS, DEFAULT_INCLINATIONS
 
         so = scan_orbits or SCAN_ORBITS[mode]
         incs = inclinations_deg or DEFAULT_INCLINATIONS

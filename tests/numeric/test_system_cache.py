@@ -64,7 +64,7 @@ def test_warm_averaged_command_imports_neither_sympy_nor_scipy_optimize(tmp_path
     import textwrap
 
     from magstab.validation import passive_transients as PT
-    from magstab.validation.starter_cases import case_toml
+    from magstab.validation.cases.starter_cases import case_toml
 
     case = tmp_path / "case.toml"
     case.write_text(case_toml(PT.CUBESAT_1U))

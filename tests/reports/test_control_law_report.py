@@ -12,7 +12,7 @@ import pytest
 
 from magstab.reports.control_law import answers_section, law_description
 from magstab.reports.report import build_report
-from magstab.validation.config import load_config
+from magstab.validation.cases.config import load_config
 from magstab.validation.document import Table
 
 

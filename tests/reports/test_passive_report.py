@@ -15,7 +15,7 @@ import pytest
 
 from magstab.reports import passive, passive_numbers
 from magstab.reports.report import _jsonable
-from magstab.validation.config import load_config
+from magstab.validation.cases.config import load_config
 from magstab.validation.document import Figure, Section, Table
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "validation" / "scenarios"
@@ -237,7 +237,7 @@ def test_every_parameter_of_a_public_function_is_documented(modname, assert_modu
 def test_settling_section_answers_for_the_configured_satellite(coarse, tmp_path):
     # the user's 1U starter (magnet + rods, direct dipole): the section comes first, states the
     # full run's span and the averaged fast path beside it, in hours and days
-    from magstab.validation.starter_cases import write_starter
+    from magstab.validation.cases.starter_cases import write_starter
 
     cfg = load_config(write_starter("passive", tmp_path / "u1.toml"))
     m = passive.passive_margins(cfg)

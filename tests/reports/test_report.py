@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from magstab.validation.config import scenario_paths
+from magstab.validation.cases.config import scenario_paths
 
 # the preprint's case with two equal largest moments: no unique max-inertia axis
 _BASE = scenario_paths()["bdot-polar-75-direct"].read_text()

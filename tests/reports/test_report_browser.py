@@ -21,8 +21,8 @@ from pathlib import Path
 
 import pytest
 
-from magstab.validation import picture_checks as pc
-from magstab.validation.pictures import WINDOW
+from magstab.validation.viewer import picture_checks as pc
+from magstab.validation.viewer.pictures import WINDOW
 from visual.browser import Browser, HtmlCheck, screenshot_html
 from conftest import need as _need  # skip, or fail under CI=true, when a system package is missing
 
@@ -98,7 +98,7 @@ def test_validate_report_in_a_browser(tmp_path_factory, record_property):
 
 def _short_case(folder: Path, orbits: float = 0.2) -> Path:
     """The preprint's i = 60 deg case cut to a fraction of an orbit (as the sweep tests do)."""
-    from magstab.validation.config import scenario_paths
+    from magstab.validation.cases.config import scenario_paths
 
     text = scenario_paths()["bdot-60-direct"].read_text()
     assert tomllib.loads(text)["run"]["orbits"] > orbits

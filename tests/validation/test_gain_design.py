@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from magstab.validation.gain_design import gain_design
-from magstab.validation.config import load_config
-from magstab.validation.starter_cases import write_starter
+from magstab.validation.cases.config import load_config
+from magstab.validation.cases.starter_cases import write_starter
 
 
 def test_a_3u_with_saturating_torquers_has_an_interior_optimum(tmp_path) -> None:

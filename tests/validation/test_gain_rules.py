@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from magstab.validation.config import config_from_dict
+from magstab.validation.cases.config import config_from_dict
 from magstab.validation.gain_rules import avanzini_giulietti_gain, dipole_tilt_deg, magnetic_inclination_range_deg
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from magstab.validation import independent as I
-from magstab.validation.config import load_config
+from magstab.validation.cases.config import load_config
 
 
 @pytest.mark.parametrize("name", ["bdot-polar-75-direct", "bdot-polar-75-inclined", "bdot-60-direct-gg", "munin-planar-eta120"])

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from magstab.validation.config import config_from_dict, scenario_paths
-from magstab.validation.simulate import simulate_case
+from magstab.validation.cases.config import config_from_dict, scenario_paths
+from magstab.validation.runs.simulate import simulate_case
 
 BASE = tomllib.loads(scenario_paths()["bdot-60-direct"].read_text())
 MAX_AXIS = ("max_axis_to_orbit_normal_deg", "deviation_deg")

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from magstab.numeric.integrators import simulate
-from magstab.validation.case_model import build_system, initial_state_for
-from magstab.validation.config import load_config
+from magstab.validation.cases.case_model import build_system, initial_state_for
+from magstab.validation.cases.config import load_config
 
 
 def test_sign_law_on_the_3u_locks_the_spin_axis_to_the_field_line() -> None:

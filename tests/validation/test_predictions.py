@@ -9,7 +9,7 @@ import pytest
 import sympy as sp
 
 from magstab.validation.claims import judge, settling
-from magstab.validation.config import load_config
+from magstab.validation.cases.config import load_config
 from magstab.validation.predictions import (
     Prediction,
     averaged_spin_for,
@@ -188,7 +188,7 @@ def test_weaken_applies_the_rule_to_claims_built_directly() -> None:
 def test_every_claim_names_an_existing_result() -> None:
     """Registry-named predictions of every shipped scenario exist in the committed artifacts."""
     from magstab.symbolic import registry
-    from magstab.validation.config import scenario_paths
+    from magstab.validation.cases.config import scenario_paths
 
     missing = []
     for name in sorted(scenario_paths()):
@@ -235,7 +235,7 @@ def test_settling_estimates_the_remaining_drift_of_a_geometric_approach() -> Non
     assert settling(t, x, (600.0, 850.0), period) == float("inf")
 
 
-@pytest.mark.parametrize("modname", ["magstab.validation.predictions", "magstab.validation.claims", "magstab.validation.scan", "magstab.validation.validate"])
+@pytest.mark.parametrize("modname", ["magstab.validation.predictions", "magstab.validation.claims", "magstab.validation.sweeps.scan", "magstab.validation.validate"])
 def test_every_parameter_of_a_public_function_is_documented(modname: str, assert_module_documented) -> None:
     assert_module_documented(modname)
 
@@ -246,7 +246,7 @@ def test_every_parameter_of_a_public_function_is_documented(modname: str, assert
 
 def test_cone_start_puts_the_magnet_at_theta0_from_the_field() -> None:
     """The model's own output angle (not the construction) at t = 0."""
-    from magstab.validation.case_model import build_system, initial_state_for
+    from magstab.validation.cases.case_model import build_system, initial_state_for
     from magstab.validation.transient import cone_case
 
     tc = cone_case(15.0, epsbar=0.01, orbits=1.0)

@@ -6,7 +6,7 @@ import numpy as np
 
 from magstab.numeric import forced_motion as fm
 from magstab.numeric.inertia import transverse_moment
-from magstab.validation.config import load_config
+from magstab.validation.cases.config import load_config
 from magstab.validation.resonances import PAPER_RESONANCES, resonance_claims
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from magstab.symbolic import constants as C
-from magstab.validation.config import config_from_dict, scenario_paths, validate_config_file
+from magstab.validation.cases.config import config_from_dict, scenario_paths, validate_config_file
 
 EXPECTED = {
     "bdot-polar-75-direct",

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from magstab.validation.scan import eps_scan, inclination_scan
+from magstab.validation.sweeps.scan import eps_scan, inclination_scan
 from magstab.validation.validate import validate
 
 
@@ -73,7 +73,7 @@ def test_report_has_every_claim_and_the_plots(small_job) -> None:
     assert plots == sorted(
         [f"run_{n}.png" for n in ran if n != "munin-cone-transient"] + ["scan_inclination.png", "scan_eps.png", "transient_cone.png"]
     )
-    from magstab.validation.pictures import pictures_unavailable
+    from magstab.validation.viewer.pictures import pictures_unavailable
 
     if pictures_unavailable() is None:  # the real viewer's pictures beside the plots
         assert {"viewer_bdot-polar-75-direct_transient_window.png", "viewer_bdot-polar-75-direct_analysis_window.png"} <= set(figures)
@@ -84,8 +84,8 @@ def test_scan_member_equals_the_single_run_route() -> None:
     other code path: model outputs instead of the scan's quaternion algebra) agree."""
     import math
 
-    from magstab.validation.config import load_config
-    from magstab.validation.simulate import simulate_case
+    from magstab.validation.cases.config import load_config
+    from magstab.validation.runs.simulate import simulate_case
 
     scan = inclination_scan(inclinations_deg=(75.0,), orbits=6.0, dt=5.0)
     pt = scan.points[0]
@@ -139,7 +139,7 @@ def test_validate_quick_cli(tmp_path: Path) -> None:
 
 
 def test_derived_cone_case_is_the_base_with_the_cone_field() -> None:
-    from magstab.validation.config import load_config
+    from magstab.validation.cases.config import load_config
     from magstab.validation.validate import DERIVED_CASES, derived_case
 
     assert "bdot-polar-75-cone" in DERIVED_CASES

@@ -3,7 +3,7 @@
 :class:`Browser` drives Debian's Chromium through ``tests/visual/chromium_driver/driver.cjs`` (playwright-core,
 installed by ``make browser``); :func:`screenshot_html` opens a report page and checks its layout
 and that it makes no request off the machine; :func:`screenshot_web_viewer` waits for the web
-viewer (:func:`magstab.validation.web_viewer.serve_web`) to draw and settle.  Test-only: magstab
+viewer (:func:`magstab.validation.viewer.web.serve_web`) to draw and settle.  Test-only: magstab
 itself never starts a browser.
 """
 
@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 
 from magstab.errors import InputError
-from magstab.validation import picture_checks as pc
-from magstab.validation.processes import log_tail, stop_group
-from magstab.validation.rerun_command import DEFAULT_WINDOW, ScreenshotError, window_size_arg
+from magstab.validation.viewer import picture_checks as pc
+from magstab.validation.viewer.processes import log_tail, stop_group
+from magstab.validation.viewer.rerun_command import DEFAULT_WINDOW, ScreenshotError, window_size_arg
 
 __all__ = ["BROWSER_DIR", "Browser", "HtmlCheck", "WebShot", "chromium_path", "layout_problems", "screenshot_html",
            "screenshot_web_viewer"]
@@ -370,7 +370,7 @@ def screenshot_web_viewer(
     """Open the web viewer in headless Chromium and screenshot it once it has drawn and settled.
 
     Screenshots are taken every ``poll_s`` until one is neither blank nor a loading screen
-    (:func:`~magstab.validation.picture_checks.check_not_loading_screen`) and the next agrees with
+    (:func:`~magstab.validation.viewer.picture_checks.check_not_loading_screen`) and the next agrees with
     it (plots rescale for a few frames after the data arrives).
 
     Parameters

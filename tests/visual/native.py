@@ -2,8 +2,8 @@
 
 :func:`screenshot_rrd` runs ``rerun --headless --screenshot-to`` (the viewer opens the file,
 paints once and quits); :func:`capture_moments` captures the whole window and every view of a
-:class:`~magstab.validation.headless_viewer.HeadlessViewer` at given times, checked.  Test-only:
-the reports' pictures are made by :mod:`magstab.validation.pictures`.
+:class:`~magstab.validation.viewer.headless.HeadlessViewer` at given times, checked.  Test-only:
+the reports' pictures are made by :mod:`magstab.validation.viewer.pictures`.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from magstab.errors import InputError
-from magstab.validation import picture_checks as pc
-from magstab.validation.headless_viewer import HeadlessViewer
-from magstab.validation.processes import log_tail, start_group, stop_group
-from magstab.validation.rerun_command import (
+from magstab.validation.viewer import picture_checks as pc
+from magstab.validation.viewer.headless import HeadlessViewer
+from magstab.validation.viewer.processes import log_tail, start_group, stop_group
+from magstab.validation.viewer.rerun_command import (
     DEFAULT_WINDOW,
     ScreenshotError,
     rerun_executable,

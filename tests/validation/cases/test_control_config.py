@@ -1,0 +1,70 @@
+"""``[control]``: the three laws, sampling and duty cycle; every invalid combination is refused
+with the key, the value and what is allowed."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+
+import pytest
+
+from magstab.errors import InputError
+from magstab.numeric import torques as T
+from magstab.validation.cases import config as C
+from magstab.validation.cases.starter_cases import STARTERS
+
+
+def case(control: dict, **run) -> dict:
+    raw = tomllib.loads(STARTERS["active"])
+    raw["control"] = control
+    raw["run"].update(run)
+    return copy.deepcopy(raw)
+
+
+def test_choice_lists_come_from_the_numeric_registries() -> None:
+    from magstab.numeric import field, hysteresis_kinds
+
+    assert C.CONTROL_LAWS == tuple(T.CONTROL_LAWS) == ("bdot", "bdot-sign", "bcross")
+    assert C.SAMPLED_LAWS == T.SAMPLED_LAWS
+    assert C.HYSTERESIS_MODELS == hysteresis_kinds.MODEL_KINDS
+    assert set(C.FIELD_MODELS) <= set(field.FIELD_MODELS)
+    assert "simplified-dipole" in C.FIELD_MODELS and "constant-field" not in C.FIELD_MODELS
+
+
+def test_each_law_loads() -> None:
+    c = C.config_from_dict(case({"law": "bdot-sign", "max_dipole_A_m2": 0.2})).control
+    assert (c.law, c.gain, c.max_dipole_A_m2, c.sampled, c.continuous_bdot) == ("bdot-sign", None, 0.2, False, False)
+    c = C.config_from_dict(case({"law": "bcross", "gain": 2e-3})).control
+    assert (c.law, c.gain, c.continuous_bdot) == ("bcross", 2e-3, False)
+    c = C.config_from_dict(case({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.5}, step_s=0.1)).control
+    assert (c.sample_period_s, c.duty_cycle, c.sampled, c.continuous_bdot) == (1.0, 0.5, True, False)
+    c = C.config_from_dict(case({"law": "bdot-sign", "max_dipole_A_m2": 0.2, "sample_period_s": 2.0}, step_s=0.5)).control
+    assert c.duty_cycle == 1.0
+    assert C.config_from_dict(case({"law": "bdot", "gain": 1e4})).control.continuous_bdot
+
+
+@pytest.mark.parametrize(
+    "control, run, match",
+    [
+        ({"law": "pd", "gain": 1.0}, {}, r"control\.law.*'pd'.*bdot"),
+        ({"law": "bdot-sign", "gain": 1.0, "max_dipole_A_m2": 0.2}, {}, r"control\.gain.*bdot-sign"),
+        ({"law": "bdot-sign"}, {}, r"control\.max_dipole_A_m2.*bdot-sign"),
+        ({"law": "bcross"}, {}, r"control\.gain"),
+        ({"law": "bcross", "gain": 1e-3, "sample_period_s": 1.0}, {}, r"control\.sample_period_s.*bcross"),
+        ({"law": "bdot", "gain": 1e4, "duty_cycle": 0.5}, {}, r"control\.duty_cycle.*sample_period_s"),
+        ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.0}, {"step_s": 0.1}, r"control\.duty_cycle"),
+        ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 1.5}, {"step_s": 0.1}, r"control\.duty_cycle"),
+        ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0}, {"step_s": 0.3}, r"run\.step_s = 0\.3.*control\.sample_period_s"),
+        ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.75}, {"step_s": 0.5}, r"run\.step_s = 0\.5.*duty_cycle"),
+        ({"law": "bdot-sign", "max_dipole_A_m2": 0.2}, {"integrator": "adaptive"}, r"run\.integrator.*bdot-sign"),
+        ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0}, {"integrator": "adaptive", "step_s": 0.5}, r"run\.integrator.*sampled"),
+    ],
+)
+def test_invalid_combinations_name_key_value_and_what_is_allowed(control, run, match) -> None:
+    with pytest.raises(InputError, match=match):
+        C.config_from_dict(case(control, **run))
+
+
+def test_derived_eps_only_for_the_bdot_gain() -> None:
+    assert "eps_direct" in C.config_from_dict(case({"law": "bdot", "gain": 1e4})).derived()
+    assert "eps_direct" not in C.config_from_dict(case({"law": "bcross", "gain": 1e-3})).derived()

@@ -1,0 +1,1 @@
+"""Case files: the schema, TOML tables, generated docs, starters, case -> model."""

@@ -1,0 +1,236 @@
+"""The case-file reference, generated from the validator itself.
+
+Units, defaults, ranges and choices are not written down twice: :func:`record_schema` runs the
+validator (:mod:`magstab.validation.cases.config`) over representative cases that reach every branch
+(every field model, every hysteresis model, inline materials, each way to give the attitude and
+the rates) with its schema log switched on, and collects what each accessor was told.  Only the
+meaning of each key is written here (:data:`MEANINGS`); a test checks that every key the
+validator accepts has one and that no meaning names a key it does not accept, so the two cannot
+drift.  ``docs/config.md`` is this page, committed (``magstab check-config --schema`` prints it;
+a test checks the committed copy is current).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import tomllib
+from typing import Any, Iterator
+
+__all__ = ["MEANINGS", "record_schema", "schema_markdown"]
+
+#: What each key means (units, defaults and ranges come from the validator).
+MEANINGS: dict[str, str] = {
+    "name": "Case name (letters, digits, '-', '_', '.'); names the run folder and the recording.",
+    "description": "One line on what the case is.",
+    "source": "Where the case comes from (a paper section, a mission).",
+    "notes": "Free-text notes (a list of strings), kept in summary.json.",
+    "satellite": "The rigid body.",
+    "satellite.inertia_kg_m2": "Inertia: 3 principal moments, or a symmetric positive-definite 3x3 tensor in body axes "
+                               "[kg m^2]; repeated moments (a 3U, a cube) are allowed.",
+    "orbit": "Circular orbit.",
+    "orbit.altitude_km": "Altitude above the Earth's equatorial radius.",
+    "orbit.inclination_deg": "Inclination to the Earth's equator.",
+    "orbit.raan_deg": "Right ascension of the ascending node.",
+    "orbit.u0_deg": "Argument of latitude at t = 0.",
+    "field": "Geomagnetic field model.",
+    "field.model": "direct-dipole (axis along the Earth's), inclined-dipole (tilted, turning with the Earth), "
+                   "simplified-dipole (the preprint's cone), igrf (IGRF-14 spherical harmonics, shipped).",
+    "field.earth_dipole": "Dipole strength: the preprint's mu_e or the Munin paper's mu_m.",
+    "field.tilt_deg": "Dipole tilt from the Earth's axis (inclined-dipole).",
+    "field.pole_longitude_deg": "Longitude of the dipole's north pole at t = 0 (inclined-dipole).",
+    "field.earth_rotation": "Let the field turn with the Earth (inclined-dipole).",
+    "field.epoch": "Date of the IGRF coefficients, YYYY-MM-DD (igrf; required).",
+    "field.max_degree": "Highest spherical-harmonic degree used (igrf).",
+    "control": "Active control (a magnetorquer law).",
+    "control.law": "The control law, B in body axes: bdot is m = -k dB/dt (the papers' law), bdot-sign is "
+                   "m_i = -max_dipole_A_m2 sign(dB_i/dt), bcross is m = k (w x B)/|B|^2.",
+    "control.gain": "Gain k of the law: A m^2 s/T for bdot, N m s for bcross; not used by bdot-sign.",
+    "control.max_dipole_A_m2": "Torquer saturation: each dipole component clipped to +-this; omit for ideal torquers. "
+                               "The torquers' dipole for bdot-sign (required there).",
+    "control.sample_period_s": "Sampled law (bdot, bdot-sign): magnetometer period T_s; dB/dt from the difference of "
+                               "consecutive samples, the dipole held until the next sample. Omit for the continuous "
+                               "law. run.step_s must divide it.",
+    "control.duty_cycle": "Sampled law: fraction d of each period the torquers are on, after a measurement phase of "
+                          "(1 - d) T_s with the torquers off; run.step_s must divide (1 - d) T_s.",
+    "magnet": "Permanent magnet (passive systems).",
+    "magnet.dipole_A_m2": "Magnet dipole in body axes (give this, or axis + eta).",
+    "magnet.axis": "Magnet direction in body axes (with eta).",
+    "magnet.eta": "The Munin paper's dimensionless magnet strength eta = mu0 m H0 / (B omega0^2) (with axis).",
+    "rods": "Hysteresis rods: a list of tables ([[rods]]), one per group of identical parallel rods.",
+    "rods[].axis": "Rod direction in body axes (perpendicular to the magnet for damping).",
+    "rods[].count": "Number of identical rods in the group.",
+    "rods[].length_m": "Rod length.",
+    "rods[].diameter_m": "Round section diameter (give one of diameter_m, side_m, cross_section_m2).",
+    "rods[].side_m": "Square section side.",
+    "rods[].cross_section_m2": "Section area.",
+    "rods[].material": "A material preset name, or an inline table (keys below; base = a preset to start from).",
+    "rods[].material.base": "Preset whose values the inline table starts from.",
+    "rods[].material.mu_r_initial": "Initial relative permeability of the bulk material.",
+    "rods[].material.mu_r_max": "Maximum relative permeability of the bulk material.",
+    "rods[].material.coercive_A_m": "Coercive force H_c.",
+    "rods[].material.saturation_T": "Saturation induction B_s.",
+    "rods[].material.remanence_T": "Remanence B_r.",
+    "rods[].material.rayleigh_m_A": "Rayleigh constant of the small-loop law B = mu0 (mu_i H +- alpha_R (H_m^2 - H^2)/2 ...).",
+    "rods[].material.jiles_atherton": "Jiles-Atherton parameters (for hysteresis = jiles-atherton).",
+    "rods[].material.jiles_atherton.ms_A_m": "Saturation magnetisation M_s.",
+    "rods[].material.jiles_atherton.a_A_m": "Shape parameter a of the anhysteretic curve.",
+    "rods[].material.jiles_atherton.k_A_m": "Pinning parameter k.",
+    "rods[].material.jiles_atherton.c": "Reversibility c (0 = irreversible only).",
+    "rods[].material.jiles_atherton.alpha": "Inter-domain coupling alpha.",
+    "rods[].hysteresis": "Hysteresis model of the rod's magnetisation.",
+    "rods[].demagnetization": "Demagnetisation: a method name or a factor in [0, 1); 0 for an apparent (whole-rod) material such as HyMu-80-apparent-95x1.",
+    "rods[].bias_A_m": "Constant field along the rods from on-board magnets (the Munin paper's (17)).",
+    "rods[].distance_to_magnet_m": "Distance from the permanent magnet (the paper's l_s): the report checks the "
+                                   "magnet's field along the rod there against H_c; omit: not checked (said so).",
+    "gravity_gradient": "Gravity-gradient torque.",
+    "gravity_gradient.enabled": "Include the gravity-gradient torque.",
+    "initial": "Initial state.",
+    "initial.frame": "Frame the initial attitude is given in: S (the preprint's inertial orbit frame) or orbital (the rotating orbit frame).",
+    "initial.mode": "given: the state below; periodic: search the forced periodic motion near it (passive).",
+    "initial.attitude_deg": "3-1-2 angles of the body in the initial frame (give this or quaternion_wxyz).",
+    "initial.quaternion_wxyz": "Attitude quaternion, scalar first, body -> initial frame.",
+    "initial.rate_deg_s": "Absolute body rates (give this or rate_orbital).",
+    "initial.rate_orbital": "Absolute body rates in units of the orbital rate omega0.",
+    "run": "Integration.",
+    "run.orbits": "Length of the run.",
+    "run.step_s": "Fixed RK4 step (the tumble must turn less than 1 rad per step).",
+    "run.integrator": "rk4 (fixed step, compiled) or adaptive (CVODES; smooth models only).",
+    "run.rtol": "Relative tolerance (adaptive).",
+    "run.atol": "Absolute tolerance (adaptive).",
+    "run.log_every": "Steps between logged samples (the logs only: statistics, predictions and verdicts are taken at every step); not with `run.log_every_s`.",
+    "run.log_every_s": "Seconds between logged samples, rounded to whole steps (the logs only). Neither key: about 10,000 samples a run.",
+    "analysis": "Where the final-state statistics are taken.",
+    "analysis.window_orbits": "Analysis window [start, end] (default: the second half of the run).",
+}
+
+
+#: Keys the validator reads without a typed accessor (their checks are bespoke), so their kind is
+#: stated here; their checks (and messages) are in validation/cases/config.py (written with validation/cases/config_table.py).
+_READ_DIRECTLY: dict[str, dict[str, Any]] = {
+    "notes": {"kind": "list of strings"},
+    "satellite.inertia_kg_m2": {"kind": "list of 3 numbers, or 3 lists of 3", "unit": "kg m^2", "required": True,
+                                "range": "positive definite, symmetric, triangle inequalities"},
+    "field.epoch": {"kind": "date YYYY-MM-DD", "range": "within the IGRF-14 years"},
+    "rods[].material": {"kind": "preset name or table", "required": True},
+}
+
+
+def _variants() -> Iterator[dict[str, Any]]:
+    """Raw cases that together reach every branch of the validator."""
+    from magstab.validation.cases.config import HYSTERESIS_MODELS, scenario_paths
+    from magstab.validation.cases.starter_cases import STARTERS
+
+    bases = [tomllib.loads(p.read_text()) for p in scenario_paths().values()]
+    bases += [tomllib.loads(t) for t in STARTERS.values()]
+    yield from bases
+    active = tomllib.loads(STARTERS["active"])
+    passive = tomllib.loads(STARTERS["passive"])
+    for model, extra in (("igrf", {"epoch": "2027-01-01", "max_degree": 10}),
+                         ("inclined-dipole", {"tilt_deg": 11.5, "pole_longitude_deg": 0.0, "earth_rotation": True}),
+                         ("simplified-dipole", {})):
+        c = copy.deepcopy(active)
+        c["field"] = {"model": model, **extra}
+        yield c
+    for control in ({"law": "bdot-sign", "max_dipole_A_m2": 0.2},
+                    {"law": "bcross", "gain": 1e-3, "max_dipole_A_m2": 0.2},
+                    {"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.5}):
+        c = copy.deepcopy(active)
+        c["control"] = control
+        yield c
+    c = copy.deepcopy(active)
+    c["initial"] = {"quaternion_wxyz": [1.0, 0.0, 0.0, 0.0], "rate_orbital": [1.0, 1.0, 1.0], "frame": "S"}
+    yield c
+    c = copy.deepcopy(active)
+    c["run"].update({"integrator": "adaptive", "rtol": 1e-9, "atol": 1e-11})
+    yield c
+    for model in HYSTERESIS_MODELS:
+        c = copy.deepcopy(passive)
+        mat = {"base": "79NM", "mu_r_initial": 3.0e4, "mu_r_max": 1.5e5, "coercive_A_m": 1.6, "saturation_T": 0.74,
+               "remanence_T": 0.35, "rayleigh_m_A": 1.0,
+               "jiles_atherton": {"ms_A_m": 5.9e5, "a_A_m": 2.0, "k_A_m": 1.6, "c": 0.1, "alpha": 1e-6}}
+        for r in c["rods"]:
+            r.update({"hysteresis": model, "material": mat, "bias_A_m": 0.0, "count": 2})
+            r.pop("side_m", None)
+            r["diameter_m"] = 0.001
+        c["rods"][1].pop("diameter_m")
+        c["rods"][1]["cross_section_m2"] = 1e-6
+        c["magnet"] = {"axis": [1.0, 0.0, 0.0], "eta": 100.0}
+        c["gravity_gradient"] = {"enabled": True}
+        yield c
+
+
+def record_schema() -> dict[str, dict[str, Any]]:
+    """Every key the validator accepts, with what its accessor says (kind, unit, default, range).
+
+    Returns
+    -------
+    dict
+        ``"table.key"`` (``rods[].length_m``) -> ``{"kind", "unit", "default", "range", "choices",
+        "required"}``; a fact the validator does not state is absent.
+    """
+    from magstab.errors import InputError
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.cases.config_table import recording_schema
+
+    with recording_schema() as log:
+        for raw in _variants():
+            try:
+                config_from_dict(raw)
+            except InputError:
+                pass  # a variant a later check refuses still recorded the keys it reached
+    out: dict[str, dict[str, Any]] = {}
+    for e in log:
+        name = f"{e['table']}.{e['key']}" if e["table"] else e["key"]
+        rec = out.setdefault(name, {})
+        if e.get("kind") is None:
+            continue
+        rec["kind"] = e["kind"]
+        if e.get("unit"):
+            rec["unit"] = e["unit"]
+        if e.get("default") is not None:
+            rec.setdefault("defaults", set()).add(json.dumps(e["default"]))
+        if e.get("choices"):
+            rec["choices"] = list(e["choices"])
+        if e.get("lo") is not None or e.get("hi") is not None:
+            lo = "" if e.get("lo") is None else (f"> {e['lo']:g}" if e.get("lo_open") else f">= {e['lo']:g}")
+            hi = "" if e.get("hi") is None else (f"< {e['hi']:g}" if e.get("hi_open") else f"<= {e['hi']:g}")
+            rec["range"] = ", ".join(x for x in (lo, hi) if x)
+        if e.get("required"):
+            rec["required"] = True
+    for name, facts in _READ_DIRECTLY.items():
+        out.setdefault(name, {}).update(facts)
+    for name, rec in out.items():
+        if "defaults" in rec:
+            rec["default"] = " or ".join(sorted(rec.pop("defaults")))
+        rec.setdefault("kind", "table")
+    return dict(sorted(out.items(), key=lambda kv: _order(kv[0])))
+
+
+def _order(name: str) -> tuple:
+    tops = ["name", "description", "source", "notes", "satellite", "orbit", "field", "control", "magnet", "rods",
+            "gravity_gradient", "initial", "run", "analysis"]
+    head = name.split(".")[0]
+    return (tops.index(head) if head in tops else len(tops), name.count("."), name)
+
+
+def schema_markdown() -> str:
+    """``docs/config.md``: every key with its meaning, unit, default and allowed values."""
+    schema = record_schema()
+    lines = [
+        "# Case file reference",
+        "",
+        "Generated by `magstab check-config --schema` from the validator (`validation/cases/config.py`: units, defaults,",
+        "ranges and choices) and the meanings in `validation/cases/config_docs.py`. Do not edit by hand.",
+        "A case is a TOML file; `magstab init active|passive FILE` writes a commented starter.",
+        "Unknown keys are refused with the nearest valid key; every error names the key, the value and what is",
+        "allowed.",
+        "",
+        "| key | meaning | unit | default | allowed |",
+        "|---|---|---|---|---|",
+    ]
+    for name, rec in schema.items():
+        allowed = ", ".join(f"`{c}`" for c in rec["choices"]) if "choices" in rec else rec.get("range", rec.get("kind", "table"))
+        default = "**required**" if rec.get("required") else rec.get("default", "")
+        lines.append(f"| `{name}` | {MEANINGS.get(name, '')} | {rec.get('unit', '')} | {default} | {allowed} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,1 @@
+"""Runs: simulate, logs (rerun, MCAP), output folders, interrupts, answers."""

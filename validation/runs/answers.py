@@ -1,0 +1,185 @@
+"""The answers an ADCS engineer reads first, from one run, in physical units.
+
+``summary.json`` of ``magstab simulate`` carries them under ``answers`` and the console prints
+them: the orbit's rate and period; for -Bdot the detumble time (from when |omega| stays below a
+threshold, default :data:`DETUMBLE_DEG_S`), the dipole per axis (peak, mean |m|) and the
+torquers' saturation duty cycle, the final spin rate and the spin axis's pointing; for a passive
+magnet the time to acquire the field (from when the per-orbit maximum magnet-to-field angle stays
+below each of :data:`ACQUIRE_DEG`) and the residual rate about the magnet.
+
+A time that the run does not reach is ``None`` with the reason (``"not within the run"``), never a
+number read off the end of the run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ACQUIRE_DEG", "DETUMBLE_DEG_S", "answers", "field_acquisition", "orbit_header", "stays_below_since"]
+
+#: |omega| below which an active satellite counts as detumbled [deg/s] (a common requirement).
+DETUMBLE_DEG_S = 0.5
+#: Per-orbit maximum magnet-to-field angles [deg] for "field acquired" (passive).
+ACQUIRE_DEG = (20.0, 10.0)
+
+
+def stays_below_since(t: np.ndarray, values: np.ndarray, threshold: float, hold_s: float = 0.0) -> float | None:
+    """The time after which ``values`` stays at or below ``threshold`` to the end of the run.
+
+    The one definition of "settled below" (the sweep's settling time and the passive transients'
+    use it too).
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    values : ndarray
+        The series; a NaN sample counts as above.
+    threshold : float
+    hold_s : float
+        The series must have stayed below for at least this long at the end of the run (a last
+        sample that dips below is not a settled motion).
+
+    Returns
+    -------
+    float or None
+        ``t`` of the first sample of the final run of samples below; ``t[0]`` when every sample
+        is below; None when the last sample is above, or the final run below is shorter than
+        ``hold_s`` (not reached within the run).
+    """
+    v = np.asarray(values, dtype=float)
+    above = ~(v <= threshold)
+    if v.size == 0 or above[-1]:
+        return None
+    idx = np.flatnonzero(above)
+    since = float(t[0] if idx.size == 0 else t[idx[-1] + 1])
+    return since if float(t[-1]) - since >= hold_s else None
+
+
+def _time(t_s: float | None, period_s: float) -> dict[str, Any]:
+    if t_s is None:
+        return {"s": None, "hours": None, "days": None, "orbits": None, "note": "not within the run"}
+    return {"s": t_s, "hours": t_s / 3600.0, "days": t_s / 86400.0, "orbits": t_s / period_s}
+
+
+def orbit_header(omega0: float, period_s: float) -> dict[str, float]:
+    """The orbit's rate and period in the units people quote."""
+    return {"omega0_rad_s": omega0, "omega0_deg_s": math.degrees(omega0), "period_s": period_s,
+            "period_min": period_s / 60.0}
+
+
+def _per_orbit_max(t: np.ndarray, v: np.ndarray, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(end time of each whole orbit, max of ``v`` over it); NaN samples count as above anything."""
+    k = np.floor((t - t[0]) / period_s).astype(int)
+    ends, maxima = [], []
+    for j in range(int(k.max()) + 1 if k.size else 0):
+        sel = k == j
+        if not sel.any() or (j + 1) * period_s + t[0] > t[-1] + 1e-6:
+            continue  # the last, partial orbit is not a whole orbit
+        seg = v[sel]
+        ends.append(t[0] + (j + 1) * period_s)
+        maxima.append(np.inf if np.isnan(seg).any() else float(seg.max()))
+    return np.array(ends), np.array(maxima)
+
+
+def field_acquisition(t: np.ndarray, angle_deg: np.ndarray, period_s: float,
+                      thresholds_deg: tuple[float, ...] = ACQUIRE_DEG) -> dict[str, Any]:
+    """When the magnet has acquired the field: from the end of the last whole orbit whose maximum
+    magnet-to-field angle exceeds each threshold (None: not within the run).
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times [s].
+    angle_deg : ndarray
+        Magnet-to-field angle [deg].
+    period_s : float
+        Orbit period [s].
+    thresholds_deg : tuple of float
+        Default :data:`ACQUIRE_DEG`.
+
+    Returns
+    -------
+    dict
+        ``criterion`` and, per threshold, ``"<thr>_deg"``: the time in s, hours, days and orbits.
+    """
+    ends, maxima = _per_orbit_max(t, angle_deg, period_s)
+    acq: dict[str, Any] = {"criterion": "per-orbit maximum magnet-to-field angle stays below"}
+    for thr in thresholds_deg:
+        since = None
+        if maxima.size and maxima[-1] <= thr:
+            above = np.flatnonzero(~(maxima <= thr))
+            since = float(ends[above[-1]]) if above.size else float(t[0])
+        acq[f"{thr:g}_deg"] = _time(since, period_s)
+    return acq
+
+
+def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.ndarray],
+            m_ctrl: np.ndarray | None, omega0: float, *, detumble_deg_s: float = DETUMBLE_DEG_S) -> dict[str, Any]:
+    """The engineer's answers for one run.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    t : ndarray, shape (M,)
+        Sample times [s].
+    w_body : ndarray, shape (M, 3)
+        Body rates [rad/s].
+    series : dict
+        The run's series (:func:`magstab.validation.runs.simulate.case_series`).
+    m_ctrl : ndarray, shape (M, 3), optional
+        The applied control dipole [A m^2] (after saturation; 0 in a sampled law's measurement
+        phase), for any control law.
+    omega0 : float
+        Orbital rate [rad/s].
+    detumble_deg_s : float
+        |omega| threshold of the detumble time [deg/s].
+
+    Returns
+    -------
+    dict
+        JSON-able; every time in s, hours, days and orbits, every rate in deg/s and omega0.
+    """
+    period = 2.0 * math.pi / omega0
+    out: dict[str, Any] = {"orbit": orbit_header(omega0, period)}
+    rate_deg_s = np.degrees(np.linalg.norm(w_body, axis=1))
+    last_orbit = t >= t[-1] - period if t.size else np.zeros(0, bool)
+    if t.size:
+        out["initial_rate_deg_s"] = float(rate_deg_s[0])
+        out["final_orbit_rate_deg_s"] = {"mean": float(rate_deg_s[last_orbit].mean()),
+                                         "mean_omega0": float(rate_deg_s[last_orbit].mean() / math.degrees(omega0))}
+    if cfg.control is not None and t.size:
+        out["detumble"] = {"threshold_deg_s": detumble_deg_s,
+                           **_time(stays_below_since(t, rate_deg_s, detumble_deg_s), period)}
+        spin = series.get("spin_axis_to_orbit_normal_deg")
+        if spin is not None:
+            out["final_orbit_spin_axis_to_orbit_normal_deg"] = float(np.nanmean(spin[last_orbit]))
+        if m_ctrl is not None:
+            m_abs = np.abs(m_ctrl)
+            d: dict[str, Any] = {"peak_A_m2": m_abs.max(axis=0).tolist(), "mean_abs_A_m2": m_abs.mean(axis=0).tolist()}
+            cap = cfg.control.max_dipole_A_m2
+            if cfg.control.law == "bdot-sign":
+                # bang-bang: every driven axis sits at +-max_dipole_A_m2, so "saturated" says nothing
+                d["max_dipole_A_m2"] = cap
+                d["note"] = "bang-bang law: each driven axis at +-max_dipole_A_m2"
+            elif cap is not None:
+                # a sample is saturated on an axis when the clipped command sits at the cap
+                sat = m_abs >= cap * (1.0 - 1e-9)
+                d["max_dipole_A_m2"] = cap
+                d["saturated_fraction_per_axis"] = sat.mean(axis=0).tolist()
+                d["saturated_fraction_any_axis"] = float(sat.any(axis=1).mean())
+                d["saturated_fraction_final_orbit_any_axis"] = float(sat[last_orbit].any(axis=1).mean())
+            else:
+                d["max_dipole_A_m2"] = None
+                d["note"] = "ideal torquers (no saturation in the case)"
+            out["dipole"] = d
+    if cfg.magnet is not None and t.size:
+        ang = series["magnet_axis_to_field_deg"]
+        out["field_acquisition"] = field_acquisition(t, ang, period)
+        axial = np.degrees(np.abs(w_body @ (np.asarray(cfg.magnet.dipole_A_m2) / np.linalg.norm(cfg.magnet.dipole_A_m2))))
+        out["final_orbit_rate_about_magnet_deg_s"] = float(axial[last_orbit].mean())
+        out["final_orbit_max_magnet_to_field_deg"] = float(np.nanmax(ang[last_orbit]))
+    return out

@@ -1,0 +1,1 @@
+"""Sweeps and Monte Carlo: specs, plans, batches, stores, reports; the batched scans."""

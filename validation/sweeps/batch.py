@@ -1,0 +1,268 @@
+"""One batch of a sweep, run in a worker: build the members' models, run them, one row each.
+
+A batch is one task (planned by :mod:`magstab.validation.sweeps.plan`, scheduled by
+:mod:`magstab.validation.sweeps.run`): the worker builds every member's model with
+:func:`magstab.validation.cases.case_model.build_system`, groups the members by the exact structure of
+their compiled functions (a hash of the serialised right-hand side, post-step and output
+Functions, plus the time step and output spacing), and runs each group through
+:func:`magstab.numeric.integrators.simulate_batch` -- one compiled model, ``map``-ped over the
+members, each with its own parameter vector (``system.default_params``) and initial state
+(:func:`~magstab.validation.cases.case_model.initial_state_for`).  The grouping heuristic only decides
+how the work is split; correctness rests on the exact structure hash.
+
+Building a model costs ~10-30 ms (casadi graph, common-subexpression elimination), several
+times the integration of a short run, so inside a batch a member whose resolved case differs
+from an already-built member only in values the model takes as parameters reuses that model
+with its own parameter vector (:func:`magstab.numeric.models.parameters` semantics).  The
+mapping from the case to the parameters is checked bitwise against the built model's
+``default_params``; the outputs' sign convention for the max-inertia axis (a build-time
+eigenvector) is checked to be the member's own; otherwise the member's model is built.  The tests
+compare both ways member by member.  Cases with
+``run.integrator = "adaptive"`` run one by one through :func:`~magstab.numeric.integrators.simulate`.
+
+Members of one batch share the time grid up to the longest member's run.  A member whose run is
+shorter (its orbit period differs because its altitude was varied) keeps the samples up to its own
+end; the sample exactly at its end is then missing when that end is not a multiple of the
+output spacing, so its window statistics may differ from :func:`~magstab.numeric.integrators.simulate`'s by that one sample.
+Members with the same run length reproduce a single :func:`~magstab.numeric.integrators.simulate` exactly.
+
+Columns of a row: ``run_id``, ``status``, ``message``, one column per varied key (its text as
+given), ``{series}.mean|min|max`` of ``spin_rate_orbital``, ``max_axis_to_orbit_normal_deg``,
+``spin_axis_to_orbit_normal_deg``, ``magnet_axis_to_field_deg`` and ``deviation_deg`` over the
+case's analysis window (as in ``summary.json`` of ``magstab simulate``; NaN when the case has no
+such series, the series is undefined for the case -- the max axis of a body with a repeated largest
+moment --, or the window is empty), ``window_samples``, ``settling_time_s`` and
+``settling_time_orbits`` (the time after which the pointing series -- the max-inertia axis to the
+orbit normal for -Bdot, the spin axis to the orbit normal when the largest moment is repeated,
+the magnet to the field with a magnet -- stays at or below ``settle_deg``; NaN when it never does
+by the end),
+``diverged_at_s``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any, Mapping
+
+import numpy as np
+
+from magstab.validation.runs.answers import stays_below_since
+from magstab.validation.cases.config import CaseConfig, config_from_dict
+
+__all__ = ["RESULT_SERIES", "STATUS_VALUES", "result_row", "run_batch", "settling_time"]
+
+#: Series whose window statistics are columns of the results table.
+RESULT_SERIES: tuple[str, ...] = (
+    "spin_rate_orbital",
+    "max_axis_to_orbit_normal_deg",
+    "spin_axis_to_orbit_normal_deg",
+    "magnet_axis_to_field_deg",
+    "deviation_deg",
+)
+#: ``status`` of a run.
+STATUS_VALUES: tuple[str, ...] = ("ok", "diverged", "failed")
+
+
+# --------------------------------------------------------------------------------------------
+# one batch (runs in a worker)
+
+
+def settling_time(t: np.ndarray, values: np.ndarray, threshold: float) -> float:
+    """The first sample time after which ``values`` stays at or below ``threshold``.
+
+    A non-finite sample counts as above.  NaN when the last sample is above (not settled by the
+    end); ``t[0]`` when no sample is above.
+
+    Parameters
+    ----------
+    t : ndarray
+    values : ndarray
+    threshold : float
+    """
+    since = stays_below_since(t, values, threshold)
+    return float("nan") if since is None else since
+
+
+def _dynamics_hash(system, memo: dict) -> str:
+    """Hash of what the integrator compiles: right-hand side, post-step, names (not the outputs,
+    which are evaluated with each member's own Function)."""
+    # every Function the integrator may compile (the parameter-preprocessing split too, when the
+    # model carries one)
+    funcs = [system.rhs, system.post_step] + [getattr(system, n, None) for n in ("prepare", "rhs_prepared", "post_step_prepared")]
+    k = tuple(id(f) for f in funcs)
+    if k not in memo:
+        h = hashlib.sha256()
+        for f in funcs:
+            h.update(b"-" if f is None else f.serialize().encode())
+        h.update(repr((system.state_names, system.param_names, system.smooth)).encode())
+        memo[k] = (h.hexdigest(), system)  # keep the system alive: the id stays unique
+    return memo[k][0]
+
+
+# Model reuse (a member whose case differs from a built one only in parameter values gets that
+# model with its own parameter vector): magstab.validation.cases.case_model's param_values, model_key,
+# make_reusable and reuse, next to build_system whose conversions they repeat.
+
+
+def result_row(rid: int, values: Mapping[str, float], status: str, message: str) -> dict[str, Any]:
+    """A row of the results table with every result column NaN (filled in by a finished run).
+
+    Parameters
+    ----------
+    rid : int
+        The run id.
+    values : mapping
+        Varied key -> value (columns ``in:KEY``).
+    status : str
+        One of :data:`STATUS_VALUES`.
+    message : str
+        Why a run failed or diverged ("" when ok).
+    """
+    row: dict[str, Any] = {"run_id": rid, "status": status, "message": message}
+    row.update({f"in:{k}": float(v) for k, v in values.items()})
+    for s in RESULT_SERIES:
+        for st in ("mean", "min", "max"):
+            row[f"{s}.{st}"] = float("nan")
+    row.update(window_samples=0, settling_time_s=float("nan"), settling_time_orbits=float("nan"), diverged_at_s=float("nan"))
+    return row
+
+
+def _outputs(system, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    if t.size == 0:
+        return np.zeros((0, len(system.output_names)))
+    f = system.outputs.map(t.size)
+    return np.asarray(f(t.reshape(1, -1), x.T, np.repeat(p.reshape(-1, 1), t.size, axis=1)), dtype=float).T
+
+
+def _numeric_orbit(cfg: CaseConfig):
+    from magstab.numeric.orbit import CircularOrbit
+
+    o = cfg.orbit
+    return CircularOrbit.from_altitude(o.altitude_km * 1e3, o.inclination_deg, o.raan_deg, o.u0_deg)
+
+
+def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, p: np.ndarray, settle_deg: float) -> None:
+    from magstab.validation.runs.simulate import case_series, window_statistics
+
+    w0 = _numeric_orbit(cfg).omega0  # the rate simulate_case divides by
+    y = _outputs(system, t, x, p)
+    series = case_series(cfg, system, t, x, y, w0)[0]
+    window = cfg.analysis.window_s
+    for s in RESULT_SERIES:
+        if s in series:
+            st = window_statistics(t, series[s], window)
+            for k in ("mean", "min", "max"):
+                row[f"{s}.{k}"] = st[k]
+            row["window_samples"] = max(row["window_samples"], st["count"])
+    from magstab.numeric.inertia import principal_axes
+
+    unique_axis = principal_axes(cfg.satellite.inertia).max_axis is not None
+    pointing = "magnet_axis_to_field_deg" if cfg.magnet is not None else (
+        ("max_axis_to_orbit_normal_deg" if unique_axis else "spin_axis_to_orbit_normal_deg")
+        if cfg.control is not None else None)
+    if pointing is not None:
+        ts = settling_time(t, series[pointing], settle_deg)
+        row["settling_time_s"] = ts
+        row["settling_time_orbits"] = ts / cfg.orbit.period_s
+
+
+def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Run one batch; every run gives one row, whatever happens to the others.
+
+    Parameters
+    ----------
+    task : mapping
+        ``{"runs": [(run_id, values, case_dict), ...], "settle_deg": float, "n_threads": int,
+        "reuse_models": bool}``; ``reuse_models`` (default True) lets members that differ from an
+        already-built member only in model parameters use its model with their own parameter
+        vector (see the module docstring); False builds every member's model.
+
+    Returns
+    -------
+    list of dict
+        The rows (see the module docstring for the columns; input columns are ``in:KEY``).
+    """
+    from magstab.numeric.integrators import SimulationDiverged, simulate, simulate_batch
+    from magstab.validation.cases import case_model
+
+    settle = float(task["settle_deg"])
+    n_threads = int(task.get("n_threads", 1))
+    reuse = bool(task.get("reuse_models", True))
+    rows: dict[int, dict] = {}
+    ready: dict[tuple, list] = {}
+    reps: dict[str, case_model.ReusableModel] = {}
+    memo: dict = {}
+    for rid, values, raw in task["runs"]:
+        rows[rid] = result_row(rid, values, "ok", "")
+        try:
+            cfg = config_from_dict(raw)
+            mkey = case_model.model_key(cfg)
+            rep = reps.get(mkey)
+            system = case_model.reuse(rep, cfg) if (rep is not None and reuse) else None
+            if system is not None:
+                torques = rep.torques
+            else:
+                system, _orbit, torques = case_model.build_system(cfg)
+                if rep is None:
+                    reps[mkey] = case_model.make_reusable(cfg, system, torques)
+            x0 = case_model.initial_state_for(cfg, system, torques)
+            if cfg.initial.mode == "periodic":
+                from magstab.validation.runs.periodic_start import find_periodic_start
+
+                orbit = _numeric_orbit(cfg)
+                x0 = find_periodic_start(system, x0, orbit.period, orbit.omega0).x0
+        except Exception as exc:  # noqa: BLE001 -- recorded in the row; the batch goes on
+            rows[rid].update(status="failed", message=f"setup: {type(exc).__name__}: {exc}")
+            continue
+        r = cfg.run
+        key = (_dynamics_hash(system, memo), r.integrator, r.step_s, r.log_steps(), r.rtol, r.atol)
+        ready.setdefault(key, []).append((rid, cfg, system, np.asarray(x0, dtype=float)))
+
+    def single(rid, cfg, system, x0) -> None:
+        r = cfg.run
+        p = np.asarray(system.default_params, dtype=float)
+        try:
+            traj = simulate(system, x0, t_end=r.duration_s, dt=r.step_s, method=r.integrator,
+                            output_every=r.log_steps(), rtol=r.rtol, atol=r.atol)
+        except SimulationDiverged as exc:
+            traj = exc.trajectory
+            rows[rid].update(status="diverged", message=str(exc), diverged_at_s=float(exc.time_s))
+        except Exception as exc:  # noqa: BLE001
+            rows[rid].update(status="failed", message=f"simulate: {type(exc).__name__}: {exc}")
+            return
+        try:
+            _fill(rows[rid], cfg, system, np.asarray(traj.t, float), np.asarray(traj.x, float), p, settle)
+        except Exception as exc:  # noqa: BLE001
+            rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
+
+    for (_, method, dt, every, _rt, _at), members in ready.items():
+        if method != "rk4" or len(members) == 1:
+            for m in members:
+                single(*m)
+            continue
+        rep = members[0][2]
+        X0 = np.vstack([m[3] for m in members])
+        P = np.vstack([np.asarray(m[2].default_params, dtype=float) for m in members])
+        t_end = max(m[1].run.duration_s for m in members)
+        try:
+            bt = simulate_batch(rep, X0, P, t_end=t_end, dt=dt, output_every=every, n_threads=n_threads)
+        except Exception:  # noqa: BLE001 -- isolate the culprit: run the members one by one
+            for m in members:
+                single(*m)
+            continue
+        for b, (rid, cfg, system, _x0) in enumerate(members):
+            dur = cfg.run.duration_s
+            n = int(np.searchsorted(bt.t, dur * (1 + 1e-12) + 1e-9, side="right"))
+            t, x = bt.t[:n], bt.x[b, :n]
+            if np.isfinite(bt.diverged_at[b]) and bt.diverged_at[b] < dur:
+                good = np.all(np.isfinite(x), axis=1)
+                t, x = t[good], x[good]
+                rows[rid].update(
+                    status="diverged", diverged_at_s=float(bt.diverged_at[b]),
+                    message=f"{system.name}: state non-finite after t = {bt.diverged_at[b]:.9g} s",
+                )
+            try:
+                _fill(rows[rid], cfg, system, t, x, P[b], settle)
+            except Exception as exc:  # noqa: BLE001
+                rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
+    return [rows[rid] for rid, _v, _r in task["runs"]]
