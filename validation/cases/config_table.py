@@ -22,6 +22,7 @@ import re
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from magstab.errors import InputError
+from magstab.numeric.parts import ConfigKey
 
 __all__ = ["Table", "check_number", "did_you_mean", "recording_schema", "show_value", "describe_range", "unit_suffix"]
 
@@ -248,6 +249,35 @@ class Table:
         if not isinstance(v, list) or len(v) != n:
             raise self.err(k, v, f"expected a list of {n} numbers{unit_suffix(unit)}")
         return tuple(check_number(self, f"{k}[{j}]", x, None, None, False, False, unit) for j, x in enumerate(v))
+
+    def read(self, key: ConfigKey) -> Any:
+        """The value of a part's declared key (:class:`~magstab.numeric.parts.ConfigKey`), checked.
+
+        Every kind goes through the accessor of the same name, so a declared key's errors, its
+        recording for the generated reference and its defaults are those of a key read by hand.
+        """
+        if key.kind == "number":
+            return self.number(key.name, key.default, lo=key.lo, hi=key.hi, lo_open=key.lo_open,
+                               hi_open=key.hi_open, unit=key.unit, required=key.required)
+        if key.kind == "integer":
+            if key.required and key.name not in self.raw:
+                raise InputError(f"{self.where}missing key {self.key(key.name)!r} (an integer)")
+            return self.integer(key.name, key.default, lo=None if key.lo is None else int(key.lo),
+                                hi=None if key.hi is None else int(key.hi))
+        if key.kind == "boolean":
+            return self.boolean(key.name, bool(key.default))
+        if key.kind == "string":
+            return self.string(key.name, key.default, choices=key.choices, required=key.required)
+        n = 3 if key.kind == "vector3" else int(key.length or 0)
+        v = self.vector(key.name, n, key.default, unit=key.unit, required=key.required)
+        if v is not None and (key.lo is not None or key.hi is not None):
+            for j, x in enumerate(v):
+                check_number(self, f"{key.name}[{j}]", x, key.lo, key.hi, key.lo_open, key.hi_open, key.unit)
+        return v
+
+    def read_all(self, keys: Iterable[ConfigKey]) -> dict[str, Any]:
+        """``{name: value}`` of every declared key (see :meth:`read`)."""
+        return {k.name: self.read(k) for k in keys}
 
     def table(self, k: str, allowed: Iterable[str]) -> "Table":
         """The sub-table ``k`` (empty when absent) with its allowed keys."""
