@@ -181,6 +181,9 @@ def _sign_results() -> list[Result]:
 
 def derive() -> Derivation:
     """All ``sampled_bdot.*`` results."""
+    from magstab.symbolic.sampled_bdot_turning import turning_results
+
     intro = __doc__.split("\n", 2)[2].split("``sinc(x)")[0].strip()
+    turning = turning_results(torque_ratio_closed(), lag())  # the next term: the field's own turning
     return Derivation(group="sampled_bdot", title="Sampled -Bdot: sampling, hold delay and the aliasing limit",
-                      results=tuple(_continuous_results() + _sign_results()), intro=intro)
+                      results=tuple(_continuous_results() + _sign_results() + turning), intro=intro)
