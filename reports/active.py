@@ -89,6 +89,10 @@ def active_sections(cfg: Any, m: ActiveNumbers | dict[str, Any]) -> tuple[list[A
     s1.add(Table(["Δ1", "Δ2", "Δ3", "Δ4", "Δ5"], [ax_max["hurwitz_determinants"]],
                  caption="Routh–Hurwitz determinants of the characteristic polynomial (max axis)"))
     secs.append(s1)
+    if n.spin_phase:
+        from magstab.reports.spin_phase_section import phase_section
+
+        secs.append(phase_section(n.spin_phase, n.orbit_period_s))
 
     s2 = Section("Distance to the stability boundary")
     lA, lB, margin, ok = plots["map"]

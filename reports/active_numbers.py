@@ -102,8 +102,15 @@ def _numbers_dict(cfg: Any) -> dict[str, Any]:
             "n_orbits": fm.n_orbits,
             "cone_model_multipliers": np.exp(2 * np.pi * stab[2].poles.real).tolist(),
         }
+    spin_phase = None
+    if cfg.control.continuous_bdot:  # the cone spin family is the continuous law's final motion
+        from magstab.reports.spin_phase import phase_family
+
+        fam = phase_family(cfg)
+        spin_phase = None if fam is None else fam.to_dict()
     return {
         "kind": "active",
+        "spin_phase": spin_phase,
         "omega0_rad_s": omega0,
         "orbit_period_s": period,
         "eps_cone": eps,
@@ -243,6 +250,10 @@ class ActiveNumbers:
         Multipliers of the settled full-model motion (dipole fields only).
     gain_design : dict
         Detumble time and final spin against the gain, from full simulations of this case.
+    spin_phase : dict or None
+        The cone spin family's time constants over the phase alpha0 and its worst member
+        (:mod:`magstab.reports.spin_phase`); None when the max-axis spin is not stable or the law
+        is not continuous -Bdot.
     problems : list of str
         Physical inconsistencies, each with what to change.
     plots : dict
@@ -264,6 +275,7 @@ class ActiveNumbers:
     predictions: dict[str, dict[str, Any]]
     final_motion: dict[str, Any] | None
     gain_design: dict[str, Any]
+    spin_phase: dict[str, Any] | None = None
     problems: list[str] = field(default_factory=list)
     plots: dict[str, Any] = field(default_factory=dict)
     kind: str = "active"
@@ -272,6 +284,7 @@ class ActiveNumbers:
         """The numbers as ``margins.json`` holds them (the figures' data under ``_plots``)."""
         out: dict[str, Any] = {"kind": self.kind}
         out.update({k: getattr(self, k) for k in _FIELDS})
+        out["spin_phase"] = self.spin_phase
         out["problems"] = self.problems
         out["_plots"] = self.plots
         return out
@@ -285,7 +298,8 @@ class ActiveNumbers:
         d : dict
             What :meth:`to_dict` gave (``margins.json`` data with ``_plots``).
         """
-        return cls(*(d[k] for k in _FIELDS), problems=list(d.get("problems", [])), plots=d.get("_plots") or {},
+        return cls(*(d[k] for k in _FIELDS), spin_phase=d.get("spin_phase"), problems=list(d.get("problems", [])),
+                   plots=d.get("_plots") or {},
                    kind=d.get("kind", "active"))
 
 

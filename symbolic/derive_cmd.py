@@ -60,6 +60,12 @@ def run(check: bool = False, as_json: bool = False, groups: Sequence[str] | None
                   "symbolic/derived/*.json and symbolic/measured.json", file=sys.stderr)
             print("run `magstab derive` and review the diff of README.md", file=sys.stderr)
             return 1
+        from magstab.symbolic import findings_derived
+
+        if not groups and not findings_derived.check_doc():
+            print("derive --check: docs/findings-derived.md differs from the page generated from "
+                  "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive`", file=sys.stderr)
+            return 1
         if not problems:
             n = sum(len(d.results) for d in derivations)
             print(f"derive --check: {n} results in {len(derivations)} groups match the committed artifacts")
@@ -75,4 +81,7 @@ def run(check: bool = False, as_json: bool = False, groups: Sequence[str] | None
         from magstab.symbolic import findings
 
         findings.write_readme()
+        from magstab.symbolic import findings_derived
+
+        findings_derived.write_doc()
     return 0

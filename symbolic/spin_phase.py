@@ -15,9 +15,10 @@ must quote the slowest member.  Derived here (sympy):
   checked zero); their slopes ``d eta / d s``, in the principal moments.  ``eta_3`` and
   ``eta_{4,5}`` do not depend on the phase at all; ``eta_{1,2}`` (nutation) rises with ``s``
   when ``B > A`` and falls when ``B < A``;
-- ``spin_phase.worst_alpha0``: hence the slowest member is ``alpha0 = 90 deg`` when ``B > A``
-  and ``alpha0 = 0`` when ``B < A`` (every member alike when ``A = B``): an end point, never an
-  interior phase;
+- ``spin_phase.worst_alpha0``: hence the member with the slowest nutation decay is
+  ``alpha0 = 90 deg`` when ``B > A`` and ``alpha0 = 0`` when ``B < A`` (every member alike when
+  ``A = B``): an end point, never an interior phase.  It is the family's worst member when the
+  nutation exponent is the slowest there; otherwise all members decay alike to first order;
 - ``spin_phase.eta12.alpha0_90``: the nutation exponent of the member ``alpha0 = 90 deg``.
 
 Small parameter: ``eps`` (first order).  Numbers for a satellite (time constants over a grid of
@@ -31,9 +32,7 @@ import sympy as sp
 
 from magstab.symbolic import bdot, bdot_stability
 from magstab.symbolic.registry import Derivation, Result
-from magstab.symbolic.symbols import Theta, alpha0, register
-
-register(bdot.A_m, bdot.B_m, bdot.C_m)  # the principal moments appear in the slopes
+from magstab.symbolic.symbols import Theta, alpha0
 
 __all__ = ["linear_system", "exponents_in_s", "exponent_slopes", "worst_alpha0", "derive"]
 
@@ -130,10 +129,11 @@ def derive() -> Derivation:
             "Real part of the nutation exponent eta_{1,2} of the member alpha0 = 90 deg: the print's eta_{1,2} with "
             "the weights of theta_A and theta_B exchanged (w_A = cos^2 Theta, w_B = 1; checked)."), assumptions=phys),
         Result("spin_phase.worst_alpha0", worst, note=(
-            "The member whose slowest exponent decays slowest: eta_{1,2} is affine in sin^2 alpha0 with the slope's sign "
-            "that of B - A (the other factors proven positive), eta_3 and eta_{4,5} are the same for every member, so "
-            "the worst member is an end point: alpha0 = 90 deg for B > A, 0 for B < A; for A = B every member is "
-            "alike (nan: no worst member)."), assumptions=phys),
+            "The member whose nutation exponent eta_{1,2} decays slowest: eta_{1,2} is affine in sin^2 alpha0 with "
+            "the slope's sign that of B - A (the other factors proven positive), so it is an end point: "
+            "alpha0 = 90 deg for B > A, 0 for B < A; for A = B every member is alike (nan). eta_3 and eta_{4,5} are "
+            "the same for every member, so this is the family's worst member whenever eta_{1,2} there is the slowest "
+            "exponent; otherwise every member decays alike to first order in eps."), assumptions=phys),
     )
     intro = __doc__.split("\n", 2)[2].split("Small parameter:")[0].strip()
     return Derivation(group="spin_phase", title="The cone steady spin's phase family: the worst member",

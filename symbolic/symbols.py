@@ -74,3 +74,7 @@ register(*_MUNIN_SYMBOLS)
 from magstab.symbolic.law_symbols import LAW_SYMBOLS as _LAW_SYMBOLS  # noqa: E402
 
 register(*_LAW_SYMBOLS)
+
+# The principal moments A, B, C (spin_phase's slopes and worst phase are written in them; "A" is
+# also the Munin group's, with the same assumptions).
+register(*sp.symbols("A B C", positive=True))

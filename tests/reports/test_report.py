@@ -44,7 +44,7 @@ def test_files_and_self_contained_html(preprint_report: Path) -> None:
     assert page.count("data:image/png;base64,") >= 2
     for heading in ("Final spin axis and its stability", "Distance to the stability boundary",
                     "Exponents against the gain", "Gain design from full simulations of this satellite",
-                    "Periodic final motion"):
+                    "Periodic final motion", "Worst spin phase of the final spin (cone model)"):
         assert heading in page
 
 
@@ -66,6 +66,14 @@ def test_margins_numbers(preprint_report: Path) -> None:
     np.testing.assert_allclose(rest, sorted(fm["cone_model_multipliers"]), atol=0.08)
     avg = m["predictions"]["bdot.averaged.spin_vector (this field model)"]
     assert 1.7 < avg["spin_rate_orbital"][0] < 1.9
+    # the margin quotes the worst member of the cone spin's phase family, checked by the full model
+    fam = m["spin_phase"]
+    assert fam["worst_alpha0_deg"] == fam["derived_worst_alpha0_deg"] == 90.0
+    taus = [r["time_constant_eigen_orbits"] for r in fam["rows"]]
+    assert fam["worst_time_constant_orbits"] == max(taus) > taus[0]
+    for r in fam["rows"]:
+        assert r["time_constant_floquet_orbits"] == pytest.approx(r["time_constant_eigen_orbits"], rel=1e-3)
+        assert r["time_constant_measured_orbits"] == pytest.approx(r["time_constant_eigen_orbits"], rel=0.05)
 
 
 @pytest.mark.slow

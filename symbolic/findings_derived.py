@@ -1,0 +1,147 @@
+"""``docs/findings-derived.md``: the open findings closed by derivation, generated (never typed).
+
+Every number on the page comes from ``symbolic/derived/*.json`` (derived results) or
+``symbolic/measured.json`` (what the slow tests measured in full simulations, recorded with
+``MAGSTAB_RECORD_MEASUREMENTS=1``).  ``magstab derive`` writes the page and ``magstab derive --check``
+fails when it is stale (``tests/symbolic/test_findings_derived.py``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Callable
+
+from magstab.symbolic import measured as MEAS
+
+__all__ = ["DOC", "render", "check_doc", "write_doc"]
+
+#: The page (beside the installed source tree of an editable install).
+DOC = Path(__file__).resolve().parent.parent / "docs" / "findings-derived.md"
+_DERIVED = Path(__file__).resolve().parent / "derived"
+
+
+def _expr(name: str) -> str:
+    for path in sorted(_DERIVED.glob("*.json")):
+        rec = json.loads(path.read_text(encoding="utf-8"))["results"].get(name)
+        if rec is not None:
+            return rec["expr"]
+    raise KeyError(f"{name} is not a committed result")
+
+
+def _first(name: str) -> str:
+    """The first entry of a committed Matrix result, as sympy prints it."""
+    import sympy as sp
+
+    from magstab.symbolic.registry import parse_expr
+
+    return sp.sstr(parse_expr(_expr(name))[0])
+
+
+def _m(name: str, fmt: str = ".4g") -> str:
+    try:
+        return MEAS.text(name, fmt)
+    except KeyError:
+        return "(not recorded: `MAGSTAB_RECORD_MEASUREMENTS=1 make test-slow`)"
+
+
+def _spin_phase() -> str:
+    p = "spin_phase.preprint."
+    return f"""## The cone steady spin's phase family: the worst member is the margin
+
+In the cone field the continuous -Bdot law ends in a family of spins, `w3 = 2 ω0`, `alpha = 2u + alpha0`, for every
+phase `alpha0` (the field is then fixed in the body). The preprint linearises about `alpha0 = 0` only. magstab
+linearises about every member (`spin_phase.linearized`) and finds (`symbolic/derived/spin_phase.md`):
+
+- the first-order exponents are affine in `sin² alpha0`; `eta_3` and `eta_45` are the same for every member, and the
+  nutation exponent's slope is `d eta_12 / d sin² alpha0 = {_first('spin_phase.exponent_slope')}`
+  (moments `A < B < C`): it decays slowest at `alpha0 = 90°` when `B > A` (`spin_phase.worst_alpha0`), an end point,
+  never an interior phase;
+- that member is the family's worst whenever its nutation exponent is then the slowest exponent; otherwise every member
+  decays alike to first order in eps.
+
+On the preprint's case (J = 1.4, 1.6, 2.0 kg m², i = 75°, k = 5e5) the member `alpha0 = 0` has the time constant
+{_m(p + 'tau_alpha0_0_orbits')} orbits and the worst member (`alpha0 = 90°`) {_m(p + 'tau_worst_orbits')} orbits
+(first order in eps: {_m(p + 'tau_worst_first_order_orbits')}). Each member is checked twice by the full model in the
+cone field: the Floquet multipliers of its one-orbit map (casadi AD of the compiled RK4 map) give the linear time
+constant (largest relative deviation {_m(p + 'floquet_max_rel_dev', '.1e')}), and a full run started near the member decays at it (worst member measured:
+{_m(p + 'tau_worst_measured_orbits')} orbits; largest relative deviation over the 12 members:
+{_m(p + 'measured_max_rel_dev', '.2%')}). `magstab report` of a continuous -Bdot case has the table (section *Worst
+spin phase of the final spin*) and quotes the worst member as the margin, in orbits and hours
+(`margins.json` → `spin_phase`). Slow test: `tests/reports/test_spin_phase.py`.
+"""
+
+
+def _sampled() -> str:
+    t = "sampled_bdot.turning."
+    keys = (("bdot_d0.5", "sampled -Bdot, d = 0.5"), ("bdot_d1", "sampled -Bdot, d = 1"),
+            ("sign_d0.5", "sampled sign law, d = 0.5"))
+    derived = {"bdot": _expr(t + "polar_normal"), "sign": f"{float(_expr(t + 'sign.polar_normal')):.4g}"}
+    rows = "\n".join(
+        f"| {label} | {_m(t + 'validate_protocol.' + k, '+.3g')} | {_m(t + 'protocol_replay.' + k, '+.3g')} | "
+        f"{_m(t + 'measured.' + k, '+.4g')} ± {_m(t + 'measured_se.' + k, '.1g')} | "
+        f"{_m(t + 'orbit_mean_zero.' + k, '+.4g')} | +{derived[k.split('_')[0]]} |"
+        for k, label in keys)
+    return f"""## The sampled law's next term: the field's own turning
+
+The sampled -Bdot law damps only below `pi/((3 - d) T_s)` in a field fixed in inertial axes
+(`sampled_bdot.max_rate`). On an orbit the field's component across the spin axis turns at a rate `Omega(u)`;
+seen from the spinning body the field turns at the *relative* rate, so the fixed-field result holds at
+`omega - Omega` (`sampled_bdot.turning.torque_ratio`, sympy's period integral with both rotations) and the limit
+moves to `Omega + pi/((3 - d) T_s)` (`sampled_bdot.turning.max_rate`). Over an orbit, to first order in the spread
+of `Omega(u)`, the shift is the weighted mean `Omega_eff = <b_perp² Omega>/<b_perp²> = <(b × b')·n>/<b_perp²>` for
+the linear law, which is the continuous law's own orbit-averaged final spin, and `<b_perp Omega>/<b_perp>` for the
+sign law (`sampled_bdot.turning.effective_rate`). For a spin about the orbit normal of a polar orbit in the direct
+dipole (validate's experiment) that is `{derived['bdot']} ω0` (exact) and `{derived['sign']} ω0` (sign law).
+
+Offsets of the largest damped rate above `pi/((3 - d) T_s)`, in ω0 (T_s = 10 s, isotropic 1U, 550 km):
+
+| law | validate's protocol, measured | the same protocol on the derived braking | fine measurement | zero of the derived orbit mean | first order |
+|---|---|---|---|---|---|
+{rows}
+
+The +1.5 to +2.2 ω0 that `magstab validate --full` reports are what its protocol makes of the derived term: it fits a
+least-squares slope of `|ω|` over one orbit, which weights the orbit's middle (kernel `t (T − t)`, where the polar
+field turns slowest), and interpolates linearly between rates ±5 % of the limit apart; the same protocol applied to
+the derived turning-field braking gives the second column. The fine measurement takes the orbit mean
+`(|ω|(T) − |ω|(0))/T` at rates a few ω0 apart around the derived limit and the zero of a least-squares parabola,
+averaged for the sign law over 8 initial spin phases: at the limit `omega T_s = 2π/(2(3 − d))`, so the sampling
+phases cycle through a few values and one run at one phase does not average them (validate's single-phase +2.17
+for the sign law is that: one run's scatter over the phase is ±{_m(t + 'phase_scatter.sign_d0.5', '.2g')} ω0). The fine
+measurements agree with the derived term within its neglected order (`omega0 T_s` of `Omega_eff`,
+{_neglected():.2g} ω0) for the linear law and within the fit's error for the sign law. Slow tests:
+`tests/validation/test_sampled_turning.py` (module `magstab.validation.sampled_turning`).
+"""
+
+
+def _neglected() -> float:
+    """``omega0 T_s Omega_eff`` of validate's experiment (550 km, T_s = 10 s, linear law) [omega0]."""
+    import sympy as sp
+
+    from magstab.symbolic import constants
+
+    return constants.orbital_rate(550e3) * 10.0 * float(sp.sympify(_expr("sampled_bdot.turning.polar_normal")))
+
+
+def render() -> str:
+    """The page (Markdown)."""
+    head = ("# Open findings closed by derivation\n\n"
+            "_Generated by `magstab derive` from `symbolic/derived/*.json` and `symbolic/measured.json`; do not edit. "
+            "Numbers measured in full simulations are recorded by the slow tests named in each section._\n")
+    return "\n".join([head, _spin_phase(), _sampled()])
+
+
+def check_doc(path: Path = DOC) -> bool:
+    """Whether the committed page is the generated one."""
+    return path.exists() and path.read_text(encoding="utf-8") == render()
+
+
+def write_doc(path: Path = DOC, log: Callable[[str], None] = print) -> None:
+    """Write the page (atomically) when it differs."""
+    new = render()
+    if path.exists() and path.read_text(encoding="utf-8") == new:
+        return
+    tmp = path.with_suffix(".md.tmp")
+    tmp.write_text(new, encoding="utf-8")
+    tmp.replace(path)
+    log(f"wrote {path}")
