@@ -90,6 +90,10 @@ def law_section(cfg: Any, claims: Iterable[Any] = ()) -> Section | None:
         rows += _bcross_rows(n)
     elif n["law"] == "bdot-sign":
         rows += _sign_rows(n)
+        if "sampled" not in n:  # the trap is derived for the continuous sign law
+            from magstab.validation.field_line_trap import trap_rows
+
+            rows += trap_rows(cfg)
     if "sampled" in n:
         rows += _sampled_rows(n["sampled"])
     sec.add(Table(["quantity", "value", "note"], rows))

@@ -46,6 +46,7 @@ GROUPS: dict[str, str] = {
     "bdot_sign": "magstab.symbolic.bdot_sign:derive",
     "sampled_bdot": "magstab.symbolic.sampled_bdot:derive",
     "spin_phase": "magstab.symbolic.spin_phase:derive",
+    "field_line_trap": "magstab.symbolic.field_line_trap:derive",
 }
 
 #: Folder of the committed artifacts (inside the installed package, which is the source tree

@@ -28,17 +28,14 @@ import sympy as sp
 from magstab.symbolic import fields
 from magstab.symbolic.law_symbols import T_s, b_par, b_perp, duty, omega, psi, s_t
 from magstab.symbolic.registry import Result
-from magstab.symbolic.symbols import register, u
+from magstab.symbolic.symbols import Omega_f, W_weights, h_small, q_profile, u
 
 __all__ = ["OMEGA_F", "turning_results"]
 
 #: Turning rate of the field's cross-axis component about the spin axis, inertial axes [rad/s].
-OMEGA_F = sp.Symbol("Omega_f", real=True)
+OMEGA_F = Omega_f
 #: The first-order zero's bookkeeping: small parameter, two sample weights and turning profiles.
-_H = sp.Symbol("h", real=True)
-_W = sp.symbols("W1 W2", positive=True)
-_Q = sp.symbols("q1 q2", positive=True)
-register(OMEGA_F, _H, *_W, *_Q)
+_H, _W, _Q = h_small, W_weights, q_profile
 
 
 def _rot3(a: sp.Expr) -> sp.Matrix:

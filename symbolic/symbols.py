@@ -78,3 +78,16 @@ register(*_LAW_SYMBOLS)
 # The principal moments A, B, C (spin_phase's slopes and worst phase are written in them; "A" is
 # also the Munin group's, with the same assumptions).
 register(*sp.symbols("A B C", positive=True))
+
+# The sampled law's turning term (sampled_bdot_turning.py) and the sign law's field-line trap
+# (field_line_trap.py): defined here so that their artifacts parse back onto the same objects.
+Omega_f = sp.Symbol("Omega_f", real=True)  # the field's cross-axis turning rate about the spin axis [rad/s]
+h_small = sp.Symbol("h", real=True)  # bookkeeping small parameter of a first-order zero
+W_weights = sp.symbols("W1 W2", positive=True)
+q_profile = sp.symbols("q1 q2", positive=True)
+B_mag = sp.Symbol("B_mag", positive=True)  # |B| [T]
+Omega_b = sp.Symbol("Omega_b", positive=True)  # turning rate of the field direction, inertial [rad/s]
+v_par = sp.Symbol("v_par", real=True)  # dB/dt's inertial vector: part along the spin axis
+v_perp = sp.Symbol("v_perp", positive=True)  # ... and magnitude of its cross-axis part
+magnet_cone = sp.symbols("I_x I_t m_mag omega_c", positive=True)  # passive trap: moments, magnet, rate
+register(Omega_f, h_small, *W_weights, *q_profile, B_mag, Omega_b, v_par, v_perp, *magnet_cone)

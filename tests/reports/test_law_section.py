@@ -32,3 +32,8 @@ def test_claims_shown():
     c = Claim(name="bcross.averaged.det", case="b", prediction=0.0, simulation=0.1, tolerance=0.2, verdict="confirmed",
               reason="ok", quantity="q", statistic="max", basis="b", origin="magstab")
     assert "confirmed" in _md(law_section(cfg, [c]))
+
+
+def test_continuous_sign_law_says_the_field_line_trap() -> None:
+    s = _md(law_section(case("t", control={"law": "bdot-sign", "max_dipole_A_m2": 3e-4}, inclination_deg=51.6)))
+    assert "field-line trap" in s and "deg/s" in s and "cone angle" in s and "not derived" in s

@@ -1,0 +1,178 @@
+"""Group ``field_line_trap``: why the sign -Bdot law parks the spin axis on the field line, and at what angle.
+
+The sign law ``m_j = -m_max sign(dB_j/dt)`` with the body spinning fast (rate ``omega`` about a
+principal axis ``h``) and the field moving slowly.  The body-frame derivative is
+``dB/dt = R (v)`` with the inertial vector ``v = dB_in/dt - omega h x B`` (the field's own motion and
+the rotational part).  Derived here (sympy), averaged over the fast spin:
+
+- ``field_line_trap.spin_mean_dipole``: ``<m> = -m_max (sign(v_par) h + (4/pi) v_perp/|v_perp|)`` in axes
+  ``(v_perp direction, h x that, h)``: the cross-axis part has the full magnitude ``(4/pi) m_max``
+  whatever ``|v_perp|`` is, and flips direction where ``v_perp = 0``;
+- ``field_line_trap.momentum_along_field``: the torque ``m x B`` is perpendicular to ``B``, so in a field
+  fixed in inertial axes the momentum along the field never changes and the cross-field momentum
+  falls at the constant rate ``(4/pi) m_max |B|`` (the cross part of the averaged torque has that
+  magnitude): a tumble ends with its momentum on the field line after a finite time;
+- ``field_line_trap.cone_angle``: with the field direction turning at ``Omega`` (``|d b_hat/dt|``, inertial),
+  the averaged dipole's switching surface ``v_perp = 0`` is a spin axis off the field line by
+  ``l = -(h x Omega_vec)/omega``: the cone angle ``Omega/omega``.  On it the law slides (Filippov): it
+  applies the torque that keeps the momentum on the turning field line;
+- ``field_line_trap.lock_rate``: that torque, ``J omega Omega``, is available only up to
+  ``(4/pi) m_max |B|``: the spin stays trapped while ``omega < (4/pi) m_max |B| / (J Omega)``;
+- ``field_line_trap.axial_torque``: on the sliding surface the torque's component along the spin is
+  ``-J omega l . Omega_vec = 0``: to first order in the cone angle the trapped spin is not braked at all.
+  Its slow decay in full runs is a higher-order effect (not derived: the lifetime is left to the run);
+- ``field_line_trap.magnet_cone``: the passive analogue, a magnet along the symmetry axis of a prolate body:
+  turning uniformly at ``omega_c`` about the field line with the magnet on a cone,
+  ``cos beta = m |B| / ((I_t - I_x) omega_c^2)``; the field is then fixed in the body
+  (``...magnet_cone.body_field_rate = 0``), so hysteresis rods see a steady field and do not damp it.
+
+Small parameters: ``Omega/omega`` (the cone angle) and ``m_max |B| / (J omega^2)`` (the change of the spin
+over one turn).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from magstab.symbolic.law_symbols import J, m_max, omega
+from magstab.symbolic.registry import Derivation, Result
+from magstab.symbolic.symbols import B_mag, Omega_b, v_par, v_perp
+
+__all__ = ["spin_mean_dipole", "derive"]
+
+
+
+def spin_mean_dipole() -> sp.Matrix:
+    """``<m>/m_max`` over the spin phase, axes ``(e1 = v_perp direction, e2 = h x e1, h)``.
+
+    The body axes are ``x1 = (cos psi, sin psi, 0)``, ``x2 = (-sin psi, cos psi, 0)``, ``x3 = h``;
+    ``m = -m_max sum_j sign(v . x_j) x_j`` with ``v = (v_perp, 0, v_par)``, integrated over each
+    quarter turn where the signs are constant.
+    """
+    psi = sp.Symbol("psi_s", real=True)
+    x = [sp.Matrix([sp.cos(psi), sp.sin(psi), 0]), sp.Matrix([-sp.sin(psi), sp.cos(psi), 0]), sp.Matrix([0, 0, 1])]
+    v = sp.Matrix([v_perp, 0, v_par])
+    total = sp.zeros(3, 1)
+    for q in range(4):
+        lo, hi = q * sp.pi / 2, (q + 1) * sp.pi / 2
+        mid = (lo + hi) / 2
+        m = sp.zeros(3, 1)
+        for xj in x[:2]:
+            m += -sp.sign(v.dot(xj).subs(psi, mid)) * xj
+        total += m.applyfunc(lambda e: sp.integrate(e, (psi, lo, hi)))
+    return (total / (2 * sp.pi)).applyfunc(sp.simplify) - sp.sign(v_par) * x[2]
+
+
+def _momentum_results() -> list[Result]:
+    """Fixed field: the momentum along B is constant and the cross-field momentum falls at (4/pi) m_max |B|."""
+    th = sp.Symbol("theta_hb", positive=True)  # angle between h and B
+    # axes (e1, e2, h): in a fixed field v = -omega h x B; B = |B| (sin th e1' ...) with v_perp along -(h x B)
+    B = sp.Matrix([0, B_mag * sp.sin(th), B_mag * sp.cos(th)])  # B in the (e1, e2, h) plane of e2 and h
+    v = -omega * sp.Matrix([0, 0, 1]).cross(B)  # = (omega |B| sin th, 0, 0): along +e1
+    if sp.simplify(v - sp.Matrix([omega * B_mag * sp.sin(th), 0, 0])) != sp.zeros(3, 1):
+        raise ArithmeticError("fixed field: v is not along e1")
+    m = m_max * spin_mean_dipole().subs({v_par: 0})  # v_par = 0 in a fixed field
+    tau = m.cross(B).applyfunc(sp.simplify)
+    along_B = sp.simplify(tau.dot(B))
+    if along_B != 0:
+        raise ArithmeticError(f"averaged torque has a component along B: {along_B}")
+    mag = sp.simplify(sp.sqrt(sp.expand(tau.dot(tau))))
+    return [
+        Result("field_line_trap.spin_mean_dipole", spin_mean_dipole(), note=(
+            "<m>/m_max over the spin phase in axes (direction of v's cross-axis part, h x that, h), v the inertial "
+            "vector whose body components are dB/dt: the cross-axis part (4/pi) has full magnitude whatever |v_perp| "
+            "is (a bang-bang law), so it flips where v_perp = 0."),
+            assumptions=("spin about a principal axis h, omega >> the field's turning rate",
+                         "v changes little over one turn")),
+        Result("field_line_trap.momentum_along_field", along_B, note=(
+            "Component along B of the spin-averaged torque in a field fixed in inertial axes: zero, so the momentum "
+            "along the field line is conserved and only the cross-field momentum is removed."),
+            assumptions=("field fixed in inertial axes over the braking",)),
+        Result("field_line_trap.cross_field_braking", mag, note=(
+            "|<torque>| in a fixed field, any angle between spin and field: the cross-field momentum falls at this "
+            "constant rate, so a tumble reaches the field line in the finite time |h x b_hat| J omega / "
+            "((4/pi) m_max |B|)."), assumptions=("field fixed in inertial axes over the braking",)),
+    ]
+
+
+def _trap_results() -> list[Result]:
+    """The sliding surface v_perp = 0: cone angle, lock condition, axial torque."""
+    Ox, Oy = sp.symbols("Omega_x Omega_y", real=True)  # field direction's velocity, across h [rad/s]
+    lx, ly = sp.symbols("l_x l_y", real=True)  # cross-axis part of b_hat (spin axis off the field line)
+    h = sp.Matrix([0, 0, 1])
+    Om = sp.Matrix([Ox, Oy, 0])
+    ell = sp.Matrix([lx, ly, 0])
+    # v_perp / |B| = Omega - omega h x l (the rotational part of the cross-axis derivative, l small)
+    v_perp_vec = Om - omega * h.cross(ell)
+    sol = sp.solve([v_perp_vec[0], v_perp_vec[1]], [lx, ly], dict=True)
+    if len(sol) != 1:
+        raise ArithmeticError(f"sliding surface: {sol}")
+    l_s = ell.subs(sol[0])
+    if sp.simplify(l_s - (-h.cross(Om) / omega)) != sp.zeros(3, 1):
+        raise ArithmeticError(f"sliding surface {l_s} is not -(h x Omega)/omega")
+    cone = sp.simplify(sp.sqrt(l_s.dot(l_s)).subs({Ox: Omega_b, Oy: 0}))
+    # equivalent torque: it keeps the momentum J omega h on the turning field line, d h/dt = Omega
+    tau_needed = J * omega * Om
+    axial = sp.simplify(-J * omega * l_s.dot(Om))
+    needed = sp.simplify(sp.sqrt(tau_needed.dot(tau_needed)).subs({Ox: Omega_b, Oy: 0}))
+    lock = sp.solve(sp.Eq(needed, 4 * m_max * B_mag / sp.pi), omega)
+    if len(lock) != 1:
+        raise ArithmeticError(f"lock rate: {lock}")
+    small = ("cone angle Omega_b/omega << 1", "m_max |B| / (J omega^2) << 1 (the spin changes little per turn)",
+             "spin about a principal axis with moment J")
+    return [
+        Result("field_line_trap.cone_angle", cone, note=(
+            "Angle between the spin axis and the local field line on the averaged law's switching surface v_perp = 0 "
+            "(the rotational part of dB/dt cancels the field's own turning across the spin axis): the spin axis is "
+            "offset by -(h x Omega)/omega, of size Omega_b/omega, Omega_b = |d b_hat/dt| (inertial)."),
+            assumptions=small),
+        Result("field_line_trap.lock_rate", lock[0], note=(
+            "Largest spin rate the trap holds: the torque that keeps the momentum on the turning field line, "
+            "J omega Omega_b, must not exceed the averaged law's (4/pi) m_max |B|. Below it the spin axis follows "
+            "the field line; above it the cross-field momentum falls (field_line_trap.cross_field_braking)."),
+            assumptions=small),
+        Result("field_line_trap.axial_torque", axial, note=(
+            "Torque along the spin on the sliding surface (the equivalent torque J omega Omega projected on the spin "
+            "axis offset by the cone angle): zero. The trapped spin is not braked to first order in the cone angle; "
+            "its decay in full runs is of higher order and is not derived (the run measures it)."),
+            assumptions=small),
+    ]
+
+
+def _magnet_results() -> list[Result]:
+    """Passive magnet + rods: the relative equilibrium spinning about the field line, and what the rods see."""
+    beta = sp.Symbol("beta_c", positive=True)  # angle between the magnet (symmetry) axis and the field line
+    I_x, I_t, m_mag, w_c = sp.symbols("I_x I_t m_mag omega_c", positive=True)
+    n_hat = sp.Matrix([sp.cos(beta), sp.sin(beta), 0])  # field direction in body axes (x: magnet, symmetry axis)
+    w_body = w_c * n_hat  # uniform rotation about the field line, no spin relative to it
+    H = sp.diag(I_x, I_t, I_t) * w_body
+    gyro = w_body.cross(H)  # dH/dt in inertial axes for constant body components
+    torque = (m_mag * sp.Matrix([1, 0, 0])).cross(B_mag * n_hat)
+    balance = sp.simplify((torque - gyro)[2] / sp.sin(beta))
+    sol = sp.solve(sp.Eq(balance, 0), sp.cos(beta))
+    if len(sol) != 1 or any(sp.simplify(e) != 0 for e in (torque - gyro)[:2]):
+        raise ArithmeticError(f"magnet cone: {sol}")
+    cos_beta = sp.simplify(sol[0])
+    # the field in body axes is n_hat: constant in the relative equilibrium, so a rod sees a steady field
+    field_rate = sp.simplify((-w_body.cross(B_mag * n_hat)).norm())
+    small = ("field fixed in inertial axes over the motion (the field's own turning, ~2 omega0, neglected)",
+             "symmetric body: axial moment I_x about the magnet axis, transverse I_t; magnet dipole m_mag along x",
+             "rods' torque neglected against the magnet's")
+    return [
+        Result("field_line_trap.magnet_cone", cos_beta, note=(
+            "cos of the angle between the magnet axis and the field line for a body turning uniformly at omega_c about "
+            "the field line (a relative equilibrium: the magnet's torque balances the gyroscopic omega x H). It exists "
+            "for a prolate body (I_t > I_x) turning fast enough, omega_c^2 > m_mag |B| / (I_t - I_x); slower, the "
+            "magnet aligns with the field (beta = 0)."), assumptions=small),
+        Result("field_line_trap.magnet_cone.body_field_rate", field_rate, note=(
+            "|dB/dt| in body axes on that relative equilibrium: zero. The field is fixed in the body, so the rods see a "
+            "steady field and lose no hysteresis energy at this order: the passive trap is damped only through the "
+            "field's own turning along the orbit (not derived here)."), assumptions=small),
+    ]
+
+
+def derive() -> Derivation:
+    """All ``field_line_trap.*`` results."""
+    intro = __doc__.split("\n", 2)[2].split("Small parameters:")[0].strip()
+    return Derivation(group="field_line_trap", title="The sign law's field-line trap: lock, cone angle, braking",
+                      results=tuple(_momentum_results() + _trap_results() + _magnet_results()), intro=intro)
