@@ -84,7 +84,17 @@ class PhaseRow:
 
 def linear_rows(case: mg.AxisCase, Theta: float, eps: float,
                 grid_deg: tuple[float, ...] = ALPHA0_GRID_DEG) -> list[PhaseRow]:
-    """First-order exponents and finite-``eps`` eigenvalues of every member on the grid."""
+    """First-order exponents and finite-``eps`` eigenvalues of every member on the grid.
+
+    Parameters
+    ----------
+    case : AxisCase
+        The max-axis case (:func:`magstab.reports.margins.axis_cases` ``[2]``).
+    Theta, eps : float
+        The cone's half-angle [rad] and ``eps_cone``.
+    grid_deg : tuple of float
+        Phases ``alpha0`` [deg].
+    """
     rows = []
     for a_deg in grid_deg:
         args = case.args(Theta, eps) + (math.radians(a_deg),)
@@ -261,6 +271,13 @@ def derived_worst(case: mg.AxisCase, Theta: float, eps: float) -> tuple[float | 
     It is the worst member only when that exponent is then the slowest of all; when ``eta_3`` or
     ``eta_{4,5}`` (the same for every member, ``spin_phase.exponent_slope``) is slower, every member
     decays alike to first order (None).
+
+    Parameters
+    ----------
+    case : AxisCase
+        The max-axis case.
+    Theta, eps : float
+        The cone's half-angle [rad] and ``eps_cone``.
     """
     import sympy as sp
 

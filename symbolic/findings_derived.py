@@ -174,12 +174,26 @@ def render() -> str:
 
 
 def check_doc(path: Path = DOC) -> bool:
-    """Whether the committed page is the generated one."""
+    """Whether the committed page is the generated one.
+
+    Parameters
+    ----------
+    path : Path
+        The page (default :data:`DOC`).
+    """
     return path.exists() and path.read_text(encoding="utf-8") == render()
 
 
 def write_doc(path: Path = DOC, log: Callable[[str], None] = print) -> None:
-    """Write the page (atomically) when it differs."""
+    """Write the page (atomically) when it differs.
+
+    Parameters
+    ----------
+    path : Path
+        The page (default :data:`DOC`).
+    log : callable
+        Gets one line when the page is written.
+    """
     new = render()
     if path.exists() and path.read_text(encoding="utf-8") == new:
         return

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["trap_check"]
+__all__ = ["trap_check", "field_turning", "trap_numbers", "trap_rows"]
 
 
 def _registry(name: str, bind: dict[str, float]) -> float:
@@ -89,6 +89,12 @@ def field_turning(cfg: Any, *, output_every: int = 10) -> tuple[float, float]:
 
     Taken from one orbit of the case's own model (the field in inertial axes does not depend on the
     attitude; the run only supplies the field model's values along the orbit).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    output_every : int
+        Steps between samples.
     """
     from magstab.numeric.attitude import dcm_from_quaternion
     from magstab.numeric.integrators import simulate
@@ -108,6 +114,11 @@ def trap_numbers(cfg: Any) -> dict[str, float]:
     """The trap's derived numbers for a sign-law case: lock rate and cone angle at the detumble threshold.
 
     Uses the largest principal moment (a trapped spin ends about it, and it gives the lowest lock rate).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A continuous sign-law case.
 
     Returns
     -------
@@ -129,7 +140,12 @@ def trap_numbers(cfg: Any) -> dict[str, float]:
 
 
 def trap_rows(cfg: Any) -> list[list[str]]:
-    """Report rows of the field-line trap (``field_line_trap.*``) for a continuous sign-law case."""
+    """Report rows of the field-line trap (``field_line_trap.*``) for a continuous sign-law case.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    """
     from magstab.validation.document import fmt
 
     n = trap_numbers(cfg)

@@ -61,7 +61,13 @@ def _registry(name: str, bind: dict[str, float]) -> float:
 
 
 def derived_offset(law: str) -> float:
-    """``Omega_eff / omega0`` of the law for the spin about the polar orbit's normal (registry)."""
+    """``Omega_eff / omega0`` of the law for the spin about the polar orbit's normal (registry).
+
+    Parameters
+    ----------
+    law : str
+        ``"bdot"`` or ``"bdot-sign"``.
+    """
     name = "sampled_bdot.turning.sign.polar_normal" if law == "bdot-sign" else "sampled_bdot.turning.polar_normal"
     return _registry(name, {})
 
@@ -194,6 +200,11 @@ def _derived_braking(law: str, duty: float, w: np.ndarray, w0: float, kernel: np
 
 def protocol_limit(law: str, duty: float) -> dict[str, float]:
     """What the validate protocol should report, from the derived turning-field braking.
+
+    Parameters
+    ----------
+    law, duty : str, float
+        ``"bdot"`` or ``"bdot-sign"``, duty cycle.
 
     Returns
     -------

@@ -93,3 +93,8 @@ def test_full_model_decays_like_the_worst_member(measurement) -> None:
     measurement("spin_phase.preprint.floquet_max_rel_dev", floq_dev,
                 "largest relative deviation of a member's full-model Floquet time constant from linear theory")
     assert math.isfinite(worst_dev) and math.isfinite(floq_dev)
+
+
+def test_modules_documented(assert_module_documented) -> None:
+    for mod in ("magstab.reports.spin_phase", "magstab.reports.spin_phase_section"):
+        assert_module_documented(mod)

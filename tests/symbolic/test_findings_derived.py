@@ -11,3 +11,7 @@ def test_committed_page_is_the_generated_one() -> None:
 
 def test_page_quotes_no_unrecorded_number() -> None:
     assert "not recorded" not in findings_derived.render()
+
+
+def test_module_documented(assert_module_documented) -> None:
+    assert_module_documented("magstab.symbolic.findings_derived")

@@ -133,3 +133,7 @@ def test_magnet_cone_is_a_relative_equilibrium_of_the_rigid_body() -> None:
     cosines = _rk4_magnet(np.diag([I_x, I_t, I_t]), np.array([m_mag, 0, 0]), B * z, R, w_c * n_body,
                           period / 2000, 4000)
     assert np.max(np.abs(cosines - cos_b)) < 1e-6
+
+
+def test_module_documented(assert_module_documented) -> None:
+    assert_module_documented("magstab.validation.field_line_trap")

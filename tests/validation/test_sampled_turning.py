@@ -59,3 +59,7 @@ def test_validate_protocol_offsets_follow_from_the_derivation(measurement) -> No
         if law == "bdot":
             assert protocol == pytest.approx(replay["least_squares_kernel"], abs=0.05)
         assert replay["exact_orbit_mean"] == pytest.approx(st.derived_offset(law), abs=0.02)
+
+
+def test_module_documented(assert_module_documented) -> None:
+    assert_module_documented("magstab.validation.sampled_turning")
