@@ -116,6 +116,7 @@ measurements agree with the derived term within its neglected order (`omega0 T_s
 
 def _trap() -> str:
     k = "field_line_trap.3u."
+    k2 = "field_line_trap.magnet3u."
     return f"""## The sign law's field-line trap
 
 On the shipped 3U (`magstab simulate cubesat-3u-bdot-sign`) the sign law parks the spin axis a few degrees off
@@ -152,7 +153,12 @@ the gyroscopic one; it exists for `omega_c² > m |B| / (I_t − I_x)`). On it th
 (`field_line_trap.magnet_cone.body_field_rate` = {_expr('field_line_trap.magnet_cone.body_field_rate')}), so the rods
 see a steady field and do not damp the state; only the field's own turning along the orbit does (not derived). The
 relative equilibrium is checked by an independent numpy integration of Euler's equations in a fixed field
-(`tests/validation/test_field_line_trap.py`); it is **not yet checked against a full magstab run** of a passive case.
+(`tests/validation/test_field_line_trap.py`). **In a full magstab run it disagrees**: a prolate 3U (0.042, 0.042,
+0.0067 kg m², 0.5 A m² magnet along the long axis, 420 km, 51.6°, direct dipole) started on the derived cone at
+1.4 deg/s keeps its magnet on a cone at {_m(k2 + 'angle_measured_deg', '.3g')}° (orbit-2 mean) where the formula with
+the orbit means of `|B|` and `|ω|²` gives {_m(k2 + 'angle_derived_deg', '.3g')}°. The formula assumes a fixed field;
+along this orbit `|B|` changes by a factor {_m(k2 + 'B_max_over_min', '.3g')} and the field direction turns, and the
+run's rate and angle oscillate about the cone; which of these sets the offset is not established.
 """
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["trap_check", "field_turning", "trap_numbers", "trap_rows"]
+__all__ = ["trap_check", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run"]
 
 
 def _registry(name: str, bind: dict[str, float]) -> float:
@@ -160,3 +160,70 @@ def trap_rows(cfg: Any) -> list[list[str]]:
         ["trapped spin: braking", "0 to first order in the cone angle (field_line_trap.axial_torque)",
          "the trap outlasts the linear-braking detumble time; its lifetime is not derived (measure it with simulate)"],
     ]
+
+
+#: The passive check's case: a prolate 3U with a magnet along its long (minimum-moment) axis, no rods.
+MAGNET_CASE: dict[str, Any] = {
+    "name": "magnet-cone", "description": "prolate 3U, 0.5 A m^2 magnet along the long axis (field-line cone check)",
+    "satellite": {"inertia_kg_m2": [0.042, 0.042, 0.0067]},
+    "orbit": {"altitude_km": 420.0, "inclination_deg": 51.6},
+    "field": {"model": "direct-dipole", "earth_dipole": "preprint"},
+    "magnet": {"dipole_A_m2": [0.0, 0.0, 0.5]},
+    "initial": {"frame": "S", "attitude_deg": [0.0, 0.0, 0.0], "rate_deg_s": [0.0, 0.0, 0.0]},
+    "run": {"orbits": 2.0, "step_s": 0.25, "integrator": "rk4"},
+}
+
+
+def magnet_cone_run(rate_deg_s: float = 1.4, orbits: int = 2) -> list[dict[str, float]]:
+    """Full run started on the derived magnet cone (``field_line_trap.magnet_cone``) at the field of ``t = 0``.
+
+    The body turns at ``rate_deg_s`` about the local field line with its magnet at the derived angle; per orbit
+    the measured mean angle between magnet and field against the derived angle from the orbit means of
+    ``|B|`` and ``|omega|^2``.
+
+    Parameters
+    ----------
+    rate_deg_s : float
+        Initial rate about the field line [deg/s].
+    orbits : int
+        Run length [orbits].
+    """
+    from magstab.numeric.attitude import quaternion_from_dcm
+    from magstab.numeric.integrators import simulate
+    from magstab.numeric.models import initial_state
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.cases.case_model import build_system
+
+    cfg = config_from_dict(MAGNET_CASE, where="magnet cone check")
+    system, _orbit, terms = build_system(cfg)
+    names = system.output_names
+    idx = [names.index(f"B_body{k}") for k in (1, 2, 3)]
+    x_id = initial_state(system, [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], torques=tuple(terms))
+    B_Y = np.asarray(simulate(system, x_id, t_end=cfg.run.step_s, dt=cfg.run.step_s).outputs)[0, idx]  # body = Y
+    I_t, I_x = 0.042, 0.0067
+    m_mag = 0.5
+    w_c = math.radians(rate_deg_s)
+    b_hat = B_Y / np.linalg.norm(B_Y)
+    beta = math.acos(_registry("field_line_trap.magnet_cone", {"B_mag": float(np.linalg.norm(B_Y)), "m_mag": m_mag,
+                                                                "I_t": I_t, "I_x": I_x, "omega_c": w_c}))
+    p = np.cross(b_hat, [1.0, 0.0, 0.0])
+    p /= np.linalg.norm(p)
+    z_b = math.cos(beta) * b_hat + math.sin(beta) * p  # the magnet axis on the cone
+    x_b = np.cross(p, z_b)
+    R = np.column_stack([x_b / np.linalg.norm(x_b), np.cross(z_b, x_b / np.linalg.norm(x_b)), z_b])  # body -> Y
+    x0 = initial_state(system, quaternion_from_dcm(R.T), R.T @ (w_c * b_hat), torques=tuple(terms))
+    T = cfg.orbit.period_s
+    tr = simulate(system, x0, t_end=orbits * T, dt=cfg.run.step_s, output_every=40)
+    t, x, y = np.asarray(tr.t), np.asarray(tr.x), np.asarray(tr.outputs)
+    Bn = np.linalg.norm(y[:, idx], axis=1)
+    ang = np.degrees(np.arccos(y[:, idx][:, 2] / Bn))
+    wn2 = np.sum(x[:, 4:7] ** 2, axis=1)
+    rows = []
+    for k in range(orbits):
+        sel = (t >= k * T) & (t < (k + 1) * T)
+        c = _registry("field_line_trap.magnet_cone", {"B_mag": float(Bn[sel].mean()), "m_mag": m_mag, "I_t": I_t,
+                                                       "I_x": I_x, "omega_c": float(math.sqrt(wn2[sel].mean()))})
+        rows.append({"orbit": k + 1, "angle_measured_deg": float(ang[sel].mean()),
+                     "angle_derived_deg": math.degrees(math.acos(min(c, 1.0))),
+                     "B_max_over_min": float(Bn[sel].max() / Bn[sel].min())})
+    return rows

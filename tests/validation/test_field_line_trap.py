@@ -137,3 +137,21 @@ def test_magnet_cone_is_a_relative_equilibrium_of_the_rigid_body() -> None:
 
 def test_module_documented(assert_module_documented) -> None:
     assert_module_documented("magstab.validation.field_line_trap")
+
+
+def test_magnet_cone_in_an_orbiting_field_is_recorded(measurement) -> None:
+    """Full run (prolate 3U, 0.5 A m^2 magnet along the long axis, 420 km, 51.6 deg, direct dipole) started on the
+    derived cone at 1.4 deg/s: the magnet stays off the field line on a cone, but not at the fixed-field formula's
+    angle (recorded as a disagreement, not smoothed over: the field's magnitude and direction change along the
+    orbit, which the relative equilibrium does not include)."""
+    from magstab.validation.field_line_trap import magnet_cone_run
+
+    rows = magnet_cone_run()
+    for r in rows:
+        assert 20.0 < r["angle_measured_deg"] < 80.0  # on a cone: neither aligned with nor across the field
+    measurement("field_line_trap.magnet3u.angle_measured_deg", rows[-1]["angle_measured_deg"],
+                "passive 3U on the magnet cone: orbit-2 mean angle between magnet and field [deg]")
+    measurement("field_line_trap.magnet3u.angle_derived_deg", rows[-1]["angle_derived_deg"],
+                "the same from field_line_trap.magnet_cone with the orbit means of |B| and |omega|^2 [deg]")
+    measurement("field_line_trap.magnet3u.B_max_over_min", rows[-1]["B_max_over_min"],
+                "passive 3U run: largest over smallest |B| along the orbit")
