@@ -133,7 +133,7 @@ def _distance(x: np.ndarray, V: np.ndarray, Theta: float, omega0: float) -> np.n
 
 
 def _cone_case(cfg: Any) -> Any:
-    """The satellite's case in the cone field (the model the family lives in), uncontrolled saturation kept."""
+    """The same satellite, orbit, gain and torquer limits in the cone field (the model the family lives in)."""
     return dataclasses.replace(cfg, field=dataclasses.replace(cfg.field, model="simplified-dipole"))
 
 

@@ -2,8 +2,9 @@
 
 The sign law's braking power is ``-m_max sum_j |dB_j/dt|``, and the rotational part of dB/dt is
 ``B x w``: a spin along the field line is not braked.  On the shipped 3U the spin axis ends within
-a few degrees of the field line and the rate keeps falling, slowly; the README states this (and
-that no derivation of the end state exists yet).  This test is what can fail if it stops being so.
+a few degrees of the field line and the rate keeps falling, slowly.  The end state is derived in
+``symbolic/field_line_trap.py`` and checked against the same run in ``test_field_line_trap.py``; this
+test is what can fail if the run stops showing it.
 """
 
 from __future__ import annotations
