@@ -67,6 +67,7 @@ import casadi as ca
 import numpy as np
 
 from magstab.errors import InputError
+from magstab.numeric.parts import ConfigKey
 from magstab.symbolic.constants import MU0
 
 #: How a rod's dipole follows from the model's output (see the module docstring).
@@ -194,6 +195,30 @@ MATERIALS: dict[str, Material] = {
 }
 
 
+# The case-file keys of an inline material (``[[rods]].material = { ... }``), declared once here;
+# each model lists the ones it uses in ``MATERIAL_KEYS`` (required: the model cannot be built
+# without it, unless a preset given as ``base`` supplies it) and, in ``MATERIAL_ONE_OF``, groups
+# of keys of which one must be given.
+MU_R_INITIAL = ConfigKey("mu_r_initial", "number", lo=1.0, hi=1e7, lo_open=True,
+                         meaning="initial relative permeability of the bulk material")
+MU_R_MAX = ConfigKey("mu_r_max", "number", lo=1.0, hi=1e7, lo_open=True,
+                     meaning="maximum relative permeability of the bulk material")
+COERCIVE = ConfigKey("coercive_A_m", "number", unit="A/m", lo=0.0, hi=1e6, lo_open=True, meaning="coercive force H_c")
+SATURATION = ConfigKey("saturation_T", "number", unit="T", lo=0.0, hi=5.0, lo_open=True, meaning="saturation induction B_s")
+REMANENCE = ConfigKey("remanence_T", "number", unit="T", lo=0.0, hi=5.0, lo_open=True, meaning="remanence B_r")
+RAYLEIGH_CONSTANT = ConfigKey("rayleigh_m_A", "number", unit="m/A", lo=0.0, hi=1e9, lo_open=True,
+                              meaning="Rayleigh constant alpha_R (W = B/mu0 units)")
+
+#: Every numeric material key a model may use, in the order the reference lists them.
+MATERIAL_NUMBER_KEYS: tuple[ConfigKey, ...] = (MU_R_INITIAL, MU_R_MAX, COERCIVE, SATURATION, REMANENCE, RAYLEIGH_CONSTANT)
+
+
+def required_key(key: ConfigKey) -> ConfigKey:
+    """``key``, required (no default)."""
+    return ConfigKey(key.name, key.kind, key.unit, None, True, key.lo, key.hi, key.lo_open, key.hi_open,
+                     key.choices, key.length, key.meaning)
+
+
 def material(name: str) -> Material:
     """Look up a preset of :data:`MATERIALS` by name."""
     try:
@@ -223,6 +248,15 @@ class HysteresisModel(ABC):
     #: short model name used in state names
     kind: str = "hysteresis"
 
+    #: The inline-material keys this model uses (``required``: it cannot be built without).
+    MATERIAL_KEYS: tuple[ConfigKey, ...] = ()
+
+    #: Groups of material keys of which at least one must be given.
+    MATERIAL_ONE_OF: tuple[tuple[str, ...], ...] = ()
+
+    #: Material sub-tables the model needs (``jiles_atherton``).
+    MATERIAL_TABLES: tuple[str, ...] = ()
+
     @property
     @abstractmethod
     def mem_names(self) -> tuple[str, ...]:
@@ -236,6 +270,15 @@ class HysteresisModel(ABC):
     @abstractmethod
     def magnetisation(self, H: Expr, mem: ca.SX, N: float) -> ca.SX:
         """Magnetisation ``M`` [A/m] at external axial field ``H`` [A/m]."""
+
+    def magnetisation_at(self, H: Expr, Hdot: Expr, mem: ca.SX, N: float) -> ca.SX:
+        """``M`` [A/m] at an integrator stage whose exact field rate ``Hdot`` [A/m/s] is known.
+
+        The rods' torque uses this; every model here but the limiting loop
+        (:mod:`magstab.numeric.hysteresis_limiting`, whose branch is the stage's own sign of
+        ``dH/dt``) carries its direction in ``mem`` and ignores ``Hdot``.
+        """
+        return self.magnetisation(H, mem, N)
 
     def mem_rhs(self, H: Expr, Hdot: Expr, mem: ca.SX, N: float) -> ca.SX:
         """``d mem / dt`` (algebraic models: zeros)."""
@@ -311,6 +354,7 @@ class Rayleigh(HysteresisModel):
     """
 
     kind = "rayleigh"
+    MATERIAL_KEYS = (required_key(MU_R_INITIAL), required_key(RAYLEIGH_CONSTANT))
 
     def __init__(self, mu_in: float, alpha_R: float, depth: int = 16):
         self.mu_in = _require("mu_in", mu_in, isinstance(mu_in, (int, float)) and mu_in >= 1, "a number >= 1")
@@ -458,6 +502,7 @@ class Parallelogram(HysteresisModel):
     """
 
     kind = "parallelogram"
+    MATERIAL_KEYS = (required_key(COERCIVE), required_key(SATURATION), required_key(MU_R_INITIAL))
 
     def __init__(self, Hc: float, Bs: float, chi: float):
         self.Hc = _positive("Hc", Hc)
@@ -584,6 +629,8 @@ class FlatleyHenretty(_Differential):
     """
 
     kind = "flatley_henretty"
+    MATERIAL_KEYS = (required_key(COERCIVE), required_key(SATURATION), REMANENCE, MU_R_MAX)
+    MATERIAL_ONE_OF = (("remanence_T", "mu_r_max"),)
 
     def __init__(self, Hc: float, Br: float, Bs: float):
         self.Hc = _positive("Hc", Hc)
@@ -716,6 +763,7 @@ class JilesAtherton(_Differential):
     """
 
     kind = "jiles_atherton"
+    MATERIAL_TABLES = ("jiles_atherton",)
 
     def __init__(self, Ms: float, a: float, alpha: float, k: float, c: float):
         self.Ms = _positive("Ms", Ms)

@@ -1,11 +1,12 @@
 """The hysteresis-model registry: the names a rod's material model is chosen by, and the factory.
 
 :data:`MODEL_KINDS` are the spellings of a case file's ``[[rods]].hysteresis``: the four models of
-:mod:`magstab.numeric.hysteresis` (:data:`magstab.numeric.hysteresis.MODEL_KINDS`) and ``play``, the
+:mod:`magstab.numeric.hysteresis` (:data:`magstab.numeric.hysteresis.MODEL_KINDS`) and ``limiting-loop``, the design literature's
+major-loop-only rod of :mod:`magstab.numeric.hysteresis_limiting`, and ``play``, the
 Prandtl-Ishlinskii rod of :mod:`magstab.numeric.hysteresis_play` (the Munin paper's
 magnetomechanical analogy: elastic rod with distributed dry friction), fitted to the material.
-The registry lives here, above both modules, because ``hysteresis_play`` builds on
-``hysteresis`` (a factory in ``hysteresis`` that knew ``play`` would make the two import each
+The registry lives here, above the three modules, because ``hysteresis_play`` and
+``hysteresis_limiting`` build on ``hysteresis`` (a factory in ``hysteresis`` that knew ``play`` would make the two import each
 other).
 """
 
@@ -14,10 +15,10 @@ from __future__ import annotations
 from magstab.errors import InputError
 from magstab.numeric import hysteresis as H
 
-__all__ = ["MODEL_KINDS", "make_model"]
+__all__ = ["MODEL_KINDS", "make_model", "model_class"]
 
 #: Material-model names (``-`` and ``_`` are interchangeable in :func:`make_model`).
-MODEL_KINDS: tuple[str, ...] = H.MODEL_KINDS + ("play",)
+MODEL_KINDS: tuple[str, ...] = H.MODEL_KINDS + ("limiting-loop", "play")
 
 
 def make_model(kind: str, mat: H.Material | str, **overrides: float):
@@ -30,7 +31,8 @@ def make_model(kind: str, mat: H.Material | str, **overrides: float):
     mat : Material or str
         Material data (or a preset name).
     **overrides
-        As :func:`magstab.numeric.hysteresis.make_model`; ``play`` takes none.
+        As :func:`magstab.numeric.hysteresis.make_model`; ``limiting-loop`` takes ``Br``;
+        ``play`` takes none.
 
     Raises
     ------
@@ -43,6 +45,27 @@ def make_model(kind: str, mat: H.Material | str, **overrides: float):
         from magstab.numeric.hysteresis_play import PlayRod  # scipy.optimize: only when a play rod is made
 
         return PlayRod.from_material(mat)
+    if str(kind).replace("_", "-") == "limiting-loop":
+        unknown = sorted(set(overrides) - {"Br"})
+        if unknown:
+            raise InputError(f"{unknown} are not parameters of limiting-loop; allowed: ['Br']")
+        from magstab.numeric.hysteresis_limiting import LimitingLoop
+
+        return LimitingLoop.from_material(mat, Br=overrides.get("Br"))
     if str(kind).replace("_", "-") not in H.MODEL_KINDS:
         raise InputError(f"kind = {kind!r} is not allowed: one of {MODEL_KINDS}")
     return H.make_model(kind, mat, **overrides)
+
+
+def model_class(kind: str) -> type[H.HysteresisModel]:
+    """The class of a :data:`MODEL_KINDS` name: what the case-file reader asks for its material keys
+    (``MATERIAL_KEYS``, ``MATERIAL_ONE_OF``, ``MATERIAL_TABLES``)."""
+    from magstab.numeric.hysteresis_limiting import LimitingLoop
+    from magstab.numeric.hysteresis_play import PlayRod
+
+    classes = {"rayleigh": H.Rayleigh, "parallelogram": H.Parallelogram, "flatley-henretty": H.FlatleyHenretty,
+               "jiles-atherton": H.JilesAtherton, "limiting-loop": LimitingLoop, "play": PlayRod}
+    k = str(kind).replace("_", "-")
+    if k not in classes:
+        raise InputError(f"kind = {kind!r} is not allowed: one of {MODEL_KINDS}")
+    return classes[k]

@@ -72,7 +72,7 @@ import casadi as ca
 import numpy as np
 
 from magstab.errors import InputError
-from magstab.numeric.hysteresis import HysteresisModel, Material, material
+from magstab.numeric.hysteresis import COERCIVE, MU_R_INITIAL, MU_R_MAX, REMANENCE, SATURATION, HysteresisModel, Material, material, required_key
 from magstab.symbolic.constants import MU0
 
 __all__ = ["PlayFit", "fit_table3", "fit_remanence", "PlayRod", "DEFAULT_OPERATORS", "loop_numbers"]
@@ -242,6 +242,8 @@ class PlayRod(HysteresisModel):
     """
 
     kind = "play"
+    MATERIAL_KEYS = (required_key(MU_R_INITIAL), required_key(COERCIVE), required_key(SATURATION), MU_R_MAX, REMANENCE)
+    MATERIAL_ONE_OF = (("mu_r_max", "remanence_T"),)
 
     def __init__(self, chi0: float, thresholds, weights, Ms: float, fit: PlayFit | None = None):
         r = np.asarray(thresholds, dtype=float).ravel()

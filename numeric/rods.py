@@ -221,7 +221,7 @@ def rod_terms(rods: Sequence[Rod], B_body: ca.SX, dB_body_dt: ca.SX, mem: ca.SX)
         H = axial_field(r, B_body)
         Hdot = ca.dot(dB_body_dt, e) / MU0
         m_r = mem[s]
-        M = r.material.magnetisation(H, m_r, r.N_d)
+        M = r.material.magnetisation_at(H, Hdot, m_r, r.N_d)
         dipole += M * r.volume_m3 * e
         rhs_parts.append(r.material.mem_rhs(H, Hdot, m_r, r.N_d))
         H_list.append(H)

@@ -381,8 +381,8 @@ def _rods_section(cfg: Any, n: PassiveNumbers) -> Section:
             f"{r['demag_reading']:.4g} / {r['demag_exact_spheroid']:.4g} / {r['demag_used_by_model']:.4g}",
             _fmt_list(app), f"{100 * r['apparent_permeability_variation']:.2f}%" if r["apparent_permeability_variation"] is not None else "—",
             ", ".join(f"{v:.3g} @ {k} m" for k, v in r["magnet_field_max_A_m_at_ls_m"].items()),
-            f"{r['ls_for_10pc_of_Hc_m']:.3g}",
-            f"{r.get('rod_induction_at_2H0_T', float('nan')):.3g} (B_s {r['saturation_T']:g})",
+            f"{r['ls_for_10pc_of_Hc_m']:.3g}" if r["ls_for_10pc_of_Hc_m"] is not None else "— (no H_c)",
+            f"{r.get('rod_induction_at_2H0_T', float('nan')):.3g} (B_s {r['saturation_T']:g})" if r["saturation_T"] else "— (no B_s)",
             f"{r['t_fin_h']:.3g}" if "t_fin_h" in r else "—",
         ])
     s.add(Table(

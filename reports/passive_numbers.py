@@ -436,7 +436,8 @@ def _rod_numbers(cfg: Any, mag: dict[str, Any]) -> list[dict[str, Any]]:
             ls = r.distance_to_magnet_m
             dist["case"] = float(h_rod(float(lt_max(ls)), mag["dipole_A_m2"], s_off, ls))
         h01 = dist["0.1"]
-        ls_10pc = 0.1 * (h01 / (0.1 * mat.coercive_A_m)) ** 0.25
+        # (a Rayleigh-law material need not give H_c: then there is nothing to compare with)
+        ls_10pc = 0.1 * (h01 / (0.1 * mat.coercive_A_m)) ** 0.25 if mat.coercive_A_m else None
         # damping-time estimate t_fin: parallelogram main loop, half-height B_m = mu0 mu_app H_avg
         # with H_avg the mean of the equatorial and polar field (1.5 H0), capped at saturation
         mu_a = apps[0] if apps else None
@@ -465,7 +466,7 @@ def _rod_numbers(cfg: Any, mag: dict[str, Any]) -> list[dict[str, Any]]:
             "bias_A_m": r.bias_A_m,
             "distance_to_magnet_m": r.distance_to_magnet_m,
         }
-        if mu_a:
+        if mu_a and mat.coercive_A_m and mat.saturation_T:
             H_avg = 1.5 * mag["H0_A_m"]
             B_m = min(MU0 * mu_a * H_avg, mat.saturation_T)
             area = parallelogram_loop_area(B_m, mat.coercive_A_m)
@@ -506,6 +507,10 @@ def _problems(margins: dict[str, Any]) -> tuple[list[str], list[str]]:
             )
     unchecked = []
     for r in margins["rods"]:
+        if not r["coercive_A_m"]:
+            unchecked.append(f"Rod group {r['group']} ({r['material']}): the material gives no H_c, so the magnet's "
+                             "bias of the rod is not checked.")
+            continue
         # The magnet's own field along a rod (the paper's (17), at its maximum) biases the rod: its
         # loop then no longer cycles about zero, and a rod held past a good fraction of its coercive
         # force by a static field damps far less than the estimates assume.

@@ -146,8 +146,8 @@ class MaterialConfig:
     name: str
     mu_r_initial: float | None
     mu_r_max: float | None
-    coercive_A_m: float
-    saturation_T: float
+    coercive_A_m: float | None
+    saturation_T: float | None
     remanence_T: float | None = None
     rayleigh_m_A: float | None = None
     jiles_atherton: Mapping[str, float] | None = None
@@ -878,17 +878,24 @@ def _material(t: Table, k: str, hyst: str) -> MaterialConfig:
         base = m.string("base", None, choices=tuple(presets))
         b = presets[base] if base else None
 
-        # every missing or bad key of the inline table is reported at once (one edit, not one run
-        # per key)
-        problems: list[str] = []
+        # every bad key of the inline table is reported at once (one edit, not one run per key);
+        # the keys are the models' own declarations (numeric/hysteresis.py), read without defaults
+        # so that the reference shows no preset's number as if it were a default
+        from magstab.numeric.hysteresis import MATERIAL_NUMBER_KEYS
 
-        def num(name: str, lo: float, hi: float, unit: str) -> float | None:
-            default = getattr(b, name) if b else None
+        problems: list[str] = []
+        given: dict[str, float | None] = {}
+        for key in MATERIAL_NUMBER_KEYS:
             try:
-                return m.number(name, default, lo=lo, hi=hi, lo_open=True, unit=unit, required=default is None and name in ("mu_r_initial", "mu_r_max", "coercive_A_m", "saturation_T"))
+                given[key.name] = m.read(key)
             except InputError as exc:
                 problems.append(str(exc).removeprefix(t.where))
-                return None
+                given[key.name] = None
+
+        def num(name: str) -> float | None:
+            # the inline value, else the base preset's
+            v = given.get(name)
+            return v if v is not None else (getattr(b, name) if b else None)
 
         ja = None
         if m.has("jiles_atherton"):
@@ -902,34 +909,48 @@ def _material(t: Table, k: str, hyst: str) -> MaterialConfig:
             }
         mat = MaterialConfig(
             name=f"inline (base {base})" if base else "inline",
-            mu_r_initial=num("mu_r_initial", 1.0, 1e7, ""),
-            mu_r_max=num("mu_r_max", 1.0, 1e7, ""),
-            coercive_A_m=num("coercive_A_m", 0.0, 1e6, "A/m"),
-            saturation_T=num("saturation_T", 0.0, 5.0, "T"),
-            remanence_T=num("remanence_T", 0.0, 5.0, "T"),
-            rayleigh_m_A=num("rayleigh_m_A", 0.0, 1e9, "m/A"),
+            mu_r_initial=num("mu_r_initial"),
+            mu_r_max=num("mu_r_max"),
+            coercive_A_m=num("coercive_A_m"),
+            saturation_T=num("saturation_T"),
+            remanence_T=num("remanence_T"),
+            rayleigh_m_A=num("rayleigh_m_A"),
             jiles_atherton=ja if ja is not None else (b.jiles_atherton if b else None),
             source="inline in the case file" + (f", on top of {b.source}" if b else ""),
             apparent_rod_m=b.apparent_rod_m if b else None,
         )
+        bad = {key.name for key in MATERIAL_NUMBER_KEYS if given[key.name] is None and m.has(key.name)}
+        problems += [f"{t.key(k)}.{name} is missing: hysteresis model {hyst!r} needs it"
+                     for name in _model_missing(hyst, mat) if name not in bad]
         if problems:
             raise InputError(f"{t.where}{t.key(k)}: {len(problems)} problem{'s' * (len(problems) > 1)}: "
                              + "; ".join(problems))
         if mat.mu_r_max is not None and mat.mu_r_initial is not None and mat.mu_r_max < mat.mu_r_initial:
             raise m.err("mu_r_max", mat.mu_r_max, f"must be >= mu_r_initial = {mat.mu_r_initial:g}")
-        if mat.remanence_T is not None and mat.remanence_T >= mat.saturation_T:
+        if mat.remanence_T is not None and mat.saturation_T is not None and mat.remanence_T >= mat.saturation_T:
             raise m.err("remanence_T", mat.remanence_T, f"must be < saturation_T = {mat.saturation_T:g} T")
-    # each model needs its own constants; say which is missing
-    need = {
-        "rayleigh": ("rayleigh_m_A",),
-        "jiles-atherton": ("jiles_atherton",),
-        "play": ("mu_r_initial",),
-        "parallelogram": ("mu_r_initial",),
-    }.get(hyst, ())
-    for name in need:
-        if getattr(mat, name) is None:
-            raise t.err(k, v, f"hysteresis model {hyst!r} needs material.{name}, which material {mat.name!r} does not give; use an inline table (base = {mat.name!r} keeps the rest)")
+    _check_model_needs(t, k, v, hyst, mat)
     return mat
+
+
+def _model_missing(hyst: str, mat: MaterialConfig) -> list[str]:
+    """The material keys the hysteresis model needs (its ``MATERIAL_KEYS``) that ``mat`` does not give."""
+    from magstab.numeric.hysteresis_kinds import model_class
+
+    cls = model_class(hyst)
+    missing = [key.name for key in cls.MATERIAL_KEYS if key.required and getattr(mat, key.name) is None]
+    missing += [name for name in cls.MATERIAL_TABLES if getattr(mat, name) is None]
+    return missing + [" or ".join(group) for group in cls.MATERIAL_ONE_OF if all(getattr(mat, n) is None for n in group)]
+
+
+def _check_model_needs(t: Table, k: str, v: Any, hyst: str, mat: MaterialConfig) -> None:
+    """Each hysteresis model needs its own material keys: say which the preset does not give."""
+    missing = _model_missing(hyst, mat)
+    if missing:
+        fix = (f"use an inline table (base = {mat.name!r} keeps the rest)" if isinstance(v, str)
+               else "add it to the inline table")
+        raise t.err(k, v, f"hysteresis model {hyst!r} needs material.{', material.'.join(missing)}, which "
+                          f"material {mat.name!r} does not give; {fix}")
 
 
 def _rod(t: Table) -> RodConfig:

@@ -78,7 +78,9 @@ MEANINGS: dict[str, str] = {
     "rods[].material.jiles_atherton.k_A_m": "Pinning parameter k.",
     "rods[].material.jiles_atherton.c": "Reversibility c (0 = irreversible only).",
     "rods[].material.jiles_atherton.alpha": "Inter-domain coupling alpha.",
-    "rods[].hysteresis": "Hysteresis model of the rod's magnetisation.",
+    "rods[].hysteresis": "Hysteresis model of the rod's magnetisation (docs/passive.md compares them): limiting-loop is "
+                         "the design literature's major loop only, branch = sign of dH/dt; flatley-henretty the same "
+                         "loop with minor loops; rayleigh, play and parallelogram minor-loop laws; jiles-atherton.",
     "rods[].demagnetization": "Demagnetisation: a method name or a factor in [0, 1); 0 for an apparent (whole-rod) material such as HyMu-80-apparent-95x1.",
     "rods[].bias_A_m": "Constant field along the rods from on-board magnets (the Munin paper's (17)).",
     "rods[].distance_to_magnet_m": "Distance from the permanent magnet (the paper's l_s): the report checks the "
@@ -233,4 +235,31 @@ def schema_markdown() -> str:
         allowed = ", ".join(f"`{c}`" for c in rec["choices"]) if "choices" in rec else rec.get("range", rec.get("kind", "table"))
         default = "**required**" if rec.get("required") else rec.get("default", "")
         lines.append(f"| `{name}` | {MEANINGS.get(name, '')} | {rec.get('unit', '')} | {default} | {allowed} |")
+    lines += _material_sections()
     return "\n".join(lines) + "\n"
+
+
+def _material_sections() -> list[str]:
+    """Which material keys each hysteresis model uses (its own declaration), and the presets' sources."""
+    from magstab.numeric.hysteresis import MATERIALS
+    from magstab.numeric.hysteresis_kinds import MODEL_KINDS, model_class
+
+    lines = ["", "## Rod material keys by hysteresis model", "",
+             "An inline `rods[].material` table needs only the keys its `rods[].hysteresis` model uses (a `base` "
+             "preset may supply them); the other keys are accepted and not used by that model.", "",
+             "| hysteresis | needs |", "|---|---|"]
+    for kind in MODEL_KINDS:
+        cls = model_class(kind)
+        need = [f"`{k.name}`" for k in cls.MATERIAL_KEYS if k.required] + [f"`{n}`" for n in cls.MATERIAL_TABLES]
+        need += [" or ".join(f"`{n}`" for n in g) for g in cls.MATERIAL_ONE_OF]
+        lines.append(f"| `{kind}` | {', '.join(need)} |")
+    lines += ["", "## Material presets and their sources", "",
+              "| preset | H_c [A/m] | B_r [T] | B_s [T] | mu_r_initial | mu_r_max | source |", "|---|---|---|---|---|---|---|"]
+
+    def g(x):
+        return "" if x is None else f"{x:g}"
+
+    for name, m in MATERIALS.items():
+        lines.append(f"| `{name}` | {g(m.Hc)} | {g(m.Br)} | {g(m.Bs)} | {g(m.mu_r_in)} | {g(m.mu_r_max)} | "
+                     f"{m.source.replace('|', '/')} |")
+    return lines

@@ -51,6 +51,8 @@ def test_an_inline_material_reports_every_problem_at_once(tmp_path: Path) -> Non
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 2
     err = run.stderr
-    assert "4 problems" in err and len(err.strip().splitlines()) == 1
-    for key in ("mu_r_initial", "mu_r_max", "saturation_T", "coercive_A_m = -1.0"):
+    # flatley-henretty (the starter's model) needs H_c, B_s and B_r or mu_r_max, not the permeabilities
+    assert "3 problems" in err and len(err.strip().splitlines()) == 1
+    for key in ("remanence_T or mu_r_max", "saturation_T", "coercive_A_m = -1.0"):
         assert key in err
+    assert "mu_r_initial" not in err
