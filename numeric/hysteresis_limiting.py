@@ -49,7 +49,8 @@ import casadi as ca
 import numpy as np
 
 from magstab.errors import InputError
-from magstab.numeric.hysteresis import COERCIVE, REMANENCE, SATURATION, Expr, HysteresisModel, Material, material, required_key
+from magstab.numeric.hysteresis import (COERCIVE, MU_R_MAX, REMANENCE, SATURATION, Expr, FlatleyHenretty, HysteresisModel,
+                                        Material, material, required_key)
 from magstab.symbolic.constants import MU0
 
 __all__ = ["LimitingLoop", "NEWTON_ITERATIONS"]
@@ -77,7 +78,8 @@ class LimitingLoop(HysteresisModel):
     """
 
     kind = "limiting_loop"
-    MATERIAL_KEYS = (required_key(COERCIVE), required_key(SATURATION), required_key(REMANENCE))
+    MATERIAL_KEYS = (required_key(COERCIVE), required_key(SATURATION), REMANENCE, MU_R_MAX)
+    MATERIAL_ONE_OF = (("remanence_T", "mu_r_max"),)
 
     def __init__(self, Hc: float, Br: float, Bs: float):
         for name, v in (("Hc", Hc), ("Bs", Bs)):
@@ -91,12 +93,19 @@ class LimitingLoop(HysteresisModel):
 
     @classmethod
     def from_material(cls, mat: Material | str, Br: float | None = None) -> "LimitingLoop":
-        """From the material's ``Hc``, ``Br``, ``Bs`` (the three numbers a datasheet prints)."""
+        """From the material's ``Hc``, ``Br``, ``Bs`` (the three numbers a datasheet prints).
+
+        Without a published ``Br`` (the Munin paper's 79NM gives ``mu_r_max`` instead) the loop is
+        the one :meth:`FlatleyHenretty.from_material` makes: its steepest point, at ``H = +-Hc``,
+        has the material's maximum permeability, ``(2 Bs/pi) p = mu0 mu_r_max``.
+        """
         mat = material(mat) if isinstance(mat, str) else mat
-        br = Br if Br is not None else mat.Br
-        if br is None:
-            raise InputError(f"Br = None for material {mat.name!r}: the limiting-loop model needs the remanence (give remanence_T)")
-        return cls(mat.Hc, br, mat.Bs)
+        if Br is None and mat.Br is None and mat.mu_r_max is None:
+            raise InputError(f"Br = None for material {mat.name!r}: the limiting-loop model needs the remanence "
+                             "(give remanence_T) or mu_r_max")
+        if Br is None:
+            Br = FlatleyHenretty.from_material(mat).Br
+        return cls(mat.Hc, Br, mat.Bs)
 
     def __repr__(self) -> str:
         return f"LimitingLoop(Hc={self.Hc!r}, Br={self.Br!r}, Bs={self.Bs!r})"

@@ -338,6 +338,12 @@ def _simulate_cmd(args: argparse.Namespace) -> int:
     print(f"{cfg.name}: {status}, {res.logs.directory}")
     for line in _answer_lines(res.summary["answers"]):
         print(f"  {line}")
+    en = res.summary.get("energy")
+    if en and en.get("integrator_drift_per_day") is not None and en.get("rods_loss_per_day") is not None:
+        print(f"  energy: rods take {100 * en['rods_loss_per_day']:.3g} %/day of the initial kinetic energy; RK4's own "
+              f"torque-free drift at {en['step_s']:g} s is {100 * en['integrator_drift_per_day']:+.2g} %/day")
+    if en and en.get("warning"):
+        print(f"{cfg.name}: warning: {en['warning']}", file=sys.stderr)
     print(f"  window {win[0] / cfg.orbit.period_s:g}..{win[1] / cfg.orbit.period_s:g} orbits "
           f"({st['spin_rate_orbital']['count']} samples)")
     shown = ["deviation_deg", "spin_rate_orbital"] if cfg.control is None else [

@@ -100,12 +100,22 @@ def test_the_rods_torque_uses_the_body_frame_field_rate():
 def test_registry_and_material_keys():
     m = make_model("limiting-loop", "HyMu-80")
     assert isinstance(m, LimitingLoop) and m.Br == 0.35
+    # without B_r (the Munin 79NM), the loop whose steepest slope is mu0 mu_r_max, as flatley-henretty's
+    m79 = make_model("limiting-loop", "79NM")
+    assert 2 * m79.Bs / math.pi * m79.p == pytest.approx(MU0 * 164000.0, rel=1e-12)
     with pytest.raises(InputError, match="remanence"):
-        make_model("limiting-loop", "79NM")
+        make_model("limiting-loop", hy_material_without_br())
     with pytest.raises(InputError, match="limiting-loop"):
         make_model("limiting-loop", "HyMu-80", mu_r=3.0)
-    assert {k.name for k in model_class("limiting-loop").MATERIAL_KEYS if k.required} == {
-        "coercive_A_m", "saturation_T", "remanence_T"}
+    cls = model_class("limiting-loop")
+    assert {k.name for k in cls.MATERIAL_KEYS if k.required} == {"coercive_A_m", "saturation_T"}
+    assert cls.MATERIAL_ONE_OF == (("remanence_T", "mu_r_max"),)
+
+
+def hy_material_without_br():
+    from magstab.numeric.hysteresis import Material
+
+    return Material(name="bare", Hc=1.0, Bs=0.7, mu_r_in=1e4)
 
 
 @pytest.mark.parametrize("kw, field", [(dict(Hc=0.0, Br=0.3, Bs=0.7), "Hc"), (dict(Hc=1.0, Br=0.8, Bs=0.7), "Br"),

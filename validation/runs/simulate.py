@@ -636,6 +636,11 @@ def simulate_case(
         for pr in case_predictions
     ]
 
+    energy = None
+    if cfg.rods and t.size > 1:
+        from magstab.validation.passive_energy import energy_budget
+
+        energy = energy_budget(cfg, t, w, b_body)  # the rods' loss against RK4's own drift
     summary = {
         "case": cfg.to_dict(),
         "omega0_rad_s": w0,
@@ -658,6 +663,7 @@ def simulate_case(
         "inertia": {"principal_moments_kg_m2": pa.moments.tolist(), "shape": pa.shape,
                     "largest_multiplicity": pa.largest_multiplicity, "meaning": pa.describe()},
         "statistics": _json_safe(stats),
+        **({"energy": energy} if energy is not None else {}),
         "timing_s": {"build": t_sim - t_build, "integrate": t_done - t_sim},
         "samples": {"integrated": stream.n_steps, "logged": int(t.shape[0]), "log_every_steps": log_every,
                     "answers_every_steps": stream.answer_every,
