@@ -322,9 +322,11 @@ def _simulate_cmd(args: argparse.Namespace) -> int:
     folder = OutputFolder(out, force=args.force, command="simulate")  # checked before any work
     for w in unit_warnings(cfg):
         print(f"{cfg.name}: warning: {w}", file=sys.stderr)
+    ens = _ensemble_for(cfg, args)
     with stop_on_signals("simulation") as stop:
         res = simulate_case(cfg, folder, orbits=args.orbits, formats=tuple(args.format or ("rrd", "mcap")),
-                            compiled=not args.no_compile, should_stop=stop, log_every=_log_every_arg(args, cfg))
+                            compiled=not args.no_compile, should_stop=stop, log_every=_log_every_arg(args, cfg),
+                            extra_summary=None if ens is None else {"ensemble": ens.to_dict()})
     if res.interrupted:
         status = res.summary["status"]
         reached = status["interrupted_at_s"] or 0.0
@@ -335,6 +337,9 @@ def _simulate_cmd(args: argparse.Namespace) -> int:
     st = res.statistics
     win = res.summary["analysis_window_s"]
     status = "DIVERGED" if res.diverged else "complete"
+    if ens is not None:  # the answer of a chaotic passive case comes first: a distribution
+        for line in ens.lines():
+            print(line)
     print(f"{cfg.name}: {status}, {res.logs.directory}")
     for line in _answer_lines(res.summary["answers"]):
         print(f"  {line}")
@@ -363,6 +368,29 @@ def _simulate_cmd(args: argparse.Namespace) -> int:
     return 1 if res.diverged or own_refuted else 0
 
 
+def _ensemble_for(cfg, args: argparse.Namespace):
+    """The settling-time ensemble of a passive case (None: not passive, not rk4, or ``--no-ensemble``)."""
+    passive = cfg.magnet is not None and bool(cfg.rods) and cfg.control is None
+    if args.no_ensemble or not passive or cfg.run.integrator != "rk4" or cfg.initial.mode == "periodic":
+        why = ("--no-ensemble" if args.no_ensemble else
+               "this case has no settling-time ensemble (a passive case with magnet and rods, rk4, initial.mode = 'given')")
+        for flag, v, default in (("--members", args.members, None), ("--deadline-days", args.deadline_days, None),
+                                 ("--rate-sd-deg-s", args.rate_sd_deg_s, 1e-6),
+                                 ("--attitude-sd-deg", args.attitude_sd_deg, 1e-6)):
+            if v != default:
+                raise InputError(f"{flag} = {v!r} is not used with {why}: drop it")
+        return None
+    from magstab.progress import Progress
+    from magstab.validation.runs.ensemble import MAX_MEMBERS, run_ensemble
+
+    prog = Progress(f"ensemble of {cfg.name}", args.members or MAX_MEMBERS, "members (at most)")
+    ens = run_ensemble(cfg, members=args.members, deadline_days=args.deadline_days, orbits=args.orbits,
+                       rate_sd_deg_s=args.rate_sd_deg_s, attitude_sd_deg=args.attitude_sd_deg,
+                       compiled=not args.no_compile, on_batch=prog.update)
+    prog.done(f"{ens.members} members")
+    return ens
+
+
 def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
     """``magstab simulate CASE --averaged``: the averaged fast path for the user's satellite.
 
@@ -379,6 +407,15 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
     cfg = load_config(args.case)
     if not (0.0 < args.target_deg < 90.0):
         raise InputError(f"--target-deg = {args.target_deg!r} is not allowed: (0, 90) deg")
+    # an option the averaged path does not use is an error, not silently ignored
+    ignored = [flag for flag, used in (
+        ("--format", args.format), ("--no-compile", args.no_compile), ("--log-every-s", args.log_every_s is not None),
+        ("--full-rate-logs", args.full_rate_logs), ("--members", args.members is not None),
+        ("--deadline-days", args.deadline_days is not None), ("--no-ensemble", args.no_ensemble),
+        ("--rate-sd-deg-s", args.rate_sd_deg_s != 1e-6), ("--attitude-sd-deg", args.attitude_sd_deg != 1e-6)) if used]
+    if ignored:
+        raise InputError(f"{', '.join(ignored)}: not used by --averaged (it writes no logs and runs no ensemble); "
+                         "drop them, or run without --averaged")
     orbits = args.orbits if args.orbits is not None else cfg.run.orbits
     t0 = time.perf_counter()
     res = averaged_answer(cfg, orbits * cfg.orbit.period_s, target_deg=args.target_deg)
@@ -404,14 +441,21 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
         from magstab.validation.runs.output_folder import OutputFolder
 
         folder = OutputFolder(Path(args.out), force=args.force, command="simulate --averaged")
-        with folder.staging() as tmp:
-            (tmp / "averaged.json").write_text(json.dumps({
+        record = {
             "case": cfg.name, "days": days, "target_deg": args.target_deg, "model": res.model, "why": res.why,
             "settling_time_h": st / 3600.0 if math.isfinite(st) else None,
-                "t_h": (res.t_s / 3600.0).tolist(), "energy_J": res.E_J.tolist(),
-                "theta_deg": [None if not math.isfinite(v) else float(v) for v in res.theta_deg],
-                "small_parameter": res.small_parameter}, indent=1), encoding="utf-8")
-        print(f"  wrote {folder.path / 'averaged.json'}")
+            "settling_time_is": "a lower bound (the averaged path has come out early against full runs)",
+            "t_h": (res.t_s / 3600.0).tolist(), "energy_J": res.E_J.tolist(),
+            "theta_deg": [None if not math.isfinite(v) else float(v) for v in res.theta_deg],
+            "small_parameter": res.small_parameter}
+        with folder.staging() as tmp:
+            (tmp / "averaged.json").write_text(json.dumps(record, indent=1), encoding="utf-8")
+            # the machine-readable answer, under the name every run folder uses
+            (tmp / "summary.json").write_text(json.dumps({"kind": "averaged", "case_config": cfg.to_dict(),
+                                                          "averaged": {k: v for k, v in record.items()
+                                                                       if k not in ("t_h", "energy_J", "theta_deg")}},
+                                                         indent=1, default=str), encoding="utf-8")
+        print(f"  wrote {folder.path / 'averaged.json'} and {folder.path / 'summary.json'}")
     return 0
 
 
@@ -439,6 +483,16 @@ def _add_simulate(sub: argparse._SubParsersAction) -> None:
                       help="log a sample every S seconds (default: run.log_every_s, or ~10,000 samples a run); "
                            "statistics and verdicts are taken at every step whatever the log rate")
     logs.add_argument("--full-rate-logs", action="store_true", help="log every integration step")
+    ens = p.add_argument_group("passive cases: the settling time as an ensemble (the nominal run is one member)")
+    ens.add_argument("--members", type=int, metavar="N",
+                     help="ensemble size (default: grow from 16 until the median's bootstrap 90 %% interval is within "
+                          "+-10 %%, at most 128)")
+    ens.add_argument("--deadline-days", type=float, metavar="D", help="also report the fraction settled by D days")
+    ens.add_argument("--rate-sd-deg-s", type=float, default=1e-6, metavar="S",
+                     help="members' initial-rate perturbation, per component (default 1e-6 deg/s)")
+    ens.add_argument("--attitude-sd-deg", type=float, default=1e-6, metavar="A",
+                     help="members' initial-attitude perturbation (default 1e-6 deg)")
+    ens.add_argument("--no-ensemble", action="store_true", help="the nominal run only")
     p.add_argument("--averaged", action="store_true", help="passive magnet + rods: the averaged fast path (settling time in under a second; no logs)")
     p.add_argument("--target-deg", type=float, default=10.0, help="with --averaged: pointing target for the settling time (default 10 deg)")
     p.set_defaults(func=_simulate_cmd)

@@ -305,6 +305,29 @@ def averaged_model_for(cfg: CaseConfig) -> tuple[str, str]:
                       "heavy-top model's momentum about the field is not an invariant of a tumble")
 
 
+def averaged_refusal(cfg: CaseConfig) -> str | None:
+    """Why the averaged fast path does not apply to the case (None: it does).
+
+    It does not carry a rod's bias field (``rods[].bias_A_m``: the loops of a biased rod are shifted
+    off zero, and the averaged loop work is taken about zero), and it has not been validated with
+    ``limiting-loop`` rods (whose branch is the sign of the instantaneous ``dH/dt``, which the
+    averaged loop tracing does not see).  A number there would be a guess, so it refuses.
+    """
+    from magstab.numeric.hysteresis_kinds import model_class
+
+    biased = [j for j, r in enumerate(cfg.rods) if r.bias_A_m != 0.0]
+    if biased:
+        return (f"rods{biased}.bias_A_m = {[cfg.rods[j].bias_A_m for j in biased]} A/m: it does not carry a rod's bias "
+                "field (a biased rod cycles about the bias, not about zero); run the full model")
+    from magstab.numeric.hysteresis_limiting import LimitingLoop
+
+    limiting = [j for j, r in enumerate(cfg.rods) if issubclass(model_class(r.hysteresis), LimitingLoop)]
+    if limiting:
+        return (f"rods{limiting} use hysteresis = 'limiting-loop', for which the averaged path is not validated "
+                "against full runs; run the full model")
+    return None
+
+
 def averaged_answer(cfg: CaseConfig, t_end_s: float, *, target_deg: float = 10.0, model: str | None = None) -> AveragedAnswer:
     """The averaged fast path for a case (:func:`averaged_model_for` picks the model unless given).
 
@@ -319,6 +342,9 @@ def averaged_answer(cfg: CaseConfig, t_end_s: float, *, target_deg: float = 10.0
     """
     from magstab.errors import InputError
 
+    refusal = averaged_refusal(cfg)
+    if refusal:
+        raise InputError(f"{cfg.name}: the averaged fast path does not apply: {refusal}")
     if model is None:
         chosen, why = averaged_model_for(cfg)
     elif model in ("heavy-top", "energy"):

@@ -148,3 +148,59 @@ def test_heavy_top_path_against_the_full_model_on_the_1u():
     assert row["model"] == "heavy-top"
     assert abs(row["top_damping_time_error"]) <= 0.10, row
     assert abs(row["top_damping_time_error"]) < abs(row["energy_damping_time_error"]), row
+
+
+def _starter_cfg(**rod_changes):
+    import tomllib
+
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.cases.starter_cases import STARTERS
+
+    raw = tomllib.loads(STARTERS["passive"])
+    for r in raw["rods"]:
+        r.update(rod_changes)
+    return config_from_dict(raw)
+
+
+def test_averaged_path_refuses_what_it_does_not_carry():
+    from magstab.errors import InputError
+    from magstab.validation.passive_transients import averaged_answer, averaged_refusal
+
+    assert averaged_refusal(_starter_cfg()) is None
+    why = averaged_refusal(_starter_cfg(bias_A_m=506.0))
+    assert "bias_A_m" in why and "506" in why
+    assert "limiting-loop" in averaged_refusal(_starter_cfg(hysteresis="limiting-loop"))
+    with pytest.raises(InputError, match="does not apply"):
+        averaged_answer(_starter_cfg(bias_A_m=506.0), 86400.0)
+
+
+def test_cli_averaged_refuses_an_option_it_ignores(tmp_path):
+    import subprocess
+    import sys
+
+    from magstab.validation.cases.starter_cases import STARTERS
+
+    case = tmp_path / "p.toml"
+    case.write_text(STARTERS["passive"])
+    for extra in (["--format", "mcap"], ["--members", "4"], ["--no-compile"]):
+        res = subprocess.run([sys.executable, "-m", "magstab.cli", "simulate", str(case), "--averaged", *extra,
+                              "-o", str(tmp_path / "o")], capture_output=True, text=True, timeout=300)
+        assert res.returncode == 2 and "not used by --averaged" in res.stderr and extra[0] in res.stderr
+        assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_cli_averaged_out_writes_summary_json(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    from magstab.validation.cases.starter_cases import STARTERS
+
+    case = tmp_path / "p.toml"
+    case.write_text(STARTERS["passive"])
+    res = subprocess.run([sys.executable, "-m", "magstab.cli", "simulate", str(case), "--averaged", "-o", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["kind"] == "averaged" and "settling_time_h" in s["averaged"]

@@ -463,6 +463,7 @@ def simulate_case(
     keep_series: bool = False,
     log_every: int | None = None,
     should_stop: Callable[[], bool] | None = None,
+    extra_summary: Mapping[str, Any] | None = None,
 ) -> SimulationResult:
     """Simulate one case and write its run folder.
 
@@ -497,6 +498,9 @@ def simulate_case(
         Asked between compiled calls (:func:`magstab.validation.runs.interrupts.stop_on_signals`
         yields one); when it returns True the integration stops, and what was integrated is
         written with status ``"interrupted"`` and the time reached, its claims inconclusive.
+    extra_summary : mapping, optional
+        Blocks added to ``summary.json`` as they are (the passive settling-time ensemble,
+        :mod:`magstab.validation.runs.ensemble`).
 
     Returns
     -------
@@ -664,6 +668,7 @@ def simulate_case(
                     "largest_multiplicity": pa.largest_multiplicity, "meaning": pa.describe()},
         "statistics": _json_safe(stats),
         **({"energy": energy} if energy is not None else {}),
+        **dict(extra_summary or {}),
         "timing_s": {"build": t_sim - t_build, "integrate": t_done - t_sim},
         "samples": {"integrated": stream.n_steps, "logged": int(t.shape[0]), "log_every_steps": log_every,
                     "answers_every_steps": stream.answer_every,
