@@ -378,8 +378,9 @@ def settling_time(t: np.ndarray, theta_deg: np.ndarray, target_deg: float, hold_
 # the Munin paper's Section 5, judged
 
 #: Rod models run side by side: the play rod stands for the paper's model, Flatley-Henretty is
-#: the second fit of the same material data (their spread is the model uncertainty).
-SECTION5_MODELS: tuple[str, ...] = ("play", "flatley-henretty")
+#: the second fit of the same material data, and the limiting loop is the design literature's
+#: law (no minor loops; from the same H_c, B_s and mu_max); their spread is the model uncertainty.
+SECTION5_MODELS: tuple[str, ...] = ("play", "flatley-henretty", "limiting-loop")
 
 
 @dataclass(frozen=True)
@@ -510,7 +511,7 @@ def section5_claims(*, quick: bool = False, skip: str | None = None, out_dir=Non
             shown = ", ".join(f"{m} {v:.4g}" if math.isfinite(v) else f"{m} > {run.orbits:g} orbits (not within the run)" for m, v in values.items())
             claims.append(Claim(name, f"munin-{run.key}", pred, values["play"] if math.isfinite(values["play"]) else None, tol, verdict,
                                 f"{why}: {shown} (printed {pred:g} +- {tol:g})", stat, "over the run's last orbit" if "last" in stat else "first time",
-                                f"{basis}; model uncertainty = spread of the two Table 3 fits (play, Flatley-Henretty)", "paper", paper=paper))
+                                f"{basis}; model uncertainty = spread of the rod models ({', '.join(SECTION5_MODELS)})", "paper", paper=paper))
     return claims, rows
 
 
@@ -706,13 +707,14 @@ def section5_table(section5: tuple[list[Claim], list[dict[str, Any]]]) -> str:
     f = _f
     claims, rows = section5
     by = {(r["run"], r["model"]): r for r in rows}
-    out = ["| printed (Section 5) | tolerance | play rod | Flatley-Henretty | verdict |", "|---|---|---:|---:|---|"]
+    out = ["| printed (Section 5) | tolerance | " + " | ".join(f"{m} rod" for m in SECTION5_MODELS) + " | verdict |",
+           "|---|---|" + "---:|" * len(SECTION5_MODELS) + "---|"]
     for run, specs in SECTION5:
         for name, stat, pred, tol, basis, paper in specs:
             c = next(x for x in claims if x.name == name)
             vals = [by.get((run.key, m), {}).get(stat) for m in SECTION5_MODELS]
             cells = [("not reached in the run" if v == float("inf") else f(v, ".4g")) for v in vals]
-            out.append(f"| {paper} | {pred:g} +- {tol:g} ({basis}) | {cells[0]} | {cells[1]} | {c.verdict} |")
+            out.append(f"| {paper} | {pred:g} +- {tol:g} ({basis}) | {' | '.join(cells)} | {c.verdict} |")
     return "\n".join(out)
 
 
