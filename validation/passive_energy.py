@@ -79,3 +79,54 @@ def energy_budget(cfg, t: np.ndarray, w: np.ndarray, b_body: np.ndarray) -> dict
     elif drift is not None and loss is not None and not math.isfinite(loss):
         out["warning"] = None
     return out
+
+
+def axial_energy_flow(cfg, days: float, sample_s: float = 10.0) -> dict[str, Any]:
+    """Where the rods' power goes: into the spin about the magnet axis, or out of the transverse motion.
+
+    The magnet's torque ``m x B`` has no component along the magnet, and a passive case has no
+    other torque about it but the rods' (gravity gradient aside): the spin about the magnet axis
+    ``e`` changes only through the rods' torque ``tau_r . e``.  Along a full run this returns the
+    rods' total power ``tau_r . w`` (negative: they dissipate), its axial part
+    ``(tau_r . e)(w . e)`` (positive: they spin the satellite up about the magnet, like a
+    hysteresis motor dragging the rotor toward the rate at which the field turns across the rods)
+    and the rest, each as a mean [W] per day of the run, with the axial rate at each day's end.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A passive case (magnet and rods); gravity gradient, if enabled, is left out of the split.
+    days : float
+        Run length [days].
+    sample_s : float
+        Output spacing [s] (the powers are sampled means).
+    """
+    from magstab.numeric.integrators import simulate
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+
+    system, _orbit, torques = build_system(cfg)
+    x0 = initial_state_for(cfg, system, torques)
+    every = max(1, int(round(sample_s / cfg.run.step_s)))
+    traj = simulate(system, x0, t_end=days * 86400.0, dt=cfg.run.step_s, method="rk4", output_every=every)
+    t, x = np.asarray(traj.t), np.asarray(traj.x)
+    names = system.output_names
+    y = np.asarray(traj.outputs)
+    m_r = y[:, [names.index(f"m_rods{j}") for j in (1, 2, 3)]]
+    B = y[:, [names.index(f"B_body{j}") for j in (1, 2, 3)]]
+    w = x[:, 4:7]
+    e = np.asarray(cfg.magnet.dipole_A_m2, dtype=float)
+    e = e / np.linalg.norm(e)
+    tau = np.cross(m_r, B)
+    p_total = np.einsum("ij,ij->i", tau, w)
+    p_axial = (tau @ e) * (w @ e)
+    rows = []
+    for k in range(int(math.ceil(days))):
+        sel = (t >= k * 86400.0) & (t < (k + 1) * 86400.0)
+        if not sel.any():
+            continue
+        rows.append({"day": k + 1, "rods_power_W": float(p_total[sel].mean()), "axial_power_W": float(p_axial[sel].mean()),
+                     "transverse_power_W": float((p_total - p_axial)[sel].mean()),
+                     "axial_rate_end_deg_s": float(np.degrees(w[sel][-1] @ e))})
+    return {"case": cfg.name, "days": days, "per_day": rows,
+            "meaning": "means over each day of the rods' torque power tau.w [W], its part about the magnet axis "
+                       "(tau.e)(w.e), and the rest; the magnet's torque has no axial component"}

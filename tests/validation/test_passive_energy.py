@@ -44,3 +44,30 @@ def test_a_drift_not_small_against_the_loss_warns():
     out = energy_budget(cfg, t, w0[None, :] * scale[:, None], np.zeros((t.size, 3)))
     assert out["integrator_drift_per_day"] < 0
     assert "halve run.step_s" in out["warning"]
+
+
+def test_axial_spin_changes_only_through_the_rods_torque():
+    """Independent check of the axial power bookkeeping: for a body symmetric about the magnet
+    axis (the 1U starter is a sphere), J_e dw_e/dt = tau_rods . e, so the run's change of the axial
+    rate equals the integral of the rods' axial torque (the magnet's torque has no axial part)."""
+    from magstab.numeric.integrators import simulate
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+    from magstab.validation.passive_energy import axial_energy_flow
+
+    cfg = _cfg()
+    system, _o, torques = build_system(cfg)
+    x0 = initial_state_for(cfg, system, torques)
+    traj = simulate(system, x0, t_end=2000.0, dt=cfg.run.step_s, method="rk4", output_every=1)
+    y, names = np.asarray(traj.outputs), system.output_names
+    m_r = y[:, [names.index(f"m_rods{j}") for j in (1, 2, 3)]]
+    B = y[:, [names.index(f"B_body{j}") for j in (1, 2, 3)]]
+    e = np.array([1.0, 0.0, 0.0])  # the starter's magnet axis
+    tau_e = np.cross(m_r, B) @ e
+    t = np.asarray(traj.t)
+    J_e = float(np.asarray(cfg.satellite.inertia)[0, 0])
+    dw = np.asarray(traj.x)[-1, 4] - np.asarray(traj.x)[0, 4]
+    integral = float(np.sum(0.5 * (tau_e[1:] + tau_e[:-1]) * np.diff(t)))
+    assert abs(dw) > 0  # the rods do change the axial spin
+    assert J_e * dw == pytest.approx(integral, rel=2e-3)
+    out = axial_energy_flow(cfg, 2000.0 / 86400.0, sample_s=cfg.run.step_s)
+    assert out["per_day"][0]["rods_power_W"] < 0  # the rods dissipate
