@@ -196,7 +196,7 @@ MATERIALS: dict[str, Material] = {
 
 
 # The case-file keys of an inline material (``[[rods]].material = { ... }``), declared once here;
-# each model lists the ones it uses in ``MATERIAL_KEYS`` (required: the model cannot be built
+# each model lists the ones it uses in ``KEYS`` (required: the model cannot be built
 # without it, unless a preset given as ``base`` supplies it) and, in ``MATERIAL_ONE_OF``, groups
 # of keys of which one must be given.
 MU_R_INITIAL = ConfigKey("mu_r_initial", "number", lo=1.0, hi=1e7, lo_open=True,
@@ -248,8 +248,13 @@ class HysteresisModel(ABC):
     #: short model name used in state names
     kind: str = "hysteresis"
 
-    #: The inline-material keys this model uses (``required``: it cannot be built without).
-    MATERIAL_KEYS: tuple[ConfigKey, ...] = ()
+    #: The case-file name (``rods[].hysteresis``) and a title for reports.
+    name: str = ""
+    title: str = ""
+
+    #: The case-file keys of the rod's inline material (``rods[].material``) this model uses
+    #: (``required``: it cannot be built without, unless a ``base`` preset supplies it).
+    KEYS: tuple[ConfigKey, ...] = ()
 
     #: Groups of material keys of which at least one must be given.
     MATERIAL_ONE_OF: tuple[tuple[str, ...], ...] = ()
@@ -354,7 +359,9 @@ class Rayleigh(HysteresisModel):
     """
 
     kind = "rayleigh"
-    MATERIAL_KEYS = (required_key(MU_R_INITIAL), required_key(RAYLEIGH_CONSTANT))
+    name = "rayleigh"
+    title = "Rayleigh's law (turning-point memory)"
+    KEYS = (required_key(MU_R_INITIAL), required_key(RAYLEIGH_CONSTANT))
 
     def __init__(self, mu_in: float, alpha_R: float, depth: int = 16):
         self.mu_in = _require("mu_in", mu_in, isinstance(mu_in, (int, float)) and mu_in >= 1, "a number >= 1")
@@ -502,7 +509,9 @@ class Parallelogram(HysteresisModel):
     """
 
     kind = "parallelogram"
-    MATERIAL_KEYS = (required_key(COERCIVE), required_key(SATURATION), required_key(MU_R_INITIAL))
+    name = "parallelogram"
+    title = "parallelogram loop"
+    KEYS = (required_key(COERCIVE), required_key(SATURATION), required_key(MU_R_INITIAL))
 
     def __init__(self, Hc: float, Bs: float, chi: float):
         self.Hc = _positive("Hc", Hc)
@@ -629,7 +638,9 @@ class FlatleyHenretty(_Differential):
     """
 
     kind = "flatley_henretty"
-    MATERIAL_KEYS = (required_key(COERCIVE), required_key(SATURATION), REMANENCE, MU_R_MAX)
+    name = "flatley-henretty"
+    title = "Flatley-Henretty limiting loop with Tellinen minor loops"
+    KEYS = (required_key(COERCIVE), required_key(SATURATION), REMANENCE, MU_R_MAX)
     MATERIAL_ONE_OF = (("remanence_T", "mu_r_max"),)
 
     def __init__(self, Hc: float, Br: float, Bs: float):
@@ -763,6 +774,8 @@ class JilesAtherton(_Differential):
     """
 
     kind = "jiles_atherton"
+    name = "jiles-atherton"
+    title = "Jiles-Atherton"
     MATERIAL_TABLES = ("jiles_atherton",)
 
     def __init__(self, Ms: float, a: float, alpha: float, k: float, c: float):

@@ -58,13 +58,12 @@ def make_model(kind: str, mat: H.Material | str, **overrides: float):
 
 
 def model_class(kind: str) -> type[H.HysteresisModel]:
-    """The class of a :data:`MODEL_KINDS` name: what the case-file reader asks for its material keys
-    (``MATERIAL_KEYS``, ``MATERIAL_ONE_OF``, ``MATERIAL_TABLES``)."""
+    """The class of a :data:`MODEL_KINDS` name (its ``name``): what the case-file reader asks for its
+    material keys (``KEYS``, ``MATERIAL_ONE_OF``, ``MATERIAL_TABLES``)."""
     from magstab.numeric.hysteresis_limiting import LimitingLoop
     from magstab.numeric.hysteresis_play import PlayRod
 
-    classes = {"rayleigh": H.Rayleigh, "parallelogram": H.Parallelogram, "flatley-henretty": H.FlatleyHenretty,
-               "jiles-atherton": H.JilesAtherton, "limiting-loop": LimitingLoop, "play": PlayRod}
+    classes = {c.name: c for c in (H.Rayleigh, H.Parallelogram, H.FlatleyHenretty, H.JilesAtherton, LimitingLoop, PlayRod)}
     k = str(kind).replace("_", "-")
     if k not in classes:
         raise InputError(f"kind = {kind!r} is not allowed: one of {MODEL_KINDS}")

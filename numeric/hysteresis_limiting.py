@@ -78,7 +78,9 @@ class LimitingLoop(HysteresisModel):
     """
 
     kind = "limiting_loop"
-    MATERIAL_KEYS = (required_key(COERCIVE), required_key(SATURATION), REMANENCE, MU_R_MAX)
+    name = "limiting-loop"
+    title = "limiting loop (major loop only, branch = sign of dH/dt)"
+    KEYS = (required_key(COERCIVE), required_key(SATURATION), REMANENCE, MU_R_MAX)
     MATERIAL_ONE_OF = (("remanence_T", "mu_r_max"),)
 
     def __init__(self, Hc: float, Br: float, Bs: float):

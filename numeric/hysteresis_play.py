@@ -242,7 +242,9 @@ class PlayRod(HysteresisModel):
     """
 
     kind = "play"
-    MATERIAL_KEYS = (required_key(MU_R_INITIAL), required_key(COERCIVE), required_key(SATURATION), MU_R_MAX, REMANENCE)
+    name = "play"
+    title = "play-operator rod (elastic rod with dry friction)"
+    KEYS = (required_key(MU_R_INITIAL), required_key(COERCIVE), required_key(SATURATION), MU_R_MAX, REMANENCE)
     MATERIAL_ONE_OF = (("mu_r_max", "remanence_T"),)
 
     def __init__(self, chi0: float, thresholds, weights, Ms: float, fit: PlayFit | None = None):

@@ -108,7 +108,7 @@ def test_registry_and_material_keys():
     with pytest.raises(InputError, match="limiting-loop"):
         make_model("limiting-loop", "HyMu-80", mu_r=3.0)
     cls = model_class("limiting-loop")
-    assert {k.name for k in cls.MATERIAL_KEYS if k.required} == {"coercive_A_m", "saturation_T"}
+    assert {k.name for k in cls.KEYS if k.required} == {"coercive_A_m", "saturation_T"}
     assert cls.MATERIAL_ONE_OF == (("remanence_T", "mu_r_max"),)
 
 
@@ -142,3 +142,14 @@ def test_table_work_of_each_model_against_its_closed_form():
         assert r.work_J_m3["rayleigh"] == pytest.approx(MU0 * models["rayleigh"].loop_area(a), rel=2e-3)
         assert r.work_J_m3["parallelogram"] == pytest.approx(MU0 * models["parallelogram"].loop_area_external(a, 0.0), rel=2e-3, abs=1e-9)
         assert r.cube_J_m3 == pytest.approx(MU0 * 4 / 3 * models["rayleigh"].alpha_R * a**3)
+
+
+def test_every_kind_has_a_class_with_its_name_title_and_keys():
+    from magstab.numeric.hysteresis_kinds import MODEL_KINDS
+    from magstab.numeric.parts import ConfigKey
+
+    for kind in MODEL_KINDS:
+        cls = model_class(kind)
+        assert cls.name == kind and cls.title
+        assert all(isinstance(k, ConfigKey) for k in cls.KEYS)
+        assert cls.KEYS or cls.MATERIAL_TABLES
