@@ -111,6 +111,9 @@ def _settling_section(cfg: Any, n: PassiveNumbers) -> Section | None:
                      (f"{a['hours']:.3g} h = {a['days']:.3g} days" if a else
                       (f"not within {avg['days']:g} days" if avg.get("applies") else "—"))])
     s.add(Table(["field acquisition", f"full simulation ({full['days']:.3g} days)", "averaged fast path"], rows))
+    ens = st.get("ensemble")
+    if ens:
+        s.add(_ensemble_table(ens))
     s.add(Table(["at the end of the full run", "value"], [
         ["max magnet-to-field angle over the last orbit [deg]", full["final_orbit_max_magnet_to_field_deg"]],
         ["rate about the magnet axis, last orbit [deg/s]", full["final_orbit_rate_about_magnet_deg_s"]],
@@ -126,6 +129,22 @@ def _settling_section(cfg: Any, n: PassiveNumbers) -> Section | None:
         s.add(f"Averaged path: the {avg.get('model', '')} model ({avg.get('why', '')}). Its small parameters: "
               + ", ".join(f"{k} {v:.2g}" for k, v in sp.items()) + ".")
     return s
+
+
+def _ensemble_table(ens: dict[str, Any]) -> Table:
+    """The settling-time distribution (the full run above is one of its members)."""
+
+    def d(x):
+        return "after the run's end" if x is None else f"{x / 86400.0:.3g} days"
+
+    rows = []
+    for thr, r in ens["thresholds"].items():
+        lo, hi = r["median_interval_s"]
+        rows.append([f"below {thr} deg", d(r["median_s"]), f"{d(lo)} .. {d(hi)}", f"{d(r['p10_s'])} .. {d(r['p90_s'])}",
+                     f"{100 * r['fraction_by_end']:.3g} %"])
+    note = "" if ens["converged"] else " (the median's interval is not within +-10 %)"
+    return Table([f"ensemble of {ens['members']} members{note}", "median", "median's 90 % interval", "p10 .. p90",
+                  f"settled by the end ({ens['run_end_days']:.3g} days)"], rows)
 
 
 def _magnet_section(cfg: Any, n: PassiveNumbers) -> Section:

@@ -70,6 +70,9 @@ AVERAGED_DAYS = 60.0
 #: At most this many orbits of the case's own run for the settling section (None: the case's
 #: run.orbits, what a user asks for; tests shorten it).
 SETTLING_MAX_ORBITS: float | None = None
+#: Members of the settling-time ensemble (None: grown until the median's interval is within
+#: +-10 %, :mod:`magstab.validation.runs.ensemble`; tests fix a few).
+ENSEMBLE_MEMBERS: int | None = None
 
 
 def _compiled(name: str, args: list[str]):
@@ -363,6 +366,15 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
             "wall_s": float(full["wall_s"]),
         },
     }
+    if cfg.run.integrator == "rk4" and cfg.initial.mode == "given":
+        # the answer of a chaotic motion: the ensemble (the full run above is its member 0)
+        from magstab.validation.runs.ensemble import run_ensemble
+
+        out["ensemble"] = run_ensemble(cfg, members=ENSEMBLE_MEMBERS).to_dict()
+    refusal = PT.averaged_refusal(cfg)
+    if refusal:  # (a biased rod, limiting-loop rods: the fast path says why, not a number)
+        out["averaged"] = {"applies": False, "reason": refusal}
+        return out
     try:
         model, why = PT.averaged_model_for(cfg)
     except InputError as exc:

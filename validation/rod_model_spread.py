@@ -16,7 +16,7 @@ import copy
 import math
 from typing import Any
 
-__all__ = ["SPREAD_CASE", "SPREAD_MODELS", "rod_model_spread", "spread_markdown"]
+__all__ = ["SPREAD_CASE", "SPREAD_MODELS", "rod_model_spread", "spread_markdown", "spin_up_markdown"]
 
 #: Rod models compared (each built from H_c, B_r, B_s only).
 SPREAD_MODELS: tuple[str, ...] = ("limiting-loop", "flatley-henretty")
@@ -78,5 +78,50 @@ def spread_markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out) + "\n"
 
 
+def spin_up_markdown(model: str = "flatley-henretty", days: float = 24.0) -> str:
+    """What spins the 2U up about its magnet axis: the rods' power split per day (docs/passive.md).
+
+    From :func:`magstab.validation.passive_energy.axial_energy_flow` on :data:`SPREAD_CASE` with
+    ``model`` rods: the days on which the rods' torque about the magnet axis *adds* energy to the
+    axial spin while their total power stays negative are the evidence for a mechanism (energy
+    moved from the transverse motion to the spin through the rods), not an energy source.
+    """
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.passive_energy import axial_energy_flow
+
+    raw = copy.deepcopy(SPREAD_CASE)
+    raw["name"] = f"design-2u-{model}"
+    for r in raw["rods"]:
+        r["hysteresis"] = model
+    flow = axial_energy_flow(config_from_dict(raw), days, sample_s=20.0)["per_day"]
+    out = [f"The 2U above with `{model}` rods, {days:g} days, RK4 at {SPREAD_CASE['run']['step_s']:g} s "
+           "(`python -m magstab.validation.rod_model_spread spin-up`): daily means of the rods' torque power, its part "
+           "about the magnet axis and the rest, and the rate about the magnet axis at the day's end.", "",
+           "| day | rods' power [W] | about the magnet axis [W] | the rest [W] | axial rate at the end [deg/s] |",
+           "|---:|---:|---:|---:|---:|"]
+    out += [f"| {r['day']} | {r['rods_power_W']:.3g} | {r['axial_power_W']:+.3g} | {r['transverse_power_W']:.3g} | "
+            f"{r['axial_rate_end_deg_s']:+.3g} |" for r in flow]
+    up = [r for r in flow if r["axial_power_W"] > 0]
+    worst = max(flow, key=lambda r: r["rods_power_W"])
+    if worst["rods_power_W"] >= 0:
+        out += ["", f"The rods' daily mean power is not negative on day {worst['day']} ({worst['rods_power_W']:.3g} W): "
+                    "look at the rod model's passivity before reading the split."]
+        return "\n".join(out) + "\n"
+    out += ["", f"The rods' total power is negative on every day (the least negative, day {worst['day']}: "
+                f"{worst['rods_power_W']:.3g} W): they never give energy to the satellite. Yet on "
+                f"{len(up)} of {len(flow)} days their torque about the magnet axis adds energy to the spin about it"
+            + (f" (most on day {max(up, key=lambda r: r['axial_power_W'])['day']}: "
+               f"{max(r['axial_power_W'] for r in up):+.3g} W)" if up else "")
+            + ": the spin-up is not an energy source but a transfer, through the rods, of the transverse motion's "
+              "energy into the spin about the magnet axis (the magnet's own torque has no component about its axis), "
+              "as a hysteresis motor drags its rotor toward the rate at which the field turns across the rods."]
+    return "\n".join(out) + "\n"
+
+
 if __name__ == "__main__":
-    print(spread_markdown(rod_model_spread()))
+    import sys
+
+    if sys.argv[1:] == ["spin-up"]:
+        print(spin_up_markdown())
+    else:
+        print(spread_markdown(rod_model_spread()))

@@ -26,6 +26,7 @@ def coarse(monkeypatch):
     monkeypatch.setattr(passive_numbers, "CHARACTERISTIC_SEEDS", 3)
     monkeypatch.setattr(passive_numbers, "ETA_RANGE", (0.85, 1.2))
     monkeypatch.setattr(passive_numbers, "SETTLING_MAX_ORBITS", 2.0)
+    monkeypatch.setattr(passive_numbers, "ENSEMBLE_MEMBERS", 3)
 
 
 def _blocks(sections):
@@ -249,6 +250,7 @@ def test_settling_section_answers_for_the_configured_satellite(coarse, tmp_path)
     a20, a10 = st["averaged"]["20_deg"], st["averaged"]["10_deg"]
     if a20 is not None and a10 is not None:
         assert a20["hours"] <= a10["hours"]
+    assert st["ensemble"]["members"] == 3 and set(st["ensemble"]["thresholds"]) == {"20", "10"}
     sections, _ = passive.passive_sections(cfg, m)
     assert sections[0].title == "This satellite: time to acquire the field"
     text = " ".join(str(b) for b in _blocks(sections[:1]))

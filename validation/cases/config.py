@@ -934,11 +934,11 @@ def _material(t: Table, k: str, hyst: str) -> MaterialConfig:
 
 
 def _model_missing(hyst: str, mat: MaterialConfig) -> list[str]:
-    """The material keys the hysteresis model needs (its ``MATERIAL_KEYS``) that ``mat`` does not give."""
+    """The material keys the hysteresis model needs (its ``KEYS``) that ``mat`` does not give."""
     from magstab.numeric.hysteresis_kinds import model_class
 
     cls = model_class(hyst)
-    missing = [key.name for key in cls.MATERIAL_KEYS if key.required and getattr(mat, key.name) is None]
+    missing = [key.name for key in cls.KEYS if key.required and getattr(mat, key.name) is None]
     missing += [name for name in cls.MATERIAL_TABLES if getattr(mat, name) is None]
     return missing + [" or ".join(group) for group in cls.MATERIAL_ONE_OF if all(getattr(mat, n) is None for n in group)]
 

@@ -250,7 +250,7 @@ def _material_sections() -> list[str]:
              "| hysteresis | needs |", "|---|---|"]
     for kind in MODEL_KINDS:
         cls = model_class(kind)
-        need = [f"`{k.name}`" for k in cls.MATERIAL_KEYS if k.required] + [f"`{n}`" for n in cls.MATERIAL_TABLES]
+        need = [f"`{k.name}`" for k in cls.KEYS if k.required] + [f"`{n}`" for n in cls.MATERIAL_TABLES]
         need += [" or ".join(f"`{n}`" for n in g) for g in cls.MATERIAL_ONE_OF]
         lines.append(f"| `{kind}` | {', '.join(need)} |")
     lines += ["", "## Material presets and their sources", "",
