@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 from magstab.reports.passive_numbers import PAPER_RESONANCES, PassiveNumbers, passive_numbers  # noqa: E402
 from magstab.validation.document import Callout, Section, Table, figure_from_matplotlib  # noqa: E402
 
-__all__ = ["NEAREST_MARKS", "passive_margins", "passive_sections"]
+__all__ = ["NEAREST_MARKS", "passive_margins", "passive_sections", "settling_figure"]
 
 #: Resonance marks shown either side of the satellite's eta (the rest are in margins.json).
 NEAREST_MARKS = 3
@@ -114,6 +114,11 @@ def _settling_section(cfg: Any, n: PassiveNumbers) -> Section | None:
     ens = st.get("ensemble")
     if ens:
         s.add(_ensemble_table(ens))
+    if "per_orbit_max_deg" in full:
+        s.add(figure_from_matplotlib(settling_figure(full, ens, avg if avg.get("applies") else None),
+                                     "The whole run: per-orbit maximum and mean magnet-to-field angle of the case as "
+                                     "configured, the ensemble's per-orbit p10-p90 band of the maximum, and the averaged "
+                                     "fast path; right: the ensemble's settling-time CDF per threshold.", "passive_settling"))
     s.add(Table(["at the end of the full run", "value"], [
         ["max magnet-to-field angle over the last orbit [deg]", full["final_orbit_max_magnet_to_field_deg"]],
         ["rate about the magnet axis, last orbit [deg/s]", full["final_orbit_rate_about_magnet_deg_s"]],
@@ -129,6 +134,54 @@ def _settling_section(cfg: Any, n: PassiveNumbers) -> Section | None:
         s.add(f"Averaged path: the {avg.get('model', '')} model ({avg.get('why', '')}). Its small parameters: "
               + ", ".join(f"{k} {v:.2g}" for k, v in sp.items()) + ".")
     return s
+
+
+def settling_figure(full: dict[str, Any], ens: dict[str, Any] | None, avg: dict[str, Any] | None):
+    """The settling figure: the whole run per orbit, the ensemble band, the averaged path; the CDF.
+
+    Parameters
+    ----------
+    full : dict
+        ``per_orbit_end_days``, ``per_orbit_max_deg``, ``per_orbit_mean_deg`` of the nominal run.
+    ens : dict or None
+        The ensemble block (:meth:`magstab.validation.runs.ensemble.EnsembleAnswer.to_dict`).
+    avg : dict or None
+        The averaged path's block with its ``series`` (``t_days``, ``theta_deg``).
+    """
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10.5, 3.6), gridspec_kw={"width_ratios": [2.2, 1]})
+    days = np.asarray(full["per_orbit_end_days"])
+    if ens and ens.get("per_orbit"):
+        po = ens["per_orbit"]
+        n = min(len(days), len(po["max_angle_p10_deg"]))
+        ax.fill_between(days[:n], po["max_angle_p10_deg"][:n], po["max_angle_p90_deg"][:n], color="C0", alpha=0.25,
+                        step="pre", label=f"ensemble p10-p90 of the per-orbit max ({ens['members']} members)")
+    ax.step(days, full["per_orbit_max_deg"], where="pre", color="C0", lw=1.2, label="this run: per-orbit max")
+    ax.step(days, full["per_orbit_mean_deg"], where="pre", color="C2", lw=1.0, label="this run: per-orbit mean")
+    if avg and avg.get("series"):
+        sr = avg["series"]
+        th = np.array([np.nan if v is None else v for v in sr["theta_deg"]], dtype=float)
+        ax.plot(sr["t_days"], th, color="C3", lw=1.0, ls="--", label="averaged fast path")
+        ax.set_xlim(0, days[-1] if days.size else None)
+    ax.set_xlabel("time [days]")
+    ax.set_ylabel("magnet-to-field angle [deg]")
+    ax.set_ylim(0, 180)
+    ax.legend(fontsize=7, loc="upper right")
+    if ens:
+        for j, (thr, r) in enumerate(ens["thresholds"].items()):
+            v = np.sort([np.inf if x is None else x / 86400.0 for x in r["members_s"]])
+            frac = np.arange(1, v.size + 1) / v.size
+            fin = np.isfinite(v)
+            ax2.step(np.concatenate([[0.0], v[fin]]), np.concatenate([[0.0], frac[fin]]), where="post", color=f"C{j}",
+                     label=f"below {thr} deg")
+        ax2.set_xlim(0, ens["run_end_days"])
+        ax2.set_ylim(0, 1)
+        ax2.set_xlabel("settling time [days]")
+        ax2.set_ylabel("fraction of members settled")
+        ax2.legend(fontsize=7, loc="upper left")
+    else:
+        ax2.set_axis_off()
+    fig.tight_layout()
+    return fig
 
 
 def _ensemble_table(ens: dict[str, Any]) -> Table:

@@ -364,6 +364,8 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
             "final_orbit_max_magnet_to_field_deg": float(np.nanmax(ang[last])),
             "final_orbit_rate_about_magnet_deg_s": float(np.mean(full["axial_omega0"][last]) * math.degrees(cfg.orbit.omega0_rad_s)),
             "wall_s": float(full["wall_s"]),
+            # the whole run, orbit by orbit (the report's figure)
+            **_per_orbit_angle(t, ang, period),
         },
     }
     if cfg.run.integrator == "rk4" and cfg.initial.mode == "given":
@@ -390,9 +392,22 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
         a_out[f"{thr:g}_deg"] = ({"hours": ts / 3600.0, "days": ts / 86400.0, "orbits": ts / period}
                                  if math.isfinite(ts) else None)
     a_out["small_parameter"] = {k: float(v) for k, v in r.small_parameter.items()}
+    keep = np.unique(np.linspace(0, len(r.t_s) - 1, min(len(r.t_s), 400)).astype(int))
+    a_out["series"] = {"t_days": (np.asarray(r.t_s)[keep] / 86400.0).tolist(),
+                       "theta_deg": [None if not np.isfinite(v) else float(v) for v in np.asarray(r.theta_deg)[keep]]}
     a_out["theta_end_deg"] = float(r.theta_deg[-1]) if np.isfinite(r.theta_deg[-1]) else None
     out["averaged"] = a_out
     return out
+
+
+def _per_orbit_angle(t: np.ndarray, ang: np.ndarray, period: float) -> dict[str, list[float]]:
+    """Per-orbit maximum and mean of the magnet-to-field angle [deg] and each orbit's end [days]."""
+    k = np.floor((t - t[0]) / period).astype(int)
+    n = int(k.max()) + 1 if t.size else 0
+    sel = [k == j for j in range(n)]
+    return {"per_orbit_end_days": [float((j + 1) * period / 86400.0) for j in range(n)],
+            "per_orbit_max_deg": [float(np.nanmax(ang[m])) if m.any() else float("nan") for m in sel],
+            "per_orbit_mean_deg": [float(np.nanmean(ang[m])) if m.any() else float("nan") for m in sel]}
 
 
 def _full_simulation(cfg: Any, start_deg: float) -> dict[str, Any] | None:

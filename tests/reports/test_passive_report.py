@@ -255,3 +255,20 @@ def test_settling_section_answers_for_the_configured_satellite(coarse, tmp_path)
     assert sections[0].title == "This satellite: time to acquire the field"
     text = " ".join(str(b) for b in _blocks(sections[:1]))
     assert "days" in text
+
+
+def test_settling_figure_draws_the_run_the_band_the_averaged_path_and_the_cdf(tmp_path):
+    full = {"per_orbit_end_days": [0.066 * (j + 1) for j in range(30)],
+            "per_orbit_max_deg": [170.0 - 5.0 * j for j in range(30)], "per_orbit_mean_deg": [90.0 - 3.0 * j for j in range(30)]}
+    ens = {"members": 3, "run_end_days": 2.0,
+           "per_orbit": {"max_angle_p10_deg": [160.0 - 5 * j for j in range(30)], "max_angle_p90_deg": [175.0 - 4 * j for j in range(30)]},
+           "thresholds": {"20": {"members_s": [86400.0, 1.2 * 86400.0, None]}, "10": {"members_s": [None, None, 1.5 * 86400.0]}}}
+    avg = {"series": {"t_days": [0.0, 1.0, 2.0], "theta_deg": [150.0, 30.0, None]}}
+    fig = passive.settling_figure(full, ens, avg)
+    ax, ax2 = fig.axes
+    assert len(ax2.lines) == 2 and len(ax.collections) == 1  # one CDF per threshold, one band
+    assert ax2.lines[0].get_ydata()[-1] == pytest.approx(2 / 3)  # two of three settled below 20 deg
+    from magstab.validation.document import figure_from_matplotlib
+
+    assert figure_from_matplotlib(fig, "x", "x").png[:4] == b"\x89PNG"
+    assert passive.settling_figure(full, None, None).axes[1].axison is False
