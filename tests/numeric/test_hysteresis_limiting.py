@@ -153,3 +153,52 @@ def test_every_kind_has_a_class_with_its_name_title_and_keys():
         assert cls.name == kind and cls.title
         assert all(isinstance(k, ConfigKey) for k in cls.KEYS)
         assert cls.KEYS or cls.MATERIAL_TABLES
+
+
+def test_in_a_full_model_the_branch_follows_the_orbital_turning_of_the_field():
+    """At rest in inertial space the field along a rod changes only because the orbit turns it: the
+    compiled model's rod dipole must sit on the branch of that change's sign (checked here by a
+    finite difference of the model's own body field, an independent route to the analytic rate)."""
+    import tomllib
+
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.cases.starter_cases import STARTERS
+
+    raw = tomllib.loads(STARTERS["passive"])
+    raw["initial"]["rate_deg_s"] = [0.0, 0.0, 0.0]
+    for r in raw["rods"]:
+        r.update(hysteresis="limiting-loop", material={"base": "HyMu-80"})
+    cfg = config_from_dict(raw)
+    system, _o, torques = build_system(cfg)
+    x0 = np.asarray(initial_state_for(cfg, system, torques), dtype=float)
+    p = np.asarray(system.default_params, dtype=float)
+    names = system.output_names
+
+    def out(t, x):
+        y = np.asarray(system.outputs(t, x, p), dtype=float).ravel()
+        return (y[[names.index(f"B_body{j}") for j in (1, 2, 3)]], y[[names.index(f"m_rods{j}") for j in (1, 2, 3)]])
+
+    rods = cfg.rods
+    seen = set()
+    for t in np.linspace(0.0, cfg.orbit.period_s, 13):
+        x = x0.copy()
+        for j in range(len(rods)):  # stored branch +1 everywhere: only the stage's own rate may flip it
+            x[list(system.state_names).index(f"rod{j}.s")] = 1.0
+        B, m = out(t, x)
+        for j, r in enumerate(rods):
+            e = np.asarray(r.axis)
+            dt = 1.0
+            dH = (out(t + dt, x)[0] - out(t - dt, x)[0]) @ e / MU0
+            if abs(dH) < 1e-6:
+                continue
+            s = 1.0 if dH > 0 else -1.0
+            seen.add(s)
+            model = LimitingLoop.from_material("HyMu-80")
+            H = B @ e / MU0
+            from magstab.numeric.demag import demag_factor
+
+            N = demag_factor(r.length_m, r.width_m, "ellipsoid")
+            M = float(_M(model, N)(H, s, [1.0, 0.0]))
+            assert m @ e == pytest.approx(M * r.volume_m3 * r.count, rel=1e-9, abs=1e-15)  # orthogonal rods
+    assert seen == {1.0, -1.0}  # both branches were exercised
