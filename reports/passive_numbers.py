@@ -70,6 +70,9 @@ AVERAGED_DAYS = 60.0
 #: At most this many orbits of the case's own run for the settling section (None: the case's
 #: run.orbits, what a user asks for; tests shorten it).
 SETTLING_MAX_ORBITS: float | None = None
+#: Members of the settling-time ensemble (None: grown until the median's interval is within
+#: +-10 %, :mod:`magstab.validation.runs.ensemble`; tests fix a few).
+ENSEMBLE_MEMBERS: int | None = None
 
 
 def _compiled(name: str, args: list[str]):
@@ -361,8 +364,19 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
             "final_orbit_max_magnet_to_field_deg": float(np.nanmax(ang[last])),
             "final_orbit_rate_about_magnet_deg_s": float(np.mean(full["axial_omega0"][last]) * math.degrees(cfg.orbit.omega0_rad_s)),
             "wall_s": float(full["wall_s"]),
+            # the whole run, orbit by orbit (the report's figure)
+            **_per_orbit_angle(t, ang, period),
         },
     }
+    if cfg.run.integrator == "rk4" and cfg.initial.mode == "given":
+        # the answer of a chaotic motion: the ensemble (the full run above is its member 0)
+        from magstab.validation.runs.ensemble import run_ensemble
+
+        out["ensemble"] = run_ensemble(cfg, members=ENSEMBLE_MEMBERS).to_dict()
+    refusal = PT.averaged_refusal(cfg)
+    if refusal:  # (a biased rod, limiting-loop rods: the fast path says why, not a number)
+        out["averaged"] = {"applies": False, "reason": refusal}
+        return out
     try:
         model, why = PT.averaged_model_for(cfg)
     except InputError as exc:
@@ -378,9 +392,22 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
         a_out[f"{thr:g}_deg"] = ({"hours": ts / 3600.0, "days": ts / 86400.0, "orbits": ts / period}
                                  if math.isfinite(ts) else None)
     a_out["small_parameter"] = {k: float(v) for k, v in r.small_parameter.items()}
+    keep = np.unique(np.linspace(0, len(r.t_s) - 1, min(len(r.t_s), 400)).astype(int))
+    a_out["series"] = {"t_days": (np.asarray(r.t_s)[keep] / 86400.0).tolist(),
+                       "theta_deg": [None if not np.isfinite(v) else float(v) for v in np.asarray(r.theta_deg)[keep]]}
     a_out["theta_end_deg"] = float(r.theta_deg[-1]) if np.isfinite(r.theta_deg[-1]) else None
     out["averaged"] = a_out
     return out
+
+
+def _per_orbit_angle(t: np.ndarray, ang: np.ndarray, period: float) -> dict[str, list[float]]:
+    """Per-orbit maximum and mean of the magnet-to-field angle [deg] and each orbit's end [days]."""
+    k = np.floor((t - t[0]) / period).astype(int)
+    n = int(k.max()) + 1 if t.size else 0
+    sel = [k == j for j in range(n)]
+    return {"per_orbit_end_days": [float((j + 1) * period / 86400.0) for j in range(n)],
+            "per_orbit_max_deg": [float(np.nanmax(ang[m])) if m.any() else float("nan") for m in sel],
+            "per_orbit_mean_deg": [float(np.nanmean(ang[m])) if m.any() else float("nan") for m in sel]}
 
 
 def _full_simulation(cfg: Any, start_deg: float) -> dict[str, Any] | None:
@@ -436,7 +463,8 @@ def _rod_numbers(cfg: Any, mag: dict[str, Any]) -> list[dict[str, Any]]:
             ls = r.distance_to_magnet_m
             dist["case"] = float(h_rod(float(lt_max(ls)), mag["dipole_A_m2"], s_off, ls))
         h01 = dist["0.1"]
-        ls_10pc = 0.1 * (h01 / (0.1 * mat.coercive_A_m)) ** 0.25
+        # (a Rayleigh-law material need not give H_c: then there is nothing to compare with)
+        ls_10pc = 0.1 * (h01 / (0.1 * mat.coercive_A_m)) ** 0.25 if mat.coercive_A_m else None
         # damping-time estimate t_fin: parallelogram main loop, half-height B_m = mu0 mu_app H_avg
         # with H_avg the mean of the equatorial and polar field (1.5 H0), capped at saturation
         mu_a = apps[0] if apps else None
@@ -465,7 +493,7 @@ def _rod_numbers(cfg: Any, mag: dict[str, Any]) -> list[dict[str, Any]]:
             "bias_A_m": r.bias_A_m,
             "distance_to_magnet_m": r.distance_to_magnet_m,
         }
-        if mu_a:
+        if mu_a and mat.coercive_A_m and mat.saturation_T:
             H_avg = 1.5 * mag["H0_A_m"]
             B_m = min(MU0 * mu_a * H_avg, mat.saturation_T)
             area = parallelogram_loop_area(B_m, mat.coercive_A_m)
@@ -506,6 +534,10 @@ def _problems(margins: dict[str, Any]) -> tuple[list[str], list[str]]:
             )
     unchecked = []
     for r in margins["rods"]:
+        if not r["coercive_A_m"]:
+            unchecked.append(f"Rod group {r['group']} ({r['material']}): the material gives no H_c, so the magnet's "
+                             "bias of the rod is not checked.")
+            continue
         # The magnet's own field along a rod (the paper's (17), at its maximum) biases the rod: its
         # loop then no longer cycles about zero, and a rod held past a good fraction of its coercive
         # force by a static field damps far less than the estimates assume.

@@ -305,6 +305,29 @@ def averaged_model_for(cfg: CaseConfig) -> tuple[str, str]:
                       "heavy-top model's momentum about the field is not an invariant of a tumble")
 
 
+def averaged_refusal(cfg: CaseConfig) -> str | None:
+    """Why the averaged fast path does not apply to the case (None: it does).
+
+    It does not carry a rod's bias field (``rods[].bias_A_m``: the loops of a biased rod are shifted
+    off zero, and the averaged loop work is taken about zero), and it has not been validated with
+    ``limiting-loop`` rods (whose branch is the sign of the instantaneous ``dH/dt``, which the
+    averaged loop tracing does not see).  A number there would be a guess, so it refuses.
+    """
+    from magstab.numeric.hysteresis_kinds import model_class
+
+    biased = [j for j, r in enumerate(cfg.rods) if r.bias_A_m != 0.0]
+    if biased:
+        return (f"rods{biased}.bias_A_m = {[cfg.rods[j].bias_A_m for j in biased]} A/m: it does not carry a rod's bias "
+                "field (a biased rod cycles about the bias, not about zero); run the full model")
+    from magstab.numeric.hysteresis_limiting import LimitingLoop
+
+    limiting = [j for j, r in enumerate(cfg.rods) if issubclass(model_class(r.hysteresis), LimitingLoop)]
+    if limiting:
+        return (f"rods{limiting} use hysteresis = 'limiting-loop', for which the averaged path is not validated "
+                "against full runs; run the full model")
+    return None
+
+
 def averaged_answer(cfg: CaseConfig, t_end_s: float, *, target_deg: float = 10.0, model: str | None = None) -> AveragedAnswer:
     """The averaged fast path for a case (:func:`averaged_model_for` picks the model unless given).
 
@@ -319,6 +342,9 @@ def averaged_answer(cfg: CaseConfig, t_end_s: float, *, target_deg: float = 10.0
     """
     from magstab.errors import InputError
 
+    refusal = averaged_refusal(cfg)
+    if refusal:
+        raise InputError(f"{cfg.name}: the averaged fast path does not apply: {refusal}")
     if model is None:
         chosen, why = averaged_model_for(cfg)
     elif model in ("heavy-top", "energy"):
@@ -352,8 +378,9 @@ def settling_time(t: np.ndarray, theta_deg: np.ndarray, target_deg: float, hold_
 # the Munin paper's Section 5, judged
 
 #: Rod models run side by side: the play rod stands for the paper's model, Flatley-Henretty is
-#: the second fit of the same material data (their spread is the model uncertainty).
-SECTION5_MODELS: tuple[str, ...] = ("play", "flatley-henretty")
+#: the second fit of the same material data, and the limiting loop is the design literature's
+#: law (no minor loops; from the same H_c, B_s and mu_max); their spread is the model uncertainty.
+SECTION5_MODELS: tuple[str, ...] = ("play", "flatley-henretty", "limiting-loop")
 
 
 @dataclass(frozen=True)
@@ -484,7 +511,7 @@ def section5_claims(*, quick: bool = False, skip: str | None = None, out_dir=Non
             shown = ", ".join(f"{m} {v:.4g}" if math.isfinite(v) else f"{m} > {run.orbits:g} orbits (not within the run)" for m, v in values.items())
             claims.append(Claim(name, f"munin-{run.key}", pred, values["play"] if math.isfinite(values["play"]) else None, tol, verdict,
                                 f"{why}: {shown} (printed {pred:g} +- {tol:g})", stat, "over the run's last orbit" if "last" in stat else "first time",
-                                f"{basis}; model uncertainty = spread of the two Table 3 fits (play, Flatley-Henretty)", "paper", paper=paper))
+                                f"{basis}; model uncertainty = spread of the rod models ({', '.join(SECTION5_MODELS)})", "paper", paper=paper))
     return claims, rows
 
 
@@ -680,13 +707,14 @@ def section5_table(section5: tuple[list[Claim], list[dict[str, Any]]]) -> str:
     f = _f
     claims, rows = section5
     by = {(r["run"], r["model"]): r for r in rows}
-    out = ["| printed (Section 5) | tolerance | play rod | Flatley-Henretty | verdict |", "|---|---|---:|---:|---|"]
+    out = ["| printed (Section 5) | tolerance | " + " | ".join(f"{m} rod" for m in SECTION5_MODELS) + " | verdict |",
+           "|---|---|" + "---:|" * len(SECTION5_MODELS) + "---|"]
     for run, specs in SECTION5:
         for name, stat, pred, tol, basis, paper in specs:
             c = next(x for x in claims if x.name == name)
             vals = [by.get((run.key, m), {}).get(stat) for m in SECTION5_MODELS]
             cells = [("not reached in the run" if v == float("inf") else f(v, ".4g")) for v in vals]
-            out.append(f"| {paper} | {pred:g} +- {tol:g} ({basis}) | {cells[0]} | {cells[1]} | {c.verdict} |")
+            out.append(f"| {paper} | {pred:g} +- {tol:g} ({basis}) | {' | '.join(cells)} | {c.verdict} |")
     return "\n".join(out)
 
 
