@@ -29,7 +29,7 @@ from typing import Any, Generic, Iterator, Mapping, TypeVar
 
 from magstab.errors import InputError
 
-__all__ = ["ConfigKey", "Registry", "KINDS"]
+__all__ = ["ConfigKey", "KeyValueError", "Registry", "KINDS", "key_named"]
 
 #: The value kinds a :class:`ConfigKey` may have (what ``Table.read`` checks).
 KINDS: tuple[str, ...] = ("number", "integer", "boolean", "string", "vector3", "vector")
@@ -83,6 +83,32 @@ class ConfigKey:
             raise ValueError(f"ConfigKey {self.name!r}: a 'vector' needs its length")
         if self.required and self.default is not None:
             raise ValueError(f"ConfigKey {self.name!r}: a required key has no default")
+
+
+class KeyValueError(InputError):
+    """A part refuses a value of one of its declared keys (a check across keys, in ``from_config``).
+
+    The config validator re-raises it as the table's own error, so the message names the dotted
+    key, the value and what is allowed exactly like a check of a key read by hand.
+
+    Parameters
+    ----------
+    key : str
+        The declared key (``"duty_cycle"``).
+    value : Any
+        The value refused (None: the key is missing).
+    allowed : str
+        What is allowed, or why the value is refused.
+    """
+
+    def __init__(self, key: str, value: Any, allowed: str) -> None:
+        self.key, self.value, self.allowed = key, value, allowed
+        super().__init__(f"{key} = {value!r}: {allowed}")
+
+
+def key_named(keys: tuple[ConfigKey, ...], name: str) -> ConfigKey | None:
+    """The key called ``name`` among ``keys`` (None when the part does not declare it)."""
+    return next((k for k in keys if k.name == name), None)
 
 
 T = TypeVar("T")

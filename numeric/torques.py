@@ -33,16 +33,18 @@ a sampled model is non-smooth (fixed-step RK4 only).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import ClassVar, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
 
 from magstab.errors import InputError
 from magstab.numeric import rods as rod_models
+from magstab.numeric.parts import ConfigKey, KeyValueError, Registry, key_named
 
 __all__ = [
     "CONTROL_LAWS",
@@ -51,6 +53,9 @@ __all__ = [
     "BDotSign",
     "ControlLaw",
     "GravityGradient",
+    "LawSymbols",
+    "MAX_DIPOLE_KEY",
+    "SAMPLING_KEYS",
     "Magnet",
     "Rods",
     "Sampling",
@@ -59,6 +64,9 @@ __all__ = [
     "TermParts",
     "TorqueTerm",
     "control_law",
+    "gain_key",
+    "sampled_laws",
+    "sampling_from",
 ]
 
 #: A sampled law recognises a sample (actuation) instant when ``t / T_s`` is within this many
@@ -240,32 +248,66 @@ def _outputs3(stem: str, v: ca.SX) -> dict[str, ca.SX]:
 # sympy expressions, converted once per structural variant
 
 
+@dataclass(frozen=True)
+class LawSymbols:
+    """What a control law's sympy dipole (:meth:`ControlLaw.sympy_dipole`) may use, by name.
+
+    Attributes
+    ----------
+    params : mapping of str to sympy.Symbol
+        Every parameter of the term by its model name (``k_bdot``, ``m_sat1``, a law's own
+        ``spin_axis1`` ...): the keys of :meth:`ControlLaw.parameters`.
+    w, B_body, A_dB_Y : sympy.Matrix (3)
+        Body rate [rad/s], body field [T] and the inertial part of its rate ``A dB_Y/dt`` [T/s]
+        (zero in a sampled law's update, which knows the field only).
+    dB_dt : sympy.Matrix (3)
+        The body-frame field rate: analytic ``-w x B + A dB_Y/dt`` or a sampled law's finite
+        difference ``(B_k - B_{k-1}) / T_s``.
+    analytic : bool
+        False for the sampled form.
+    """
+
+    params: Mapping[str, object]
+    w: object
+    B_body: object
+    A_dB_Y: object
+    dB_dt: object
+    analytic: bool
+
+    def vec(self, stem: str):
+        """The 3-vector of parameters ``stem1..3`` (``vec("m_sat")``)."""
+        import sympy as sp
+
+        return sp.Matrix([self.params[f"{stem}{j}"] for j in (1, 2, 3)])
+
+
 @lru_cache(maxsize=None)
-def _law_function(law: type["ControlLaw"], analytic: bool, saturated: bool) -> ca.Function:
+def _law_function(law: type["ControlLaw"], param_names: tuple[str, ...], analytic: bool, saturated: bool) -> ca.Function:
     """casadi Function of a control law's sympy dipole (:meth:`ControlLaw.sympy_dipole`).
 
-    ``(gain, m_sat[3], w[3], B_body[3], A_dB_Y[3], dB_dt[3]) -> m[3]``, then clipped per axis to
-    ``m_sat`` when ``saturated``; inputs a law does not use are ignored.
+    ``(p[len(param_names)], w[3], B_body[3], A_dB_Y[3], dB_dt[3]) -> m[3]``, ``p`` the term's
+    parameters in the order of ``param_names``; then clipped per axis to ``m_sat1..3`` when
+    ``saturated``.  Inputs a law does not use are ignored.
     """
     import sympy as sp
 
     from magstab.numeric.sympy_casadi import sympy_to_function
     from magstab.symbolic import dynamics
 
-    k = sp.Symbol("gain", real=True)
-    m_sat = sp.Matrix(sp.symbols("m_sat1:4", positive=True))
+    p = [sp.Symbol(n, real=True) for n in param_names]
     w = sp.Matrix(sp.symbols("w1:4", real=True))
     B = sp.Matrix(sp.symbols("B_b1:4", real=True))
     A_dB = sp.Matrix(sp.symbols("AdB_Y1:4", real=True))
     D = sp.Matrix(sp.symbols("dB1:4", real=True))
-    m = law.sympy_dipole(k, m_sat, w, B, A_dB, D, analytic=analytic)
+    syms = LawSymbols(dict(zip(param_names, p)), w, B, A_dB, D, analytic)
+    m = law.sympy_dipole(syms)
     if saturated:
-        m = dynamics.saturate_dipole(m, m_sat)
+        m = dynamics.saturate_dipole(m, syms.vec("m_sat"))
     return sympy_to_function(
-        f"{law.law.replace('-', '_')}_dipole",
-        [k, m_sat, w, B, A_dB, D],
+        f"{law.name.replace('-', '_')}_dipole",
+        [p, w, B, A_dB, D],
         [m],
-        input_names=["gain", "m_sat", "w", "B_body", "A_dB_Y", "dB_dt"],
+        input_names=["p", "w", "B_body", "A_dB_Y", "dB_dt"],
         output_names=["m"],
     )
 
@@ -417,38 +459,105 @@ class Sampling:
         object.__setattr__(self, "duty_cycle", d)
 
 
+# The ``[control]`` keys the built-in laws share (a law lists the ones it takes in its KEYS).
+
+
+def gain_key(unit: str, meaning: str) -> ConfigKey:
+    """``control.gain``: a law's gain, required, > 0, in the law's own ``unit``."""
+    return ConfigKey("gain", "number", unit=unit, required=True, lo=0.0, lo_open=True, hi=1e12, meaning=meaning)
+
+
+#: ``control.max_dipole_A_m2``: per-axis torquer saturation (optional).
+MAX_DIPOLE_KEY = ConfigKey(
+    "max_dipole_A_m2", "number", unit="A m^2", lo=0.0, lo_open=True, hi=1e4,
+    meaning="Torquer saturation: each dipole component clipped to +-this; omit for ideal torquers.",
+)
+#: ``control.sample_period_s`` and ``control.duty_cycle``: the sample-and-hold form (:class:`Sampling`).
+SAMPLING_KEYS: tuple[ConfigKey, ...] = (
+    ConfigKey("sample_period_s", "number", unit="s", lo=0.0, lo_open=True, hi=1e4,
+              meaning="Sampled law: magnetometer period T_s; dB/dt from the difference of consecutive samples, the "
+                      "dipole held until the next sample. Omit for the continuous law. run.step_s must divide it."),
+    ConfigKey("duty_cycle", "number", lo=0.0, lo_open=True, hi=1.0,
+              meaning="Sampled law: fraction d of each period the torquers are on (1 when omitted), after a "
+                      "measurement phase of (1 - d) T_s with the torquers off; run.step_s must divide (1 - d) T_s."),
+)
+
+
+def sampling_from(values: Mapping[str, Any]) -> Sampling | None:
+    """The :class:`Sampling` of validated ``[control]`` values (None: the continuous law).
+
+    Raises
+    ------
+    KeyValueError
+        ``duty_cycle`` without ``sample_period_s``.
+    """
+    period, duty = values.get("sample_period_s"), values.get("duty_cycle")
+    if period is None:
+        if duty is not None:
+            raise KeyValueError("duty_cycle", duty, "not used without control.sample_period_s; remove it")
+        return None
+    return Sampling(period, 1.0 if duty is None else duty)
+
+
 @dataclass(frozen=True)
 class ControlLaw(TorqueTerm):
     """A magnetorquer law: its sympy dipole, saturation, optional sampling, output ``m_ctrl1..3``.
 
-    A new law is a subclass with the class attributes ``law`` (its ``[control] law`` name),
-    ``gain_name`` (its gain parameter, or None) and ``clips`` (whether ``saturation`` clips the
-    dipole), the fields ``gain``/``saturation``/``sampling`` it takes, and :meth:`sympy_dipole`;
-    registered in :data:`CONTROL_LAWS` for case files.
+    A new law is one subclass, registered in :data:`CONTROL_LAWS` (``@CONTROL_LAWS.register``):
+
+    - ``name`` (its ``[control] law`` spelling), ``title`` (for reports), ``KEYS`` (its keys of
+      ``[control]`` beyond ``law``, :class:`~magstab.numeric.parts.ConfigKey`; a ``gain`` key
+      carries the gain's unit) and :meth:`from_config` (the term from the validated values);
+    - the fields it takes (``gain``/``saturation``/``sampling`` are read by name) and
+      :meth:`sympy_dipole`, which reads its parameters by name from :class:`LawSymbols`;
+    - ``gain_name`` (its gain parameter, or None), ``clips`` (whether ``saturation`` clips the
+      dipole), and :meth:`parameters` extended for parameters of its own.
+
+    Class attributes
+    ----------------
+    samplable : bool
+        It may be sampled (its dipole needs the field rate only, which a magnetometer gives).
+    papers_law : bool
+        Its continuous form is the papers' -Bdot law, what the -Bdot derivations describe.
+    param_keys : tuple of str
+        Keys of ``KEYS`` whose values enter the model as parameters only (a model built for one
+        value serves another, ``magstab sweep``); every other key's value shapes the model.
+    gain_rule : str or None
+        The published gain rule the law's gain is designed by (a name of
+        :data:`magstab.validation.gain_rules.GAIN_RULES`), None for none.
     """
 
-    law: ClassVar[str] = ""
+    name: ClassVar[str] = ""
+    title: ClassVar[str] = ""
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = ()
     gain_name: ClassVar[str | None] = None
-    gain_unit: ClassVar[str] = ""  # of the gain, for reports and error messages
     clips: ClassVar[bool] = True
+    samplable: ClassVar[bool] = False
+    papers_law: ClassVar[bool] = False
+    param_keys: ClassVar[tuple[str, ...]] = ()
+    gain_rule: ClassVar[str | None] = None
+    label: ClassVar[str] = "control"
 
     @classmethod
-    def sympy_dipole(cls, gain, m_sat, w, B_body, A_dB_Y, dB_dt, *, analytic: bool):
-        """The law's dipole (sympy 3x1) from its gain, bound, the rate, the field and its rate.
+    def from_config(cls, values: Mapping[str, Any]) -> "ControlLaw":
+        """The term from the validated values of its ``KEYS`` (``Table.read_all(cls.KEYS)``).
 
-        Parameters
-        ----------
-        gain : sympy.Symbol
-        m_sat : sympy.Matrix (3)
-            Per-axis bound (the sign law's dipole).
-        w, B_body, A_dB_Y : sympy.Matrix (3)
-            Body rate, body field and the inertial part of its rate ``A dB_Y/dt``.
-        dB_dt : sympy.Matrix (3)
-            The body-frame field rate: analytic ``-w x B + A dB_Y/dt`` (``analytic``) or a
-            sampled law's finite difference.
-        analytic : bool
-            False for the sampled form (then only ``dB_dt`` and the field are known).
+        Raises
+        ------
+        KeyValueError
+            A combination of values the law refuses (named by key).
         """
+        raise NotImplementedError(f"{cls.__name__}.from_config")
+
+    @classmethod
+    def gain_unit(cls) -> str:
+        """The unit of the law's gain, from its ``gain`` key ("" without one)."""
+        k = key_named(cls.KEYS, "gain")
+        return "" if k is None else k.unit
+
+    @classmethod
+    def sympy_dipole(cls, s: LawSymbols):
+        """The law's dipole (sympy 3x1) from its named parameters and the signals in ``s``."""
         raise NotImplementedError
 
     # the subclasses' fields, read by name (B-cross has no sampling; the sign law's bound is its
@@ -459,16 +568,23 @@ class ControlLaw(TorqueTerm):
     def _saturation(self) -> tuple[float, float, float] | None:
         return getattr(self, "saturation", None)
 
-    def _sampling(self) -> Sampling | None:
+    @property
+    def sampling_spec(self) -> Sampling | None:
+        """The law's :class:`Sampling` (None: continuous)."""
         return getattr(self, "sampling", None)
 
     @property
     def sampled(self) -> bool:
         """True for the sample-and-hold form."""
-        return self._sampling() is not None
+        return self.sampling_spec is not None
+
+    @property
+    def stem(self) -> str:
+        """The name as an identifier (states, system names)."""
+        return self.name.replace("-", "_")
 
     def name_part(self) -> str:
-        parts = [self.law.replace("-", "_")]
+        parts = [self.stem]
         if self.clips and self._saturation() is not None:
             parts.append("sat")
         if self.sampled:
@@ -489,7 +605,7 @@ class ControlLaw(TorqueTerm):
         sat = self._saturation()
         if sat is not None:
             out.update(_triple("m_sat", sat))
-        s = self._sampling()
+        s = self.sampling_spec
         if s is not None:
             out.update(T_sample=s.period_s, duty_cycle=s.duty_cycle)
         return out
@@ -497,15 +613,14 @@ class ControlLaw(TorqueTerm):
     def state_names(self) -> tuple[str, ...]:
         if not self.sampled:
             return ()
-        stem = self.law.replace("-", "_")
+        stem = self.stem
         return tuple(f"{stem}.B_sample{j}" for j in (1, 2, 3)) + tuple(f"{stem}.m_held{j}" for j in (1, 2, 3)) + (f"{stem}.on",)
 
     def _law(self, params: Mapping[str, ca.SX], w, B, A_dB, D) -> ca.SX:
         sat = self._saturation() is not None and self.clips
-        gain = params[self.gain_name] if self.gain_name is not None else ca.SX(0)
-        m_sat = _vec(params, "m_sat") if self._saturation() is not None else ca.SX.ones(3)
-        f = _law_function(type(self), not self.sampled, sat)
-        return f(gain, m_sat, w, B, A_dB, D)
+        names = tuple(self.parameters())
+        f = _law_function(type(self), names, not self.sampled, sat)
+        return f(ca.vertcat(*[params[n] for n in names]) if names else ca.SX(0, 1), w, B, A_dB, D)
 
     def parts(self, ctx: TermContext) -> TermParts:
         if not self.sampled:
@@ -543,6 +658,13 @@ class ControlLaw(TorqueTerm):
         return np.concatenate([np.asarray(B0_body, dtype=float).reshape(3), np.zeros(4)])
 
 
+#: The control laws by their case-file name (``[control] law``); a law registers itself.
+CONTROL_LAWS: Registry[type[ControlLaw]] = Registry("control law")
+
+_SHARED_PARAM_KEYS = ("gain", "max_dipole_A_m2", "sample_period_s", "duty_cycle")
+
+
+@CONTROL_LAWS.register
 @dataclass(frozen=True)
 class BDot(ControlLaw):
     """The -Bdot law ``m = -k dB_body/dt`` (parameters ``k_bdot``, ``m_sat1..3``, sampling's).
@@ -561,22 +683,35 @@ class BDot(ControlLaw):
     gain: float
     saturation: float | tuple[float, float, float] | None = None
     sampling: Sampling | None = None
-    law: ClassVar[str] = "bdot"
+    name: ClassVar[str] = "bdot"
+    title: ClassVar[str] = "-Bdot"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        gain_key("A m^2 s / T", "Gain k of m = -k dB/dt (the papers' law, B in body axes)."),
+        MAX_DIPOLE_KEY,
+    ) + SAMPLING_KEYS
     gain_name: ClassVar[str | None] = "k_bdot"
-    gain_unit: ClassVar[str] = "A m^2 s/T"
+    samplable: ClassVar[bool] = True
+    papers_law: ClassVar[bool] = True
+    param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gain", _finite("bdot_gain", self.gain, nonnegative=True))
         _check_common(self)
 
     @classmethod
-    def sympy_dipole(cls, gain, m_sat, w, B_body, A_dB_Y, dB_dt, *, analytic: bool):
+    def from_config(cls, values: Mapping[str, Any]) -> "BDot":
+        return cls(values["gain"], saturation=values.get("max_dipole_A_m2"), sampling=sampling_from(values))
+
+    @classmethod
+    def sympy_dipole(cls, s: LawSymbols):
         from magstab.symbolic import dynamics
 
+        k = s.params["k_bdot"]
         # analytic: both terms of the preprint's (2.1) as printed; sampled: -k times the estimate
-        return dynamics.bdot_dipole(gain, w, B_body, A_dB_Y) if analytic else dynamics.bdot_rate_dipole(gain, dB_dt)
+        return dynamics.bdot_dipole(k, s.w, s.B_body, s.A_dB_Y) if s.analytic else dynamics.bdot_rate_dipole(k, s.dB_dt)
 
 
+@CONTROL_LAWS.register
 @dataclass(frozen=True)
 class BDotSign(ControlLaw):
     """The sign ("bang-bang") -Bdot law ``m_j = -m_max_j sign(dB_j/dt)`` (parameters ``m_sat1..3``).
@@ -591,15 +726,26 @@ class BDotSign(ControlLaw):
 
     max_dipole: float | tuple[float, float, float]
     sampling: Sampling | None = None
-    law: ClassVar[str] = "bdot-sign"
+    name: ClassVar[str] = "bdot-sign"
+    title: ClassVar[str] = "sign (bang-bang) -Bdot"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        dataclasses.replace(MAX_DIPOLE_KEY, required=True,
+                            meaning="The torquers' dipole: m_i = -max_dipole_A_m2 sign(dB_i/dt)."),
+    ) + SAMPLING_KEYS
     clips: ClassVar[bool] = False  # m_sat is the dipole itself
     continuous: ClassVar[bool] = False
+    samplable: ClassVar[bool] = True
+    param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
 
     @classmethod
-    def sympy_dipole(cls, gain, m_sat, w, B_body, A_dB_Y, dB_dt, *, analytic: bool):
+    def from_config(cls, values: Mapping[str, Any]) -> "BDotSign":
+        return cls(values["max_dipole_A_m2"], sampling=sampling_from(values))
+
+    @classmethod
+    def sympy_dipole(cls, s: LawSymbols):
         from magstab.symbolic import dynamics
 
-        return dynamics.bdot_sign_dipole(m_sat, dB_dt)
+        return dynamics.bdot_sign_dipole(s.vec("m_sat"), s.dB_dt)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "max_dipole", _vec3("max_dipole", self.max_dipole, positive=True, scalar_ok=True))
@@ -610,6 +756,7 @@ class BDotSign(ControlLaw):
         return self.max_dipole
 
 
+@CONTROL_LAWS.register
 @dataclass(frozen=True)
 class BCross(ControlLaw):
     """The B-cross law ``m = k (w x B) / |B|^2`` (parameters ``k_bcross``, ``m_sat1..3``).
@@ -624,19 +771,29 @@ class BCross(ControlLaw):
 
     gain: float
     saturation: float | tuple[float, float, float] | None = None
-    law: ClassVar[str] = "bcross"
+    name: ClassVar[str] = "bcross"
+    title: ClassVar[str] = "B-cross"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        gain_key("N m s", "Gain k of m = k (w x B)/|B|^2 (B in body axes)."),
+        MAX_DIPOLE_KEY,
+    )
     gain_name: ClassVar[str | None] = "k_bcross"
-    gain_unit: ClassVar[str] = "N m s"
+    gain_rule: ClassVar[str | None] = "avanzini-giulietti"
+    param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gain", _finite("bcross_gain", self.gain, nonnegative=True))
         _check_common(self)
 
     @classmethod
-    def sympy_dipole(cls, gain, m_sat, w, B_body, A_dB_Y, dB_dt, *, analytic: bool):
+    def from_config(cls, values: Mapping[str, Any]) -> "BCross":
+        return cls(values["gain"], saturation=values.get("max_dipole_A_m2"))
+
+    @classmethod
+    def sympy_dipole(cls, s: LawSymbols):
         from magstab.symbolic import dynamics
 
-        return dynamics.bcross_dipole(gain, w, B_body)
+        return dynamics.bcross_dipole(s.params["k_bcross"], s.w, s.B_body)
 
 
 def _check_common(term) -> None:
@@ -647,51 +804,35 @@ def _check_common(term) -> None:
         raise InputError(f"sampling: {s!r} is not a magstab.numeric.torques.Sampling")
 
 
-#: The control laws by their case-file name (``[control] law``).
-CONTROL_LAWS: dict[str, type[ControlLaw]] = {"bdot": BDot, "bdot-sign": BDotSign, "bcross": BCross}
-
-#: Laws that may be sampled (``Sampling``); B-cross needs the rate ``w``, which a magnetometer
-#: alone does not measure.
-SAMPLED_LAWS: tuple[str, ...] = ("bdot", "bdot-sign")
+def sampled_laws() -> tuple[str, ...]:
+    """The registered laws that may be sampled (B-cross needs the rate ``w``, which a
+    magnetometer alone does not measure)."""
+    return tuple(n for n, law in CONTROL_LAWS.items() if law.samplable)
 
 
-def control_law(
-    law: str,
-    *,
-    gain: float | None = None,
-    max_dipole: float | Sequence[float] | None = None,
-    sampling: Sampling | None = None,
-) -> TorqueTerm:
-    """The control term for a law name of :data:`CONTROL_LAWS`.
+def control_law(law: str, **values: Any) -> ControlLaw:
+    """The control term of a registered law from its ``[control]`` values (case-file key names).
 
     Parameters
     ----------
     law : str
-        ``"bdot"``, ``"bdot-sign"`` or ``"bcross"``.
-    gain : float, optional
-        Required by ``"bdot"`` [A m^2 s/T] and ``"bcross"`` [N m s]; not allowed for ``"bdot-sign"``.
-    max_dipole : float or 3 floats, optional
-        Saturation (``"bdot"``, ``"bcross"``) or the torquers' dipole (``"bdot-sign"``, required).
-    sampling : Sampling, optional
-        Only for :data:`SAMPLED_LAWS`.
+        A name in :data:`CONTROL_LAWS`.
+    **values
+        The law's keys (``gain=1e4, max_dipole_A_m2=0.1, sample_period_s=1.0`` ...); the
+        defaults of its ``KEYS`` fill the rest.
 
     Raises
     ------
     InputError
-        Unknown law, or a combination the law does not take.
+        Unknown law, a key the law does not take, or a value it refuses.
     """
-    if law not in CONTROL_LAWS:
-        raise InputError(f"law: {law!r} is not allowed; one of {', '.join(CONTROL_LAWS)}")
-    if sampling is not None and law not in SAMPLED_LAWS:
-        raise InputError(f"sampling: given for law {law!r}; only {', '.join(SAMPLED_LAWS)} may be sampled")
-    if law == "bdot-sign":
-        if gain is not None:
-            raise InputError(f"gain: {gain!r} given for law 'bdot-sign', which has no gain (it uses max_dipole)")
-        if max_dipole is None:
-            raise InputError("max_dipole: required for law 'bdot-sign' (the torquers' dipole [A m^2])")
-        return BDotSign(max_dipole, sampling=sampling)
-    if gain is None:
-        raise InputError(f"gain: required for law {law!r}")
-    if law == "bdot":
-        return BDot(gain, saturation=max_dipole, sampling=sampling)
-    return BCross(gain, saturation=max_dipole)
+    cls = CONTROL_LAWS.get_part(law)
+    names = [k.name for k in cls.KEYS]
+    for k in values:
+        if k not in names:
+            raise InputError(f"{k}: given for law {law!r}, which takes {', '.join(names) or 'no keys'}")
+    full = {k.name: values.get(k.name, k.default) for k in cls.KEYS}
+    for k in cls.KEYS:
+        if k.required and full[k.name] is None:
+            raise InputError(f"{k.name}: required for law {law!r}")
+    return cls.from_config(full)

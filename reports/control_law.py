@@ -31,8 +31,7 @@ def law_description(control: Any) -> str:
     ----------
     control : ControlConfig
     """
-    names = {"bdot": "-Bdot", "bdot-sign": "sign (bang-bang) -Bdot", "bcross": "B-cross"}
-    text = names.get(control.law, control.law)
+    text = control.title
     if control.sampled:
         text = f"sampled {text} (T_s = {control.sample_period_s:g} s, duty cycle {control.duty_cycle:g})"
     return text

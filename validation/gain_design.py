@@ -94,10 +94,10 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
     f = np.geomspace(1 / 30, 30, 13) if factors is None else np.asarray(factors, dtype=float)
     gains = cfg.control.gain * f
     rule = None
-    if cfg.control.law == "bcross":
-        from magstab.validation.gain_rules import avanzini_giulietti_gain
+    if law.gain_rule is not None:
+        from magstab.validation.gain_rules import GAIN_RULES
 
-        rule = avanzini_giulietti_gain(cfg)
+        rule = GAIN_RULES[law.gain_rule](cfg)
         rule_gains = sorted({rule["k_min"], rule["k_max"]})
     else:
         rule_gains = []
@@ -157,7 +157,7 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
     return {
         "law": cfg.control.law,
         "gain_name": law.gain_name,
-        "gain_unit": law.gain_unit,
+        "gain_unit": law.gain_unit(),
         "published_rule": published,
         "threshold_deg_s": thr,
         "orbits": n_orb,

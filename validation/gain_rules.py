@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["AG_SOURCE", "avanzini_giulietti_gain", "dipole_tilt_deg", "magnetic_inclination_range_deg"]
+__all__ = ["AG_SOURCE", "GAIN_RULES", "avanzini_giulietti_gain", "dipole_tilt_deg", "magnetic_inclination_range_deg"]
 
 #: Where the rule comes from.
 AG_SOURCE = ("Avanzini & Giulietti, J. Guid. Control Dyn. 35(4), 2012, doi:10.2514/1.53074; "
@@ -106,3 +106,8 @@ def avanzini_giulietti_gain(cfg: Any) -> dict[str, Any]:
         "assumptions": "B-cross law with measured rate and field direction, unsaturated torquers, dipole field; "
                        "a criterion for a reasonable (quasi-minimum-time) gain, not an optimum",
     }
+
+
+#: Published gain rules by the name a control law gives in its ``gain_rule``
+#: (:class:`magstab.numeric.torques.ControlLaw`).
+GAIN_RULES: dict[str, Any] = {"avanzini-giulietti": avanzini_giulietti_gain}

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -279,17 +279,21 @@ def law_numbers(cfg) -> dict[str, Any] | None:
     cfg : CaseConfig
     """
     law = _law(cfg)
-    out: dict[str, Any] | None = None
-    if law == "bcross":
-        out = bcross_numbers(cfg)
-    elif law == "bdot-sign":
-        out = sign_numbers(cfg)
-    sampled = sampled_numbers(cfg) if law in ("bdot", "bdot-sign") else None
+    numbers = LAW_NUMBERS.get(law)
+    out: dict[str, Any] | None = None if numbers is None else numbers(cfg)
+    sampled = sampled_numbers(cfg) if law in SAMPLED_ANALYSIS_LAWS else None
     if sampled is not None and out is not None and out.get("detumble_time_s", 0.0) > 0:
         sampled.update(_sampled_sign_detumble(out, sampled))
     if sampled is not None:
         out = {**(out or {"law": law}), "sampled": sampled}
     return out
+
+
+#: The laws with derived numbers of their own, by law name (the registry of these analyses; a law
+#: without an entry has none, and says so).
+LAW_NUMBERS: dict[str, Callable[[Any], dict[str, Any]]] = {"bcross": bcross_numbers, "bdot-sign": sign_numbers}
+#: The laws whose sampled form :func:`sampled_numbers` derives (the -Bdot rate estimate).
+SAMPLED_ANALYSIS_LAWS: tuple[str, ...] = ("bdot", "bdot-sign")
 
 
 def law_prediction_records(cfg, window_s: tuple[float, float]) -> list[dict[str, Any]]:

@@ -204,7 +204,7 @@ def small_parameters(cfg: CaseConfig) -> dict[str, float]:
     d = cfg.derived()
     i = math.radians(cfg.orbit.inclination_deg)
     out = {"i": i, "delta": math.pi / 2 - i}
-    if cfg.control is not None and cfg.control.law == "bdot":
+    if cfg.control is not None and cfg.control.part.papers_law:
         # The preprint's two eps (DESIGN.md, known traps): Section 2 (cone field's B0) for the
         # simplified dipole, Section 3 (mu_e/r^3) for the others.
         out["eps"] = d["eps_cone"] if cfg.field.model == "simplified-dipole" else d["eps_direct"]

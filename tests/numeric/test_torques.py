@@ -149,16 +149,19 @@ def test_sampled_law_follows_the_sample_and_hold_schedule(law, duty) -> None:
 
 def test_control_law_factory_rejects_what_a_law_does_not_take() -> None:
     assert isinstance(T.control_law("bdot", gain=1.0), T.BDot)
-    assert isinstance(T.control_law("bcross", gain=1e-3, max_dipole=0.1), T.BCross)
-    assert isinstance(T.control_law("bdot-sign", max_dipole=0.1, sampling=T.Sampling(1.0)), T.BDotSign)
-    with pytest.raises(InputError, match="law: 'pd'"):
+    assert isinstance(T.control_law("bcross", gain=1e-3, max_dipole_A_m2=0.1), T.BCross)
+    sign = T.control_law("bdot-sign", max_dipole_A_m2=0.1, sample_period_s=1.0)
+    assert isinstance(sign, T.BDotSign) and sign.sampling == T.Sampling(1.0)
+    with pytest.raises(InputError, match="control law 'pd' is not known; one of bdot, bdot-sign, bcross"):
         T.control_law("pd", gain=1.0)
     with pytest.raises(InputError, match="gain"):
-        T.control_law("bdot-sign", gain=1.0, max_dipole=0.1)
-    with pytest.raises(InputError, match="max_dipole"):
+        T.control_law("bdot-sign", gain=1.0, max_dipole_A_m2=0.1)
+    with pytest.raises(InputError, match="max_dipole_A_m2"):
         T.control_law("bdot-sign")
-    with pytest.raises(InputError, match="sampling"):
-        T.control_law("bcross", gain=1.0, sampling=T.Sampling(1.0))
+    with pytest.raises(InputError, match="sample_period_s"):
+        T.control_law("bcross", gain=1.0, sample_period_s=1.0)
+    with pytest.raises(InputError, match="duty_cycle"):
+        T.control_law("bdot", gain=1.0, duty_cycle=0.5)
     with pytest.raises(InputError, match="duty_cycle"):
         T.Sampling(1.0, 0.0)
     with pytest.raises(InputError, match="period_s"):
@@ -214,12 +217,12 @@ class RateOnlyBDot(T.ControlLaw):
 
     gain: float
     saturation: float | None = None
-    law: ClassVar[str] = "rate-only"
+    name: ClassVar[str] = "rate-only"
     gain_name: ClassVar[str | None] = "k_rate"
 
     @classmethod
-    def sympy_dipole(cls, gain, m_sat, w, B_body, A_dB_Y, dB_dt, *, analytic: bool):
-        return gain * w.cross(B_body)
+    def sympy_dipole(cls, s: T.LawSymbols):
+        return s.params["k_rate"] * s.w.cross(s.B_body)
 
 
 def test_a_new_control_law_is_one_subclass() -> None:

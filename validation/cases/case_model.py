@@ -148,19 +148,14 @@ def rods_for(cfg: CaseConfig) -> tuple:
 
 
 def control_term_for(cfg: CaseConfig):
-    """The ``[control]`` law as a torque term (None for a passive case).
+    """The ``[control]`` law as a torque term (None for a passive case): the term the law's
+    ``from_config`` built from the validated table.
 
     Parameters
     ----------
     cfg : CaseConfig
     """
-    from magstab.numeric.torques import Sampling, control_law
-
-    c = cfg.control
-    if c is None:
-        return None
-    sampling = Sampling(c.sample_period_s, c.duty_cycle if c.duty_cycle is not None else 1.0) if c.sampled else None
-    return control_law(c.law, gain=c.gain, max_dipole=c.max_dipole_A_m2, sampling=sampling)
+    return None if cfg.control is None else cfg.control.term
 
 
 def torques_for(cfg: CaseConfig) -> tuple:
@@ -330,10 +325,11 @@ def model_key(cfg: CaseConfig) -> str:
         d.pop(k, None)
     c = d["control"]
     if c is not None:
-        c["gain"] = None
-        c["max_dipole_A_m2"] = c["max_dipole_A_m2"] is not None
-        c["sample_period_s"] = c.get("sample_period_s") is not None
-        c["duty_cycle"] = None
+        # a key the law names a parameter key shapes the model by its presence only; any other
+        # key's value is structural
+        for k in cfg.control.part.param_keys:
+            if k in c:
+                c[k] = c[k] is not None
     if d["magnet"] is not None:
         d["magnet"] = True
     for k in ("earth_dipole", "earth_dipole_T_m3", "tilt_deg", "pole_longitude_deg"):

@@ -84,16 +84,16 @@ __all__ = [
 _REGISTRY_CHOICES: tuple[str, ...] = ("FIELD_MODELS", "HYSTERESIS_MODELS", "CONTROL_LAWS", "SAMPLED_LAWS")
 
 
-@functools.lru_cache(maxsize=1)
 def registry_choices() -> dict[str, tuple[str, ...]]:
-    """The case-file choice lists from the numeric registries (see :data:`_REGISTRY_CHOICES`)."""
+    """The case-file choice lists from the numeric registries (see :data:`_REGISTRY_CHOICES`), read
+    at each call: a part registered later (a plug-in, a test's) is a choice at once."""
     from magstab.numeric import field, hysteresis_kinds, torques
 
     return {
         "FIELD_MODELS": tuple(k for k, m in field.FIELD_MODELS.items() if m.in_case_files),
         "HYSTERESIS_MODELS": tuple(hysteresis_kinds.MODEL_KINDS),
         "CONTROL_LAWS": tuple(torques.CONTROL_LAWS),
-        "SAMPLED_LAWS": tuple(torques.SAMPLED_LAWS),
+        "SAMPLED_LAWS": torques.sampled_laws(),
     }
 
 
@@ -322,42 +322,83 @@ class FieldConfig:
 
 @dataclass(frozen=True)
 class ControlConfig:
-    """Active magnetorquer control (B in body axes, dB/dt its body-frame rate).
+    """Active magnetorquer control: a law of :data:`CONTROL_LAWS` and its validated keys.
+
+    The law is a part (:class:`magstab.numeric.torques.ControlLaw`): its ``KEYS`` say which keys of
+    ``[control]`` it takes and :meth:`~magstab.numeric.torques.ControlLaw.from_config` builds the
+    torque term from them, here, once.
 
     Parameters
     ----------
     law : str
-        One of :data:`CONTROL_LAWS`: ``"bdot"`` (``m = -k dB/dt``, the papers' law),
-        ``"bdot-sign"`` (``m_i = -m_max sign(dB_i/dt)``) or ``"bcross"``
-        (``m = k (w x B)/|B|^2``).
-    gain : float or None
-        k: [A m^2 s / T] for ``"bdot"``, [N m s] for ``"bcross"``; None for ``"bdot-sign"``.
-    max_dipole_A_m2 : float or None
-        Magnetorquer saturation, each dipole component clipped to +-this (the sign law's dipole,
-        required there); None for ideal torquers.
-    sample_period_s : float or None
-        Sampled law (``"bdot"``, ``"bdot-sign"``): magnetometer period T_s [s]; None for the
-        continuous law with the analytic dB/dt.
-    duty_cycle : float or None
-        Sampled law: the fraction d of each period the torquers are on (after a measurement
-        phase of (1 - d) T_s); 1 when ``sample_period_s`` is given without it.
+        The law's name (``control.law``), a key of :data:`CONTROL_LAWS`.
+    values : mapping
+        Every key the law declares, as validated (defaults filled, None: not given).
+    term : magstab.numeric.torques.ControlLaw
+        The control term built from ``values``.
     """
 
     law: str
-    gain: float | None = None
-    max_dipole_A_m2: float | None = None
-    sample_period_s: float | None = None
-    duty_cycle: float | None = None
+    values: Mapping[str, Any]
+    term: Any
+
+    def value(self, key: str) -> Any:
+        """The validated value of one of the law's keys (None: the law does not take it)."""
+        return self.values.get(key)
+
+    @property
+    def part(self) -> Any:
+        """The law's class (its ``name``, ``title``, ``KEYS``)."""
+        return type(self.term)
+
+    @property
+    def title(self) -> str:
+        """The law's name for people (``"-Bdot"``, ``"B-cross"``)."""
+        return self.part.title or self.law
+
+    @property
+    def gain(self) -> float | None:
+        """``control.gain`` (None for a law without one); its unit is :attr:`gain_unit`."""
+        return self.values.get("gain")
+
+    @property
+    def gain_unit(self) -> str:
+        """The unit of the law's gain, from its declared ``gain`` key."""
+        return self.part.gain_unit()
+
+    @property
+    def max_dipole_A_m2(self) -> float | None:
+        """``control.max_dipole_A_m2`` (saturation, or the sign law's dipole; None: not given)."""
+        return self.values.get("max_dipole_A_m2")
+
+    @property
+    def sample_period_s(self) -> float | None:
+        """The sampled law's period T_s [s] (None: continuous)."""
+        s = self.term.sampling_spec if self.sampled else None
+        return None if s is None else s.period_s
+
+    @property
+    def duty_cycle(self) -> float | None:
+        """The sampled law's duty cycle (1 when not given; None: continuous)."""
+        s = self.term.sampling_spec if self.sampled else None
+        return None if s is None else s.duty_cycle
 
     @property
     def sampled(self) -> bool:
         """True for the sample-and-hold form of the law."""
-        return self.sample_period_s is not None
+        return bool(getattr(self.term, "sampled", False))
 
     @property
     def continuous_bdot(self) -> bool:
         """True for the papers' continuous -Bdot law (what the -Bdot derivations describe)."""
-        return self.law == "bdot" and not self.sampled
+        return bool(getattr(self.part, "papers_law", False)) and not self.sampled
+
+    def to_dict(self) -> dict[str, Any]:
+        """``law``, the law's keys as validated, and the resolved sampling (summary.json)."""
+        d: dict[str, Any] = {"law": self.law, **_plain(dict(self.values))}
+        if self.sampled:
+            d.update(sample_period_s=self.sample_period_s, duty_cycle=self.duty_cycle)
+        return d
 
 
 @dataclass(frozen=True)
@@ -582,7 +623,7 @@ class CaseConfig:
             "field_scale_T": b_scale,
             "n_steps": float(self.run.n_steps),
         }
-        if self.control is not None and self.control.law == "bdot":
+        if self.control is not None and self.control.part.papers_law:
             # the preprint's small parameter, for the -Bdot gain [A m^2 s/T]
             c_max = max(self.satellite.principal_moments_kg_m2)
             si2 = math.sin(math.radians(self.orbit.inclination_deg)) ** 2
@@ -614,7 +655,7 @@ class CaseConfig:
             "initial": _plain(asdict(self.initial)),
             "run": _plain(asdict(self.run)),
             "analysis": _plain(asdict(self.analysis)),
-            "control": None if self.control is None else _plain(asdict(self.control)),
+            "control": None if self.control is None else self.control.to_dict(),
             "magnet": None if self.magnet is None else _plain(asdict(self.magnet)),
             "rods": [_plain(asdict(r)) for r in self.rods],
             "derived": self.derived(),
@@ -768,29 +809,24 @@ def _epoch(t: Table) -> tuple[str, float]:
     return v.isoformat(), year
 
 
-#: Keys of ``[control]``.
-CONTROL_KEYS: tuple[str, ...] = ("law", "gain", "max_dipole_A_m2", "sample_period_s", "duty_cycle")
+def control_keys() -> tuple[str, ...]:
+    """Keys ``[control]`` may hold: ``law`` and every registered law's own (read at each call, so
+    that a law registered later is known)."""
+    from magstab.numeric.torques import CONTROL_LAWS
+
+    names = ["law"]
+    for law in CONTROL_LAWS.values():
+        names += [k.name for k in law.KEYS if k.name not in names]
+    return tuple(names)
 
 
 def _control(t: Table) -> ControlConfig:
-    law = t.string("law", choices=registry_choices()["CONTROL_LAWS"], required=True)
-    unit = "N m s" if law == "bcross" else "A m^2 s / T"
-    if law == "bdot-sign":
-        t.only_for(("gain",), False, "by control.law = 'bdot-sign' (m_i = -max_dipole_A_m2 sign(dB_i/dt) has no gain)")
-        gain = None
-    else:
-        gain = t.number("gain", lo=0.0, lo_open=True, hi=1e12, unit=unit, required=True)
-    m_max = t.number("max_dipole_A_m2", None, lo=0.0, lo_open=True, hi=1e4, unit="A m^2")
-    if law == "bdot-sign" and m_max is None:
-        raise InputError(f"{t.where}missing key {t.key('max_dipole_A_m2')!r}: control.law = 'bdot-sign' drives each "
-                         "torquer at +-max_dipole_A_m2 [A m^2] (required)")
-    sampled_laws = registry_choices()["SAMPLED_LAWS"]
-    t.only_for(("sample_period_s", "duty_cycle"), law in sampled_laws,
-               f"by control.law = {law!r} (only {', '.join(sampled_laws)} may be sampled)")
-    period = t.number("sample_period_s", None, lo=0.0, lo_open=True, hi=1e4, unit="s")
-    t.only_for(("duty_cycle",), period is not None, "without control.sample_period_s")
-    duty = t.number("duty_cycle", 1.0, lo=0.0, lo_open=True, hi=1.0) if period is not None else None
-    return ControlConfig(law=law, gain=gain, max_dipole_A_m2=m_max, sample_period_s=period, duty_cycle=duty)
+    from magstab.numeric.torques import CONTROL_LAWS
+
+    law = t.string("law", choices=tuple(CONTROL_LAWS), required=True)
+    part = CONTROL_LAWS.get_part(law)
+    values, term = t.build_part(part, "law")
+    return ControlConfig(law=law, values=values, term=term)
 
 
 def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
@@ -1105,7 +1141,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
             ("model", "earth_dipole", "tilt_deg", "pole_longitude_deg", "earth_rotation", "epoch", "max_degree"),
         )
     )
-    control = _control(top.table("control", CONTROL_KEYS)) if "control" in raw else None
+    control = _control(top.table("control", control_keys())) if "control" in raw else None
     magnet = (
         _magnet(top.table("magnet", ("dipole_A_m2", "eta", "axis")), sat, orbit, fld) if "magnet" in raw else None
     )
@@ -1142,8 +1178,8 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         smooth, why_not = False, f"hysteresis rods ({', '.join(sorted(set(hysteretic)))}) switch branches"
     elif control is not None and control.sampled:
         smooth, why_not = False, "the sampled control law switches at its sample and actuation instants"
-    elif control is not None and control.law == "bdot-sign":
-        smooth, why_not = False, "control.law = 'bdot-sign' switches with the sign of dB/dt"
+    elif control is not None and not control.term.smooth:
+        smooth, why_not = False, f"control.law = {control.law!r} ({control.title}) switches"
     else:
         smooth, why_not = True, ""
     run = _run(

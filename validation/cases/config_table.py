@@ -22,7 +22,7 @@ import re
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from magstab.errors import InputError
-from magstab.numeric.parts import ConfigKey
+from magstab.numeric.parts import ConfigKey, KeyValueError
 
 __all__ = ["Table", "check_number", "did_you_mean", "recording_schema", "show_value", "describe_range", "unit_suffix"]
 
@@ -278,6 +278,34 @@ class Table:
     def read_all(self, keys: Iterable[ConfigKey]) -> dict[str, Any]:
         """``{name: value}`` of every declared key (see :meth:`read`)."""
         return {k.name: self.read(k) for k in keys}
+
+    def build_part(self, part: Any, selector: str) -> tuple[dict[str, Any], Any]:
+        """Read a part's declared keys and build it: ``(values, part.from_config(values))``.
+
+        Keys of the table that ``part.KEYS`` does not declare (another part's) are refused as not
+        used by this choice; a missing required key names the choice that requires it; a
+        :class:`KeyValueError` of the part becomes this table's error on that key.
+
+        Parameters
+        ----------
+        part : class with ``name``, ``title``, ``KEYS`` and ``from_config``
+        selector : str
+            The key that chose the part (``"law"``, ``"model"``), not one of its own.
+        """
+        choice = f"{self.key(selector)} = {part.name!r}"
+        own = {k.name for k in part.KEYS}
+        title = getattr(part, "title", "") or part.name
+        self.only_for([k for k in self.raw if k not in own and k != selector], False,
+                      f"by {choice} ({title} does not take it)")
+        for k in part.KEYS:
+            if k.required and k.name not in self.raw:
+                raise InputError(f"{self.where}missing key {self.key(k.name)!r}, required by {choice}: "
+                                 f"{k.meaning.rstrip('.')}{unit_suffix(k.unit)}")
+        values = self.read_all(part.KEYS)
+        try:
+            return values, part.from_config(values)
+        except KeyValueError as exc:
+            raise self.err(exc.key, exc.value, exc.allowed) from None
 
     def table(self, k: str, allowed: Iterable[str]) -> "Table":
         """The sub-table ``k`` (empty when absent) with its allowed keys."""

@@ -196,7 +196,7 @@ def unit_warnings(cfg: Any) -> list[str]:
         out.append(f"satellite.inertia_kg_m2: a largest moment of {moments[-1]:.3g} kg m^2 is a large spacecraft's; "
                    f"in g cm^2 it would be {moments[-1] * 1e-7:.3g} kg m^2")
     ctrl = cfg.control
-    if ctrl is not None and ctrl.law == "bdot" and ctrl.max_dipole_A_m2 is not None:
+    if ctrl is not None and ctrl.part.papers_law and ctrl.max_dipole_A_m2 is not None:
         # at the final spin (~2 omega0) |dB/dt| ~ 2 omega0 |B| in body axes
         B = cfg.derived()["field_scale_T"]
         m_final = ctrl.gain * 2.0 * cfg.orbit.omega0_rad_s * B

@@ -161,10 +161,11 @@ def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.nd
             m_abs = np.abs(m_ctrl)
             d: dict[str, Any] = {"peak_A_m2": m_abs.max(axis=0).tolist(), "mean_abs_A_m2": m_abs.mean(axis=0).tolist()}
             cap = cfg.control.max_dipole_A_m2
-            if cfg.control.law == "bdot-sign":
-                # bang-bang: every driven axis sits at +-max_dipole_A_m2, so "saturated" says nothing
+            if not cfg.control.part.clips and cap is not None:
+                # max_dipole_A_m2 is the law's dipole, not a clip (bang-bang: every driven axis sits
+                # at +-max_dipole_A_m2), so "saturated" says nothing
                 d["max_dipole_A_m2"] = cap
-                d["note"] = "bang-bang law: each driven axis at +-max_dipole_A_m2"
+                d["note"] = f"{cfg.control.title} law: each driven axis at +-max_dipole_A_m2"
             elif cap is not None:
                 # a sample is saturated on an axis when the clipped command sits at the cap
                 sat = m_abs >= cap * (1.0 - 1e-9)

@@ -46,12 +46,9 @@ SWEEP_FORMAT = 1
 #: Top-level tables whose numeric values the models take as parameters (P) or initial state
 #: (X0), so that cases differing only there can share one compiled model.  Used only to split
 #: the work into batches; the exact structure check happens in :func:`magstab.validation.sweeps.batch.run_batch`.
+#: A control law's own such keys are its ``param_keys`` (:func:`_parameter_like`).
 _PARAMETER_LIKE = (
     "satellite.inertia_kg_m2",
-    "control.gain",
-    "control.max_dipole_A_m2",
-    "control.sample_period_s",  # a sampled law's T_sample and duty_cycle parameters
-    "control.duty_cycle",
     "magnet.",
     "orbit.",
     "field.tilt_deg",
@@ -180,11 +177,20 @@ def checked_int(name: str, value: Any, lo: int) -> int:
     return int(value)
 
 
+def _parameter_like() -> tuple[str, ...]:
+    """:data:`_PARAMETER_LIKE` and every registered control law's parameter keys."""
+    from magstab.numeric.torques import CONTROL_LAWS
+
+    laws = {f"control.{k}" for law in CONTROL_LAWS.values() for k in law.param_keys}
+    return _PARAMETER_LIKE + tuple(sorted(laws))
+
+
 def _batch_key(raw: Mapping[str, Any], varies: Sequence[Vary]) -> str:
     masked = copy.deepcopy(dict(raw))
+    like = _parameter_like()
     for v in varies:
         text = key_text(v.path)
-        if any(text == p or (p.endswith(".") and text.startswith(p)) or text.startswith(p + "[") for p in _PARAMETER_LIKE):
+        if any(text == p or (p.endswith(".") and text.startswith(p)) or text.startswith(p + "[") for p in like):
             node: Any = masked
             try:
                 for p in v.path[:-1]:

@@ -121,9 +121,13 @@ def _defaults(raw: Mapping[str, Any], cfg: CaseConfig) -> dict[tuple, Any]:
     for k, v in (("raan_deg", cfg.orbit.raan_deg), ("u0_deg", cfg.orbit.u0_deg)):
         if k not in orbit:
             out[("orbit", k)] = v
-    if cfg.control is not None and "max_dipole_A_m2" not in raw.get("control", {}):
-        # no default value: an unsaturated law; the key can still be varied (spreads need a value)
-        out[("control", "max_dipole_A_m2")] = None
+    if cfg.control is not None:
+        # the law's own numeric keys the file omits, at their resolved values (None: not used,
+        # e.g. an unsaturated law; the key can still be varied, but spreads need a value)
+        given = raw.get("control", {})
+        for k in cfg.control.part.KEYS:
+            if k.kind == "number" and k.name not in given:
+                out[("control", k.name)] = cfg.control.value(k.name)
     if cfg.field.model == "inclined-dipole":
         fld = raw.get("field", {})
         for k, v in (("tilt_deg", cfg.field.tilt_deg), ("pole_longitude_deg", cfg.field.pole_longitude_deg)):

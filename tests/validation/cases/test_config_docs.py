@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from magstab.validation.cases import config as C
-from magstab.validation.cases.config_docs import MEANINGS, record_schema, schema_markdown
+from magstab.validation.cases.config_docs import MEANINGS, part_keys, record_schema, schema_markdown
 
 DOCS = Path(__file__).resolve().parents[3] / "docs" / "config.md"
 
@@ -30,8 +30,18 @@ def test_units_defaults_and_ranges_are_the_validators() -> None:
     s = record_schema()
     assert s["orbit.altitude_km"] == {"kind": "number", "unit": "km", "range": ">= 100, <= 100000", "required": True}
     assert s["run.step_s"]["unit"] == "s" and s["run.step_s"]["required"]
-    assert s["control.max_dipole_A_m2"]["unit"] == "A m^2"
+    assert "control.max_dipole_A_m2" not in s  # a law's own key: documented from its KEYS
+    laws = part_keys()
+    assert laws["control.law = 'bcross' (B-cross)"]["control.gain"]["unit"] == "N m s"
+    assert laws["control.law = 'bdot' (-Bdot)"]["control.gain"]["unit"] == "A m^2 s / T"
+    assert laws["control.law = 'bdot-sign' (sign (bang-bang) -Bdot)"]["control.max_dipole_A_m2"]["required"]
     assert "igrf" in s["field.model"]["choices"]
+
+
+def test_every_part_key_has_a_meaning() -> None:
+    for choice, keys in part_keys().items():
+        for name, rec in keys.items():
+            assert rec["meaning"].strip(), f"{choice}: {name} has no meaning"
 
 
 def test_committed_reference_is_current() -> None:

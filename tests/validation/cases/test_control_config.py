@@ -25,7 +25,7 @@ def test_choice_lists_come_from_the_numeric_registries() -> None:
     from magstab.numeric import field, hysteresis_kinds
 
     assert C.CONTROL_LAWS == tuple(T.CONTROL_LAWS) == ("bdot", "bdot-sign", "bcross")
-    assert C.SAMPLED_LAWS == T.SAMPLED_LAWS
+    assert C.SAMPLED_LAWS == T.sampled_laws()
     assert C.HYSTERESIS_MODELS == hysteresis_kinds.MODEL_KINDS
     assert set(C.FIELD_MODELS) <= set(field.FIELD_MODELS)
     assert "simplified-dipole" in C.FIELD_MODELS and "constant-field" not in C.FIELD_MODELS

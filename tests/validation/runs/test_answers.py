@@ -8,6 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from magstab.numeric.torques import BDot
 from magstab.validation.runs.answers import answers, stays_below_since
 
 
@@ -21,7 +22,7 @@ def test_stays_below_since_is_the_start_of_the_final_run_below() -> None:
 
 
 def _cfg(control: bool, cap: float | None = None, magnet=(1.0, 0.0, 0.0)):
-    return SimpleNamespace(control=SimpleNamespace(law="bdot", max_dipole_A_m2=cap) if control else None,
+    return SimpleNamespace(control=SimpleNamespace(law="bdot", max_dipole_A_m2=cap, part=BDot, title=BDot.title) if control else None,
                            magnet=None if control else SimpleNamespace(dipole_A_m2=magnet))
 
 
