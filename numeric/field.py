@@ -49,8 +49,9 @@ import numpy as np
 
 from magstab.errors import InputError
 from magstab.numeric import orbit as _orbit
+from magstab.numeric.parts import ConfigKey, KeyValueError, Registry
 from magstab.numeric.igrf import field_ecef_function, igrf14, knot_range
-from magstab.symbolic.constants import DIPOLE_TILT, MU0, MU_E_PREPRINT, OMEGA_EARTH
+from magstab.symbolic.constants import DIPOLE_TILT, MU0, MU_E_PREPRINT, MU_M_MUNIN, OMEGA_EARTH
 
 __all__ = [
     "ORBIT_PARAMS",
@@ -61,6 +62,7 @@ __all__ = [
     "ConeDipole",
     "Igrf",
     "ConstantField",
+    "EARTH_DIPOLES",
     "FIELD_MODELS",
     "field_model",
     "field_function",
@@ -82,6 +84,18 @@ ORBIT_PARAMS: tuple[tuple[str, str], ...] = (
 def mu_e_from_moment(mu_m: float) -> float:
     """``mu_e = mu0 mu_m / (4 pi)`` [T m^3] from a dipole moment ``mu_m`` [A m^2]."""
     return MU0 * mu_m / (4.0 * math.pi)
+
+
+#: Years the shipped IGRF-14 coefficients cover (DGRF/IGRF 1900-2025, secular variation to 2030).
+IGRF_YEARS: tuple[float, float] = (1900.0, 2030.0)
+
+#: Earth dipole strengths (``field.earth_dipole``), as mu0 mu_m / (4 pi) in T m^3, named for the
+#: paper that uses them.
+EARTH_DIPOLES: dict[str, float] = {"preprint": MU_E_PREPRINT, "munin": mu_e_from_moment(MU_M_MUNIN)}
+
+#: ``field.earth_dipole``, the key every dipole model declares.
+EARTH_DIPOLE_KEY = ConfigKey("earth_dipole", "string", default="preprint", choices=tuple(EARTH_DIPOLES),
+                             meaning="Dipole strength: the preprint's mu_e or the Munin paper's mu_m.")
 
 
 @dataclass(frozen=True)
@@ -203,10 +217,42 @@ class FieldModel:
     name: ClassVar[str] = ""
     #: The registry key, the spelling of case files' ``field.model`` (:data:`FIELD_MODELS`).
     key: ClassVar[str] = ""
+    #: The model's name for people (reports).
+    title: ClassVar[str] = ""
+    #: Its keys of ``[field]`` beyond ``model`` (:class:`~magstab.numeric.parts.ConfigKey`).
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = ()
+    #: Keys of ``KEYS`` whose values enter the model as parameters only (``magstab sweep`` reuses
+    #: a model across their values); every other key's value shapes the model.
+    param_keys: ClassVar[tuple[str, ...]] = ()
+    #: The model parameters (of :attr:`param_names`) those keys set.
+    keyed_params: ClassVar[tuple[str, ...]] = ()
     #: Whether a case file may choose it (the constant field is for tests and laboratory checks).
     in_case_files: ClassVar[bool] = True
+    #: The field seen on the orbit repeats every orbit (an axial dipole: no Earth rotation).
+    periodic_on_orbit: ClassVar[bool] = False
+    #: Why a passive case may not use it (None: it may).
+    active_only: ClassVar[str | None] = None
     param_names: ClassVar[tuple[str, ...]] = ()
     param_doc: ClassVar[dict[str, str]] = {}
+
+    @classmethod
+    def from_config(cls, values: dict) -> "FieldModel":
+        """The model from the validated values of its ``KEYS`` (``Table.read_all(cls.KEYS)``)."""
+        return cls()
+
+    @property
+    def rotates_with_earth(self) -> bool:
+        """The field turns with the Earth (the field on the orbit is not periodic)."""
+        return False
+
+    def dipole_strength_T_m3(self) -> float:
+        """``mu0 mu_m / (4 pi)`` [T m^3] the case's dimensionless scales use (eps, eta)."""
+        return float(self.default_params().get("mu_e", MU_E_PREPRINT))
+
+    def dipole_tilt_deg(self) -> float | None:
+        """Angle [deg] between the model's dipole axis and the Earth's rotation axis (None: the
+        model has no dipole axis)."""
+        return None
 
     def default_params(self) -> dict[str, float]:
         """Default value of every field parameter."""
@@ -231,8 +277,19 @@ class _AxialDipole(FieldModel):
     mu_e: float = MU_E_PREPRINT
 
     _kind: ClassVar[str] = ""
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (EARTH_DIPOLE_KEY,)
+    param_keys: ClassVar[tuple[str, ...]] = ("earth_dipole",)
+    keyed_params: ClassVar[tuple[str, ...]] = ("mu_e",)
+    periodic_on_orbit: ClassVar[bool] = True
     param_names: ClassVar[tuple[str, ...]] = ("mu_e",)
     param_doc: ClassVar[dict[str, str]] = {"mu_e": "T m^3, Earth dipole mu0 mu_m / (4 pi)"}
+
+    @classmethod
+    def from_config(cls, values: dict) -> "_AxialDipole":
+        return cls(mu_e=EARTH_DIPOLES[values["earth_dipole"]])
+
+    def dipole_tilt_deg(self) -> float | None:
+        return 0.0
 
     def default_params(self) -> dict[str, float]:
         return {"mu_e": self.mu_e}
@@ -260,6 +317,7 @@ class DirectDipole(_AxialDipole):
 
     name: ClassVar[str] = "direct_dipole"
     key: ClassVar[str] = "direct-dipole"
+    title: ClassVar[str] = "direct dipole (axis along the Earth's)"
     _kind: ClassVar[str] = "direct"
 
 
@@ -292,6 +350,17 @@ class InclinedDipole(FieldModel):
 
     name: ClassVar[str] = "inclined_dipole"
     key: ClassVar[str] = "inclined-dipole"
+    title: ClassVar[str] = "inclined dipole (tilted, turning with the Earth)"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        EARTH_DIPOLE_KEY,
+        ConfigKey("tilt_deg", "number", unit="deg", default=math.degrees(DIPOLE_TILT), lo=0.0, hi=90.0,
+                  meaning="Dipole tilt from the Earth's axis."),
+        ConfigKey("pole_longitude_deg", "number", unit="deg", default=0.0, lo=0.0, hi=360.0, hi_open=True,
+                  meaning="Longitude of the dipole's north pole at t = 0, from the ascending node."),
+        ConfigKey("earth_rotation", "boolean", default=True, meaning="Let the field turn with the Earth."),
+    )
+    param_keys: ClassVar[tuple[str, ...]] = ("earth_dipole", "tilt_deg", "pole_longitude_deg")
+    keyed_params: ClassVar[tuple[str, ...]] = ("mu_e", "dipole_tilt", "pole_lon0")
     param_names: ClassVar[tuple[str, ...]] = ("mu_e", "dipole_tilt", "pole_lon0", "omega_earth")
     param_doc: ClassVar[dict[str, str]] = {
         "mu_e": "T m^3, Earth dipole mu0 mu_m / (4 pi)",
@@ -299,6 +368,19 @@ class InclinedDipole(FieldModel):
         "pole_lon0": "rad, inertial longitude of that pole from the ascending node at t = 0",
         "omega_earth": "rad/s, Earth rotation rate",
     }
+
+    @classmethod
+    def from_config(cls, values: dict) -> "InclinedDipole":
+        return cls(mu_e=EARTH_DIPOLES[values["earth_dipole"]], dipole_tilt=math.radians(values["tilt_deg"]),
+                   pole_lon0=math.radians(values["pole_longitude_deg"]),
+                   omega_earth=OMEGA_EARTH if values["earth_rotation"] else 0.0)
+
+    @property
+    def rotates_with_earth(self) -> bool:
+        return self.omega_earth != 0.0
+
+    def dipole_tilt_deg(self) -> float | None:
+        return math.degrees(self.dipole_tilt)
 
     def default_params(self) -> dict[str, float]:
         return {
@@ -343,6 +425,10 @@ class ConeDipole(_AxialDipole):
 
     name: ClassVar[str] = "cone_dipole"
     key: ClassVar[str] = "simplified-dipole"
+    title: ClassVar[str] = "simplified (cone) dipole of the preprint"
+    active_only: ClassVar[str | None] = ("the cone field is the preprint's model for the -Bdot analysis; passive cases "
+                                         "use a dipole that moves with the orbit ('direct-dipole', 'inclined-dipole') "
+                                         "or 'igrf'")
     _kind: ClassVar[str] = "cone"
 
 
@@ -373,8 +459,42 @@ class Igrf(FieldModel):
 
     name: ClassVar[str] = "igrf"
     key: ClassVar[str] = "igrf"
+    title: ClassVar[str] = "IGRF-14 (spherical harmonics, shipped)"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        ConfigKey("epoch", "string", required=True, meaning="Date of the IGRF coefficients, YYYY-MM-DD (a TOML date "
+                  "or a string; within 1900-01-01 .. 2030-01-01)."),
+        ConfigKey("max_degree", "integer", default=13, lo=1, hi=13, meaning="Highest spherical-harmonic degree used."),
+    )
     param_names: ClassVar[tuple[str, ...]] = ("epoch",)
     param_doc: ClassVar[dict[str, str]] = {"epoch": "s after J2000.0 (UTC, no leap seconds) of t = 0"}
+
+    @classmethod
+    def from_config(cls, values: dict) -> "Igrf":
+        v = values["epoch"]
+        try:
+            day = _dt.date.fromisoformat(v)
+        except ValueError:
+            raise KeyValueError("epoch", v, "expected a date YYYY-MM-DD") from None
+        lo, hi = IGRF_YEARS
+        if not lo <= _decimal_year(day) <= hi:
+            raise KeyValueError("epoch", v, f"IGRF-14 covers {lo:.0f}-01-01 .. {hi:.0f}-01-01")
+        return cls(epoch=day, nmax=values["max_degree"])
+
+    @property
+    def rotates_with_earth(self) -> bool:
+        return True
+
+    def dipole_strength_T_m3(self) -> float:
+        # the IGRF field comes from its Gauss coefficients; the dimensionless scales (eps, eta)
+        # of an IGRF case use the Munin paper's dipole
+        return EARTH_DIPOLES["munin"]
+
+    def dipole_tilt_deg(self) -> float | None:
+        # the degree-1 coefficients interpolated linearly in the decimal year of the epoch
+        c = igrf14(1)
+        year = _decimal_year(self.epoch)
+        g10, g11, h11 = (float(np.interp(year, c.years, x)) for x in (c.g[1, 0], c.g[1, 1], c.h[1, 1]))
+        return math.degrees(math.acos(-g10 / math.sqrt(g10**2 + g11**2 + h11**2)))
 
     def __post_init__(self) -> None:
         if not isinstance(self.nmax, int) or not 1 <= self.nmax <= 13:
@@ -445,11 +565,20 @@ class ConstantField(FieldModel):
         return B + 0 * orbit.t, ca.SX.zeros(3)
 
 
-#: The field models by name.
-#: The field models by their case-file name (``field.model``); the one spelling of each.
-FIELD_MODELS: dict[str, type[FieldModel]] = {
-    m.key: m for m in (DirectDipole, InclinedDipole, ConeDipole, Igrf, ConstantField)
-}
+def _decimal_year(when: _dt.datetime | _dt.date | float) -> float:
+    """The decimal year of a date (a float: seconds after J2000.0)."""
+    if isinstance(when, (int, float)):
+        when = _orbit.datetime_from_j2000_seconds(float(when))
+    d = when.date() if isinstance(when, _dt.datetime) else when
+    start = _dt.date(d.year, 1, 1)
+    return d.year + (d - start).days / (_dt.date(d.year + 1, 1, 1) - start).days
+
+
+#: The field models by their case-file name (``field.model``, their ``key``); the one spelling of
+#: each.  A new model registers itself (``@FIELD_MODELS.register``).
+FIELD_MODELS: Registry[type[FieldModel]] = Registry("field model", key_attr="key")
+for _m in (DirectDipole, InclinedDipole, ConeDipole, Igrf, ConstantField):
+    FIELD_MODELS.register(_m)
 
 
 def field_model(name: str, **kwargs) -> FieldModel:

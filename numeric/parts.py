@@ -121,17 +121,21 @@ class Registry(Generic[T], Mapping[str, T]):
     ----------
     family : str
         What the names are, for messages (``"control law"``, ``"field model"``).
+    key_attr : str
+        The part's attribute that holds its registry key (``"name"``; the field models keep
+        ``name`` as their identifier in system names and register under ``key``).
     """
 
-    def __init__(self, family: str) -> None:
+    def __init__(self, family: str, key_attr: str = "name") -> None:
         self.family = family
+        self.key_attr = key_attr
         self._parts: dict[str, T] = {}
 
     def register(self, part: T) -> T:
-        """Add ``part`` under its ``name`` attribute (usable as a class decorator)."""
-        name = getattr(part, "name", None)
+        """Add ``part`` under its key attribute (usable as a class decorator)."""
+        name = getattr(part, self.key_attr, None)
         if not isinstance(name, str) or not name:
-            raise ValueError(f"{self.family}: a part needs a non-empty string 'name', got {name!r}")
+            raise ValueError(f"{self.family}: a part needs a non-empty string {self.key_attr!r}, got {name!r}")
         if name in self._parts and self._parts[name] is not part:
             raise ValueError(f"{self.family}: {name!r} is registered twice")
         self._parts[name] = part

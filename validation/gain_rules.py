@@ -52,16 +52,13 @@ def dipole_tilt_deg(cfg: Any) -> float:
     ----------
     cfg : CaseConfig
     """
-    f = cfg.field
-    if f.model in ("direct-dipole", "simplified-dipole"):
-        return 0.0
-    if f.model == "inclined-dipole":
-        return float(f.tilt_deg)
-    from magstab.numeric.igrf import igrf14
+    from magstab.errors import InputError
 
-    c = igrf14(1)
-    g10, g11, h11 = (float(np.interp(f.epoch_year, c.years, x)) for x in (c.g[1, 0], c.g[1, 1], c.h[1, 1]))
-    return math.degrees(math.acos(-g10 / math.sqrt(g10**2 + g11**2 + h11**2)))
+    tilt = cfg.field.instance.dipole_tilt_deg()
+    if tilt is None:
+        raise InputError(f"field.model = {cfg.field.model!r} has no dipole axis: the gain rule needs the angle between "
+                         "the orbit normal and a dipole's axis")
+    return float(tilt)
 
 
 def magnetic_inclination_range_deg(cfg: Any) -> tuple[float, float]:

@@ -171,6 +171,62 @@ def _cone(scale: float, incl: float, omega0: float, u0: float):
     return field
 
 
+def _orbit_geometry(cfg) -> tuple[float, float, float, float, Callable, Callable]:
+    """``(r, incl, u0, w0, e_r(t), de_r/dt(t))`` of the case's circular orbit, in Y."""
+    o = cfg.orbit
+    r, incl, u0, w0 = o.radius_m, math.radians(o.inclination_deg), math.radians(o.u0_deg), o.omega0_rad_s
+
+    def e_r(t: float) -> np.ndarray:
+        u = w0 * t + u0
+        return np.array([math.cos(u), math.cos(incl) * math.sin(u), math.sin(incl) * math.sin(u)])
+
+    def de_r(t: float) -> np.ndarray:
+        u = w0 * t + u0
+        return w0 * np.array([-math.sin(u), math.cos(incl) * math.cos(u), math.sin(incl) * math.cos(u)])
+
+    return r, incl, u0, w0, e_r, de_r
+
+
+def _direct_field(cfg, scale: float, geometry: tuple) -> Callable:
+    _, _, _, _, e_r, de_r = geometry
+    return _dipole(scale, e_r, de_r, lambda t: np.array([0.0, 0.0, -1.0]), lambda t: np.zeros(3))
+
+
+def _inclined_field(cfg, scale: float, geometry: tuple) -> Callable:
+    f = cfg.field
+    _, _, _, _, e_r, de_r = geometry
+    tilt, lon0 = math.radians(f.tilt_deg), math.radians(f.pole_longitude_deg)
+    wE = OMEGA_EARTH if f.earth_rotation else 0.0
+
+    def mom(t: float) -> np.ndarray:
+        lon = lon0 + wE * t
+        return -np.array([math.sin(tilt) * math.cos(lon), math.sin(tilt) * math.sin(lon), math.cos(tilt)])
+
+    def dmom(t: float) -> np.ndarray:
+        lon = lon0 + wE * t
+        return -wE * np.array([-math.sin(tilt) * math.sin(lon), math.sin(tilt) * math.cos(lon), 0.0])
+
+    return _dipole(scale, e_r, de_r, mom, dmom)
+
+
+def _cone_field(cfg, scale: float, geometry: tuple) -> Callable:
+    _, incl, u0, w0, _, _ = geometry
+    return _cone(scale, incl, w0, u0)
+
+
+#: The field models written a second time here, in numpy, by ``field.model`` (this module's own
+#: implementations, never the parts' code); a model without one is reported as not covered.
+NUMPY_FIELDS: dict[str, Callable] = {
+    "direct-dipole": _direct_field,
+    "inclined-dipole": _inclined_field,
+    "simplified-dipole": _cone_field,
+}
+#: Why a field model has no numpy twin, where a check elsewhere covers it.
+NOT_COVERED: dict[str, str] = {
+    "igrf": "not covered: IGRF (checked against ppigrf vector by vector in tests/numeric/test_igrf.py)",
+}
+
+
 def model_for(cfg) -> tuple[NumpyModel | None, str]:
     """The numpy model of a case, or None with the reason it is not covered.
 
@@ -185,39 +241,12 @@ def model_for(cfg) -> tuple[NumpyModel | None, str]:
                       "(the numpy model here writes the continuous -Bdot law only; each law's dipole is checked "
                       "against numpy in tests/numeric/test_torques.py)")
     f = cfg.field
-    if f.model == "igrf":
-        return None, "not covered: IGRF (checked against ppigrf vector by vector in tests/numeric/test_igrf.py)"
-    o = cfg.orbit
-    r, incl, u0, w0 = o.radius_m, math.radians(o.inclination_deg), math.radians(o.u0_deg), o.omega0_rad_s
-    scale = f.earth_dipole_T_m3 / r**3
-
-    def e_r(t: float) -> np.ndarray:
-        u = w0 * t + u0
-        return np.array([math.cos(u), math.cos(incl) * math.sin(u), math.sin(incl) * math.sin(u)])
-
-    def de_r(t: float) -> np.ndarray:
-        u = w0 * t + u0
-        return w0 * np.array([-math.sin(u), math.cos(incl) * math.cos(u), math.sin(incl) * math.cos(u)])
-
-    if f.model == "direct-dipole":
-        field = _dipole(scale, e_r, de_r, lambda t: np.array([0.0, 0.0, -1.0]), lambda t: np.zeros(3))
-    elif f.model == "inclined-dipole":
-        tilt, lon0 = math.radians(f.tilt_deg), math.radians(f.pole_longitude_deg)
-        wE = OMEGA_EARTH if f.earth_rotation else 0.0
-
-        def mom(t: float) -> np.ndarray:
-            lon = lon0 + wE * t
-            return -np.array([math.sin(tilt) * math.cos(lon), math.sin(tilt) * math.sin(lon), math.cos(tilt)])
-
-        def dmom(t: float) -> np.ndarray:
-            lon = lon0 + wE * t
-            return -wE * np.array([-math.sin(tilt) * math.sin(lon), math.sin(tilt) * math.cos(lon), 0.0])
-
-        field = _dipole(scale, e_r, de_r, mom, dmom)
-    elif f.model == "simplified-dipole":
-        field = _cone(scale, incl, w0, u0)
-    else:
-        return None, f"not covered: field model {f.model!r}"
+    build = NUMPY_FIELDS.get(f.model)
+    if build is None:
+        return None, NOT_COVERED.get(f.model, f"not covered: field model {f.model!r}")
+    geometry = _orbit_geometry(cfg)
+    r, incl, u0, w0 = geometry[:4]
+    field = build(cfg, f.earth_dipole_T_m3 / r**3, geometry)
     ctrl = cfg.control
     model = NumpyModel(
         cfg.satellite.inertia, r, incl, u0, w0, field,

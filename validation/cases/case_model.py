@@ -78,29 +78,14 @@ class CaseModel(NamedTuple):
 
 
 def field_model_for(cfg: CaseConfig):
-    """The numeric field model (:mod:`magstab.numeric.field`) a case describes, with its parameters.
+    """The numeric field model (:mod:`magstab.numeric.field`) a case describes, with its parameters:
+    the model its ``from_config`` built from the validated ``[field]``.
 
     Parameters
     ----------
     cfg : CaseConfig
     """
-    from magstab.numeric import field as F
-    from magstab.symbolic.constants import OMEGA_EARTH
-
-    f = cfg.field
-    cls = F.FIELD_MODELS.get(f.model)
-    if cls is None or not cls.in_case_files:  # unreachable after validation
-        raise InputError(f"field.model = {f.model!r} has no numeric model")
-    if cls is F.InclinedDipole:
-        return cls(
-            mu_e=f.earth_dipole_T_m3,
-            dipole_tilt=math.radians(f.tilt_deg),
-            pole_lon0=math.radians(f.pole_longitude_deg),
-            omega_earth=OMEGA_EARTH if f.earth_rotation else 0.0,
-        )
-    if cls is F.Igrf:
-        return cls(epoch=_dt.date.fromisoformat(f.epoch), nmax=f.max_degree)
-    return cls(mu_e=f.earth_dipole_T_m3)
+    return cfg.field.instance
 
 
 def hysteresis_model_for(rod: RodConfig):
@@ -304,11 +289,8 @@ def param_values(cfg: CaseConfig) -> dict[str, float]:
     if cfg.magnet is not None:
         vals.update({f"m_mag{k + 1}": v for k, v in enumerate(cfg.magnet.dipole_A_m2)})
     vals.update(orbit_for(cfg).values())
-    if cfg.field.model != "igrf":
-        vals["mu_e"] = cfg.field.earth_dipole_T_m3
-    if cfg.field.model == "inclined-dipole":
-        vals["dipole_tilt"] = math.radians(cfg.field.tilt_deg)
-        vals["pole_lon0"] = math.radians(cfg.field.pole_longitude_deg)
+    fm = field_model_for(cfg)
+    vals.update({k: v for k, v in fm.default_params().items() if k in fm.keyed_params})
     return {k: float(v) for k, v in vals.items()}
 
 
@@ -332,7 +314,7 @@ def model_key(cfg: CaseConfig) -> str:
                 c[k] = c[k] is not None
     if d["magnet"] is not None:
         d["magnet"] = True
-    for k in ("earth_dipole", "earth_dipole_T_m3", "tilt_deg", "pole_longitude_deg"):
+    for k in cfg.field.part.param_keys + ("earth_dipole", "earth_dipole_T_m3"):
         d["field"][k] = None
     return json.dumps(d, sort_keys=True, default=str)
 

@@ -106,12 +106,6 @@ INITIAL_FRAMES: tuple[str, ...] = ("S", "orbital")
 #: ``initial.mode``: integrate from the given state, or first find the forced periodic motion
 #: (shooting, numeric layer) using the given state as the initial guess.
 INITIAL_MODES: tuple[str, ...] = ("given", "periodic")
-#: Earth dipole strengths, as mu0*mu_m/(4 pi) in T m^3, named for the paper that uses them.
-EARTH_DIPOLES: dict[str, float] = {
-    "preprint": C.MU_E_PREPRINT,
-    "munin": C.MU0 * C.MU_M_MUNIN / (4.0 * math.pi),
-}
-
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 
 # --------------------------------------------------------------------------------------------
@@ -193,6 +187,11 @@ def _presets() -> dict[str, MaterialConfig]:
 
 
 def __getattr__(name: str) -> Any:
+    # ``EARTH_DIPOLES``: :data:`magstab.numeric.field.EARTH_DIPOLES` (loaded lazily: casadi)
+    if name == "EARTH_DIPOLES":
+        from magstab.numeric.field import EARTH_DIPOLES
+
+        return EARTH_DIPOLES
     # ``MATERIALS``: the rod material presets, from the numeric layer (loaded lazily).  The
     # Munin paper gives permeabilities, H_c and B_s only; remanence, Rayleigh and
     # Jiles-Atherton constants are not in it and must be given inline
@@ -283,41 +282,88 @@ class OrbitConfig:
 
 @dataclass(frozen=True)
 class FieldConfig:
-    """Geomagnetic field model.
+    """Geomagnetic field model: a model of :data:`FIELD_MODELS` and its validated keys.
+
+    The model is a part (:class:`magstab.numeric.field.FieldModel`): its ``KEYS`` say which keys of
+    ``[field]`` it takes and its ``from_config`` builds the numeric model from them, here, once.
 
     Parameters
     ----------
     model : str
-        One of :data:`FIELD_MODELS`.
-    earth_dipole : str
-        ``"preprint"`` (mu_e = 7.7245e15 T m^3) or ``"munin"`` (mu_m = 8.06e22 A m^2).
-    earth_dipole_T_m3 : float
-        mu0 mu_m / (4 pi) of that choice [T m^3].
-    tilt_deg : float or None
-        Dipole tilt from the Earth's axis (inclined dipole; default 11.5 deg).
-    pole_longitude_deg : float or None
-        Inclined dipole: inertial longitude at t = 0 of the northern geomagnetic pole, counted
-        in the equator from the orbit's ascending node (Y1) towards Y2 (default 0); the pole
-        then turns with the Earth when ``earth_rotation``.
-    earth_rotation : bool
-        Inclined dipole: whether the dipole turns with the Earth (IGRF always does).
-    epoch : str or None
-        IGRF: date of the Gauss coefficients, ISO ``YYYY-MM-DD``.
-    epoch_year : float or None
-        The same as a decimal year.
-    max_degree : int or None
-        IGRF: truncation degree (1..13).
+        ``field.model``, a key of :data:`FIELD_MODELS`.
+    values : mapping
+        Every key the model declares, as validated (defaults filled).
+    instance : magstab.numeric.field.FieldModel
+        The numeric model built from ``values``.
     """
 
     model: str
-    earth_dipole: str
-    earth_dipole_T_m3: float
-    tilt_deg: float | None = None
-    pole_longitude_deg: float | None = None
-    earth_rotation: bool = False
-    epoch: str | None = None
-    epoch_year: float | None = None
-    max_degree: int | None = None
+    values: Mapping[str, Any]
+    instance: Any
+
+    @property
+    def part(self) -> Any:
+        """The model's class (its ``key``, ``title``, ``KEYS``)."""
+        return type(self.instance)
+
+    @property
+    def title(self) -> str:
+        """The model's name for people."""
+        return self.part.title or self.model
+
+    def value(self, key: str) -> Any:
+        """The validated value of one of the model's keys (None: the model does not take it)."""
+        return self.values.get(key)
+
+    @property
+    def earth_dipole(self) -> str:
+        """``field.earth_dipole`` (``"preprint"``, ``"munin"``), or the model's key when it has none."""
+        return self.values.get("earth_dipole", self.model)
+
+    @property
+    def earth_dipole_T_m3(self) -> float:
+        """mu0 mu_m / (4 pi) [T m^3] of the case's dimensionless scales (IGRF: the Munin paper's)."""
+        return self.instance.dipole_strength_T_m3()
+
+    @property
+    def tilt_deg(self) -> float | None:
+        """``field.tilt_deg`` (None: the model has no such key)."""
+        return self.values.get("tilt_deg")
+
+    @property
+    def pole_longitude_deg(self) -> float | None:
+        """``field.pole_longitude_deg`` (None: the model has no such key)."""
+        return self.values.get("pole_longitude_deg")
+
+    @property
+    def earth_rotation(self) -> bool:
+        """Whether the field turns with the Earth."""
+        return bool(self.instance.rotates_with_earth)
+
+    @property
+    def epoch(self) -> str | None:
+        """``field.epoch`` as ISO ``YYYY-MM-DD`` (None: the model has no epoch)."""
+        return self.values.get("epoch")
+
+    @property
+    def epoch_year(self) -> float | None:
+        """The epoch as a decimal year."""
+        e = self.epoch
+        return None if e is None else _decimal_year(_dt.date.fromisoformat(e))
+
+    @property
+    def max_degree(self) -> int | None:
+        """``field.max_degree`` (None: the model has no such key)."""
+        return self.values.get("max_degree")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved ``[field]`` (summary.json): the model, its keys, the derived strength."""
+        d: dict[str, Any] = {"model": self.model, "earth_dipole": self.earth_dipole,
+                             "earth_dipole_T_m3": self.earth_dipole_T_m3, "tilt_deg": self.tilt_deg,
+                             "pole_longitude_deg": self.pole_longitude_deg, "earth_rotation": self.earth_rotation,
+                             "epoch": self.epoch, "epoch_year": self.epoch_year, "max_degree": self.max_degree}
+        d.update({k: v for k, v in _plain(dict(self.values)).items() if k not in d})
+        return d
 
 
 @dataclass(frozen=True)
@@ -650,7 +696,7 @@ class CaseConfig:
             "path": self.path,
             "satellite": _plain(asdict(self.satellite)),
             "orbit": _plain(asdict(self.orbit)),
-            "field": _plain(asdict(self.field)),
+            "field": self.field.to_dict(),
             "gravity_gradient": {"enabled": self.gravity_gradient},
             "initial": _plain(asdict(self.initial)),
             "run": _plain(asdict(self.run)),
@@ -752,61 +798,30 @@ def _orbit(t: Table) -> OrbitConfig:
 
 
 def _field(t: Table) -> FieldConfig:
+    from magstab.numeric.field import FIELD_MODELS
+
     model = t.string("model", choices=registry_choices()["FIELD_MODELS"], required=True)
-    inclined = model == "inclined-dipole"
-    igrf = model == "igrf"
-    t.only_for(("tilt_deg", "pole_longitude_deg", "earth_rotation"), inclined, f"by field.model = {model!r} (only by 'inclined-dipole')")
-    t.only_for(("epoch", "max_degree"), igrf, f"by field.model = {model!r} (only by 'igrf')")
-    t.only_for(("earth_dipole",), not igrf, "by field.model = 'igrf' (its Gauss coefficients set the strength)")
-    dip = t.string("earth_dipole", "preprint", choices=tuple(EARTH_DIPOLES))
-    epoch = epoch_year = None
-    if igrf:
-        epoch, epoch_year = _epoch(t)
-    return FieldConfig(
-        model=model,
-        earth_dipole=dip if not igrf else "igrf",
-        earth_dipole_T_m3=EARTH_DIPOLES[dip] if not igrf else _igrf_dipole_hint(),
-        tilt_deg=t.number("tilt_deg", math.degrees(C.DIPOLE_TILT), lo=0.0, hi=90.0, unit="deg") if inclined else None,
-        pole_longitude_deg=t.number("pole_longitude_deg", 0.0, lo=0.0, hi=360.0, hi_open=True, unit="deg") if inclined else None,
-        earth_rotation=t.boolean("earth_rotation", True) if inclined else igrf,
-        epoch=epoch,
-        epoch_year=epoch_year,
-        max_degree=t.integer("max_degree", 13, lo=1, hi=13) if igrf else None,
-    )
+    part = FIELD_MODELS.get_part(model)
+    if isinstance(t.raw.get("epoch"), (_dt.date, _dt.datetime)):  # a TOML date: the key is its ISO text
+        v = t.raw["epoch"]
+        t.raw = {**t.raw, "epoch": (v.date() if isinstance(v, _dt.datetime) else v).isoformat()}
+    values, instance = t.build_part(part, "model", FIELD_MODELS)
+    return FieldConfig(model=model, values=values, instance=instance)
 
 
-def _igrf_dipole_hint() -> float:
-    """Scale used for the derived quantities of an IGRF case: the Munin paper's dipole.
-
-    (The IGRF field itself comes from its Gauss coefficients; this only sets the dimensionless
-    scales eps/eta reported in ``derived``.)
-    """
-    return EARTH_DIPOLES["munin"]
+def _decimal_year(d: _dt.date) -> float:
+    start = _dt.date(d.year, 1, 1)
+    return d.year + (d - start).days / (_dt.date(d.year + 1, 1, 1) - start).days
 
 
-#: Years the shipped IGRF-14 coefficients cover (DGRF/IGRF 1900-2025, secular variation to 2030).
-IGRF_YEARS: tuple[float, float] = (1900.0, 2030.0)
+def field_keys() -> tuple[str, ...]:
+    """Keys ``[field]`` may hold: ``model`` and every registered model's own (read at each call)."""
+    from magstab.numeric.field import FIELD_MODELS
 
-
-def _epoch(t: Table) -> tuple[str, float]:
-    if not t.has("epoch"):
-        raise InputError(f"{t.where}missing key 'field.epoch' (a date YYYY-MM-DD within {IGRF_YEARS[0]:.0f}..{IGRF_YEARS[1]:.0f}) for model 'igrf'")
-    v = t.raw["epoch"]
-    if isinstance(v, _dt.datetime):
-        v = v.date()
-    if isinstance(v, str):
-        try:
-            v = _dt.date.fromisoformat(v)
-        except ValueError:
-            raise t.err("epoch", v, "expected a date YYYY-MM-DD") from None
-    if not isinstance(v, _dt.date):
-        raise t.err("epoch", v, "expected a date YYYY-MM-DD (a TOML date or a string)")
-    start = _dt.date(v.year, 1, 1)
-    days = (_dt.date(v.year + 1, 1, 1) - start).days
-    year = v.year + (v - start).days / days
-    if not IGRF_YEARS[0] <= year <= IGRF_YEARS[1]:
-        raise t.err("epoch", v.isoformat(), f"IGRF-14 covers {IGRF_YEARS[0]:.0f}-01-01 .. {IGRF_YEARS[1]:.0f}-01-01")
-    return v.isoformat(), year
+    names = ["model"]
+    for m in FIELD_MODELS.values():
+        names += [k.name for k in m.KEYS if k.name not in names]
+    return tuple(names)
 
 
 def control_keys() -> tuple[str, ...]:
@@ -825,7 +840,7 @@ def _control(t: Table) -> ControlConfig:
 
     law = t.string("law", choices=tuple(CONTROL_LAWS), required=True)
     part = CONTROL_LAWS.get_part(law)
-    values, term = t.build_part(part, "law")
+    values, term = t.build_part(part, "law", CONTROL_LAWS)
     return ControlConfig(law=law, values=values, term=term)
 
 
@@ -1135,12 +1150,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
 
     sat = _satellite(top.table("satellite", ("inertia_kg_m2",)))
     orbit = _orbit(top.table("orbit", ("altitude_km", "inclination_deg", "raan_deg", "u0_deg")))
-    fld = _field(
-        top.table(
-            "field",
-            ("model", "earth_dipole", "tilt_deg", "pole_longitude_deg", "earth_rotation", "epoch", "max_degree"),
-        )
-    )
+    fld = _field(top.table("field", field_keys()))
     control = _control(top.table("control", control_keys())) if "control" in raw else None
     magnet = (
         _magnet(top.table("magnet", ("dipole_A_m2", "eta", "axis")), sat, orbit, fld) if "magnet" in raw else None
@@ -1153,11 +1163,8 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         raise InputError(f"{where}a case is either active ([control]) or passive ([magnet], [[rods]]), not both")
     if control is None and magnet is None and not rods:
         raise InputError(f"{where}no attitude control: add [control] (active -Bdot) or [magnet] / [[rods]] (passive)")
-    if fld.model == "simplified-dipole" and control is None:
-        raise InputError(
-            f"{where}field.model = 'simplified-dipole': the cone field is the preprint's model for "
-            "the -Bdot analysis; passive cases use 'direct-dipole', 'inclined-dipole' or 'igrf'"
-        )
+    if fld.part.active_only is not None and control is None:
+        raise InputError(f"{where}field.model = {fld.model!r}: {fld.part.active_only}")
     gg = top.table("gravity_gradient", ("enabled",)).boolean("enabled", False)
     initial = _initial(
         top.table("initial", ("frame", "attitude_deg", "quaternion_wxyz", "rate_orbital", "rate_deg_s", "mode")), orbit
@@ -1167,10 +1174,13 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
             f"{where}initial.mode = 'periodic': with hysteresis rods the equations admit no periodic "
             "solution (Munin paper, Section 5.3); use mode = 'given'"
         )
-    if initial.mode == "periodic" and (fld.model not in ("direct-dipole", "simplified-dipole")):
+    if initial.mode == "periodic" and not fld.part.periodic_on_orbit:
+        from magstab.numeric.field import FIELD_MODELS
+
+        periodic = [k for k, m in FIELD_MODELS.items() if m.periodic_on_orbit and m.in_case_files]
         raise InputError(
             f"{where}initial.mode = 'periodic' with field.model = {fld.model!r}: the field seen on the "
-            "orbit is periodic only for 'direct-dipole' and 'simplified-dipole' (the Earth's "
+            f"orbit is periodic only for {' and '.join(map(repr, periodic))} (the Earth's "
             "rotation breaks the period); use mode = 'given'"
         )
     hysteretic = [r.hysteresis for r in rods]

@@ -23,6 +23,7 @@ __all__ = ["MEANINGS", "PART_TABLES", "part_keys", "record_schema", "schema_mark
 #: registry: ``table -> (selector key, "module:REGISTRY")``.  Their rows come from the parts'
 #: ``KEYS``, one block per part, not from the recording.
 PART_TABLES: dict[str, tuple[str, str]] = {
+    "field": ("model", "magstab.numeric.field:FIELD_MODELS"),
     "control": ("law", "magstab.numeric.torques:CONTROL_LAWS"),
 }
 
@@ -41,14 +42,7 @@ MEANINGS: dict[str, str] = {
     "orbit.raan_deg": "Right ascension of the ascending node.",
     "orbit.u0_deg": "Argument of latitude at t = 0.",
     "field": "Geomagnetic field model.",
-    "field.model": "direct-dipole (axis along the Earth's), inclined-dipole (tilted, turning with the Earth), "
-                   "simplified-dipole (the preprint's cone), igrf (IGRF-14 spherical harmonics, shipped).",
-    "field.earth_dipole": "Dipole strength: the preprint's mu_e or the Munin paper's mu_m.",
-    "field.tilt_deg": "Dipole tilt from the Earth's axis (inclined-dipole).",
-    "field.pole_longitude_deg": "Longitude of the dipole's north pole at t = 0 (inclined-dipole).",
-    "field.earth_rotation": "Let the field turn with the Earth (inclined-dipole).",
-    "field.epoch": "Date of the IGRF coefficients, YYYY-MM-DD (igrf; required).",
-    "field.max_degree": "Highest spherical-harmonic degree used (igrf).",
+    "field.model": "The field model; each model's own keys of [field] are listed below, under its name.",
     "control": "Active control (a magnetorquer law).",
     "control.law": "The control law (B in body axes); each law's own keys of [control] are listed below, under "
                    "its name.",
@@ -110,7 +104,6 @@ _READ_DIRECTLY: dict[str, dict[str, Any]] = {
     "notes": {"kind": "list of strings"},
     "satellite.inertia_kg_m2": {"kind": "list of 3 numbers, or 3 lists of 3", "unit": "kg m^2", "required": True,
                                 "range": "positive definite, symmetric, triangle inequalities"},
-    "field.epoch": {"kind": "date YYYY-MM-DD", "range": "within the IGRF-14 years"},
     "rods[].material": {"kind": "preset name or table", "required": True},
 }
 
@@ -194,6 +187,8 @@ def part_keys() -> dict[str, dict[str, dict[str, Any]]]:
     out: dict[str, dict[str, dict[str, Any]]] = {}
     for table, (selector, spec) in PART_TABLES.items():
         for name, part in _registry(spec).items():
+            if not getattr(part, "in_case_files", True):
+                continue
             title = getattr(part, "title", "") or name
             out[f"{table}.{selector} = {name!r} ({title})"] = {f"{table}.{k.name}": _key_facts(k) for k in part.KEYS}
     return out

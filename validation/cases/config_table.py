@@ -279,7 +279,7 @@ class Table:
         """``{name: value}`` of every declared key (see :meth:`read`)."""
         return {k.name: self.read(k) for k in keys}
 
-    def build_part(self, part: Any, selector: str) -> tuple[dict[str, Any], Any]:
+    def build_part(self, part: Any, selector: str, family: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], Any]:
         """Read a part's declared keys and build it: ``(values, part.from_config(values))``.
 
         Keys of the table that ``part.KEYS`` does not declare (another part's) are refused as not
@@ -291,12 +291,19 @@ class Table:
         part : class with ``name``, ``title``, ``KEYS`` and ``from_config``
         selector : str
             The key that chose the part (``"law"``, ``"model"``), not one of its own.
+        family : mapping of str to part, optional
+            The part's registry: a refused key then names the parts that take it.
         """
-        choice = f"{self.key(selector)} = {part.name!r}"
+        chosen = self.raw[selector]
+        choice = f"{self.key(selector)} = {chosen!r}"
         own = {k.name for k in part.KEYS}
-        title = getattr(part, "title", "") or part.name
-        self.only_for([k for k in self.raw if k not in own and k != selector], False,
-                      f"by {choice} ({title} does not take it)")
+        title = getattr(part, "title", "") or chosen
+        for k in self.raw:
+            if k in own or k == selector:
+                continue
+            takers = [n for n, p in (family or {}).items() if any(c.name == k for c in p.KEYS)]
+            only = f"; only by {', '.join(map(repr, takers))}" if takers else ""
+            raise self.err(k, self.raw[k], f"not used by {choice} ({title} does not take it{only}); remove it")
         for k in part.KEYS:
             if k.required and k.name not in self.raw:
                 raise InputError(f"{self.where}missing key {self.key(k.name)!r}, required by {choice}: "
