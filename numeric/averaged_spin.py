@@ -110,5 +110,6 @@ def averaged_spin(
         c = np.mean(np.cross(b, db), axis=0)
         w[k] = np.linalg.solve(K, c)
     rate = np.linalg.norm(w, axis=1)
-    cosang = np.clip(np.abs(w @ normal) / rate, -1.0, 1.0)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a zero averaged spin has no axis: NaN, undefined
+        cosang = np.clip(np.abs(w @ normal) / rate, -1.0, 1.0)
     return AveragedSpin(centres, w, rate / omega0, np.degrees(np.arccos(cosang)), omega0)

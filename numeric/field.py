@@ -230,6 +230,11 @@ class FieldModel:
     in_case_files: ClassVar[bool] = True
     #: The field seen on the orbit repeats every orbit (an axial dipole: no Earth rotation).
     periodic_on_orbit: ClassVar[bool] = False
+    #: The field of a dipole along the Earth's axis, exactly (what the papers' direct-dipole
+    #: derivations describe).
+    axial_dipole: ClassVar[bool] = False
+    #: The preprint's simplified (cone) model (its Section 2 results and eps).
+    cone: ClassVar[bool] = False
     #: Why a passive case may not use it (None: it may).
     active_only: ClassVar[str | None] = None
     param_names: ClassVar[tuple[str, ...]] = ()
@@ -318,6 +323,7 @@ class DirectDipole(_AxialDipole):
     name: ClassVar[str] = "direct_dipole"
     key: ClassVar[str] = "direct-dipole"
     title: ClassVar[str] = "direct dipole (axis along the Earth's)"
+    axial_dipole: ClassVar[bool] = True
     _kind: ClassVar[str] = "direct"
 
 
@@ -426,6 +432,7 @@ class ConeDipole(_AxialDipole):
     name: ClassVar[str] = "cone_dipole"
     key: ClassVar[str] = "simplified-dipole"
     title: ClassVar[str] = "simplified (cone) dipole of the preprint"
+    cone: ClassVar[bool] = True
     active_only: ClassVar[str | None] = ("the cone field is the preprint's model for the -Bdot analysis; passive cases "
                                          "use a dipole that moves with the orbit ('direct-dipole', 'inclined-dipole') "
                                          "or 'igrf'")

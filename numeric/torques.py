@@ -62,6 +62,7 @@ __all__ = [
     "StepContext",
     "TermContext",
     "TermParts",
+    "TORQUES",
     "TorqueTerm",
     "control_law",
     "gain_key",
@@ -204,6 +205,13 @@ class TorqueTerm:
     def name_part(self) -> str:
         """This term's part of the default system name."""
         return self.label
+
+
+#: Torque terms a case file adds as ``[[torques]]`` entries (``kind = name``), each with the keys
+#: it declares: a part with ``name``, ``title``, ``KEYS`` and ``from_config(values)`` that
+#: registers itself here (``@TORQUES.register``).  The magnet, the control law, the rods and the
+#: gravity gradient keep their own sections of the case file.
+TORQUES: Registry[type[TorqueTerm]] = Registry("torque term")
 
 
 # --------------------------------------------------------------------------------------------

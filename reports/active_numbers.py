@@ -70,25 +70,25 @@ def _numbers_dict(cfg: Any) -> dict[str, Any]:
         "bdot.spin_rate.cone": {
             "spin_rate_orbital": _registry_value("bdot.spin_rate.cone"),
             "small_parameter": f"eps_cone = {eps:.3g}",
-            "applies": cfg.field.model == "simplified-dipole",
+            "applies": cfg.field.part.cone,
         },
         "bdot.spin_rate.near_polar.mean / bdot.deviation.near_polar": {
             "spin_rate_orbital": _registry_value("bdot.spin_rate.near_polar.mean", eps=eps_dip),
             "deviation_deg": _scaled_deg(_registry_value("bdot.deviation.near_polar"), delta),
             "small_parameter": f"delta = pi/2 - i = {delta:.3g} rad",
-            "applies": abs(delta) <= SMALL_LIMIT and cfg.field.model == "direct-dipole",
+            "applies": abs(delta) <= SMALL_LIMIT and cfg.field.part.axial_dipole,
         },
         "bdot.spin_rate.near_equatorial / bdot.deviation.near_equatorial": {
             "spin_rate_orbital": _registry_value("bdot.spin_rate.near_equatorial", eps=eps_dip),
             "deviation_deg": _scaled_deg(_registry_value("bdot.deviation.near_equatorial"), incl),
             "small_parameter": f"i = {incl:.3g} rad",
-            "applies": abs(incl) <= SMALL_LIMIT and cfg.field.model == "direct-dipole",
+            "applies": abs(incl) <= SMALL_LIMIT and cfg.field.part.axial_dipole,
         },
     }
     for name, rec in pred.items():
         rec["verdict_vs_paper"] = _verdicts(name)
     final = None
-    if cfg.field.model in ("direct-dipole", "simplified-dipole"):
+    if cfg.field.part.periodic_on_orbit:
         from magstab.reports.final_motion import final_motion_multipliers
 
         fm = final_motion_multipliers(cfg)

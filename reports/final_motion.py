@@ -77,7 +77,7 @@ def final_motion_multipliers(
     from magstab.numeric.periodic import flow_map
     from magstab.validation.cases.case_model import build_system, initial_state_for
 
-    if cfg.field.model not in ("direct-dipole", "simplified-dipole"):
+    if not cfg.field.part.periodic_on_orbit:
         raise ValueError(f"field.model = {cfg.field.model!r}: the one-orbit map repeats only for dipoles fixed to the Earth's axis")
     system, orbit, rods = build_system(cfg)
     x = np.asarray(initial_state_for(cfg, system, rods), float)

@@ -158,7 +158,7 @@ def _forced_section(cfg: Any, n: PassiveNumbers) -> Section:
         f"over T/2 with RK4 ({fm['n_steps_per_half_orbit']} steps) and continued in η by pseudo-arclength. "
         "Amplitude = max over the period of the angle between the magnet and the field."
     )
-    if cfg.orbit.inclination_deg != 90.0 or cfg.field.model != "direct-dipole":
+    if cfg.orbit.inclination_deg != 90.0 or not cfg.field.part.axial_dipole:
         s.add(Callout("warn",
                       f"This case flies i = {cfg.orbit.inclination_deg:g} deg in the {cfg.field.model} field: the "
                       "characteristic below is the polar-orbit/direct-dipole idealisation of Fig. 5. Out-of-plane "

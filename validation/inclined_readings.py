@@ -52,7 +52,7 @@ def _deviation_series(cfg, phases_deg: tuple[float, ...], orbits: float, dt: flo
 
     system, orbit, rods = build_system(cfg)
     x0 = initial_state_for(cfg, system, rods)
-    if cfg.field.model == "inclined-dipole":
+    if "pole_lon0" in system.param_names:  # a tilted dipole: its pole phase is a parameter
         P = np.array([parameters(system, pole_lon0=math.radians(p)) for p in phases_deg])
     else:
         P = np.array([parameters(system)])

@@ -55,7 +55,7 @@ def _law(cfg) -> str:
 
 def _field_note(cfg) -> str:
     model = cfg.field.model
-    if model == "direct-dipole":
+    if cfg.field.part.axial_dipole:
         return ""
     return (f"derived for the direct dipole at the case's inclination; the case's field is {model!r} "
             "(Earth rotation, tilt or higher harmonics not in the derivation)")

@@ -207,7 +207,7 @@ def averaged_case(cfg: CaseConfig):
 
     if cfg.magnet is None or not cfg.rods:
         raise InputError(f"{cfg.name}: the averaged passive path needs a magnet and rods (magnet = {cfg.magnet!r}, {len(cfg.rods)} rods)")
-    if cfg.field.model not in ("direct-dipole",):
+    if not cfg.field.part.axial_dipole:
         raise InputError(f"{cfg.name}: field.model = {cfg.field.model!r}: the averaged passive path is derived for 'direct-dipole'")
     d = cfg.derived()
     e = _magnet_axis(cfg)

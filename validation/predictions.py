@@ -207,8 +207,8 @@ def small_parameters(cfg: CaseConfig) -> dict[str, float]:
     if cfg.control is not None and cfg.control.part.papers_law:
         # The preprint's two eps (DESIGN.md, known traps): Section 2 (cone field's B0) for the
         # simplified dipole, Section 3 (mu_e/r^3) for the others.
-        out["eps"] = d["eps_cone"] if cfg.field.model == "simplified-dipole" else d["eps_direct"]
-        out["eps_name"] = "eps_cone" if cfg.field.model == "simplified-dipole" else "eps_direct"  # type: ignore[assignment]
+        out["eps"] = d["eps_cone"] if cfg.field.part.cone else d["eps_direct"]
+        out["eps_name"] = "eps_cone" if cfg.field.part.cone else "eps_direct"  # type: ignore[assignment]
     A, B, C = sorted(cfg.satellite.principal_moments_kg_m2)
     # the preprint's inertia ratios with C the spin (largest) axis
     out.update(theta_A=C / A, theta_B=C / B, lambda_A=(B - C) / A, lambda_B=(C - A) / B)
@@ -251,7 +251,7 @@ def averaged_spin_for(cfg: CaseConfig, window_s: tuple[float, float] | None = No
     o = cfg.orbit
     orbit = {"r_orbit": o.radius_m, "incl": math.radians(o.inclination_deg), "raan": math.radians(o.raan_deg), "u0": math.radians(o.u0_deg)}
     w0, w1 = window_s if window_s is not None else cfg.analysis.window_s
-    rotating = cfg.field.model == "igrf" or (cfg.field.model == "inclined-dipole" and cfg.field.earth_rotation)
+    rotating = cfg.field.earth_rotation
     T = o.period_s
     if rotating and w1 - w0 > T:
         centres = np.linspace(w0 + T / 2, w1 - T / 2, n_windows)
@@ -385,14 +385,21 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
         eps**2 * float(rate.mean()) + spread_r, avg_basis + extra, "magstab",
         series_t_s=ts, series=rate if rotating else None,
     ))
-    out.append(Prediction(
-        "numeric.averaged_spin.deviation", "max_axis_to_orbit_normal_deg", "mean", float(dev.mean()),
-        math.degrees(eps**2) + spread_d, avg_basis + extra, "magstab",
-        series_t_s=ts, series=dev if rotating else None,
-    ))
+    dev_mean = float(dev.mean())
+    if math.isfinite(dev_mean):
+        out.append(Prediction(
+            "numeric.averaged_spin.deviation", "max_axis_to_orbit_normal_deg", "mean", dev_mean,
+            math.degrees(eps**2) + spread_d, avg_basis + extra, "magstab",
+            series_t_s=ts, series=dev if rotating else None,
+        ))
+    else:  # the averaged final spin is zero somewhere in the window: its axis is undefined
+        out.append(Prediction(
+            "numeric.averaged_spin.deviation", "max_axis_to_orbit_normal_deg", "mean", None, None, avg_basis,
+            "magstab", reason="undefined: the averaged final spin is zero (the field does not move in inertial "
+                              "space), so the spin has no axis"))
 
     # the closed form of the same average for the direct dipole (symbolic route)
-    if cfg.field.model == "direct-dipole":
+    if cfg.field.part.axial_dipole:
         for name, qty, conv, tol in (
             ("bdot.averaged.spin_rate", "spin_rate_orbital", lambda v: v, lambda v: eps**2 * v),
             ("bdot.averaged.deviation", "max_axis_to_orbit_normal_deg", lambda v: _fold_deg(v), lambda v: math.degrees(eps**2)),
@@ -403,7 +410,7 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
 
     # the preprint's limits (derived for the direct dipole, Section 3)
     bind = {k: v for k, v in sp_.items() if isinstance(v, float)}
-    direct = cfg.field.model == "direct-dipole"
+    direct = cfg.field.part.axial_dipole
     for name, (qty, sname, order) in LIMIT_FORMULAS.items():
         if not direct or not in_domain(name, i_deg):
             continue  # the claim is not made for this case (scan.py evaluates it everywhere)
@@ -414,7 +421,7 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
                      f"({eps_name} = {eps:.3g})")
             out.append(Prediction(cname, qty, "mean", val, tol, basis, origin, paper=paper, reason=why))
 
-    if cfg.field.model == "simplified-dipole":
+    if cfg.field.part.cone:
         v, why = registry_value("bdot.spin_rate.cone", bind)
         val = v if isinstance(v, float) else None
         out.append(Prediction("bdot.spin_rate.cone", "spin_rate_orbital", "mean", val,

@@ -144,7 +144,7 @@ def control_term_for(cfg: CaseConfig):
 
 
 def torques_for(cfg: CaseConfig) -> tuple:
-    """The case's torque terms: magnet, control law, rods, gravity gradient (in that order).
+    """The case's torque terms: magnet, control law, rods, gravity gradient, ``[[torques]]`` (in that order).
 
     Parameters
     ----------
@@ -163,6 +163,7 @@ def torques_for(cfg: CaseConfig) -> tuple:
         terms.append(Rods(rods))
     if cfg.gravity_gradient:
         terms.append(GravityGradient())
+    terms += [tq.term for tq in cfg.torques]  # [[torques]]: each term built by its from_config
     return tuple(terms)
 
 

@@ -68,6 +68,7 @@ __all__ = [
     "RodConfig",
     "RunConfig",
     "SatelliteConfig",
+    "TorqueConfig",
     "config_from_dict",
     "load_config",
     "registry_choices",
@@ -448,6 +449,50 @@ class ControlConfig:
 
 
 @dataclass(frozen=True)
+class TorqueConfig:
+    """One ``[[torques]]`` entry: a torque term of :data:`magstab.numeric.torques.TORQUES` and its keys.
+
+    Parameters
+    ----------
+    kind : str
+        ``torques[].kind``, the term's name in the registry.
+    values : mapping
+        Every key the term declares, as validated.
+    term : magstab.numeric.torques.TorqueTerm
+        The term its ``from_config`` built from ``values``.
+    """
+
+    kind: str
+    values: Mapping[str, Any]
+    term: Any
+
+    def to_dict(self) -> dict[str, Any]:
+        """``kind`` and the term's keys (summary.json)."""
+        return {"kind": self.kind, **_plain(dict(self.values))}
+
+
+def torque_keys() -> tuple[str, ...]:
+    """Keys a ``[[torques]]`` entry may hold: ``kind`` and every registered term's own."""
+    from magstab.numeric.torques import TORQUES
+
+    names = ["kind"]
+    for term in TORQUES.values():
+        names += [k.name for k in term.KEYS if k.name not in names]
+    return tuple(names)
+
+
+def _torque(raw: Any, path: str, where: str) -> TorqueConfig:
+    from magstab.numeric.torques import TORQUES
+
+    # the kind first: an unknown kind is named before the keys it would have taken
+    head = {k: v for k, v in raw.items() if k == "kind"} if isinstance(raw, Mapping) else raw
+    kind = Table(head, path, ("kind",), where).string("kind", choices=tuple(TORQUES), required=True)
+    t = Table(raw, path, torque_keys(), where)
+    values, term = t.build_part(TORQUES.get_part(kind), "kind", TORQUES)
+    return TorqueConfig(kind=kind, values=values, term=term)
+
+
+@dataclass(frozen=True)
 class MagnetConfig:
     """Permanent magnet.
 
@@ -638,6 +683,7 @@ class CaseConfig:
     control: ControlConfig | None = None
     magnet: MagnetConfig | None = None
     rods: tuple[RodConfig, ...] = ()
+    torques: tuple[TorqueConfig, ...] = ()
     gravity_gradient: bool = False
     description: str = ""
     source: str = ""
@@ -704,6 +750,7 @@ class CaseConfig:
             "control": None if self.control is None else self.control.to_dict(),
             "magnet": None if self.magnet is None else _plain(asdict(self.magnet)),
             "rods": [_plain(asdict(r)) for r in self.rods],
+            "torques": [tq.to_dict() for tq in self.torques],
             "derived": self.derived(),
         }
         return d
@@ -732,6 +779,7 @@ _TOP_KEYS = (
     "control",
     "magnet",
     "rods",
+    "torques",
     "gravity_gradient",
     "initial",
     "run",
@@ -812,6 +860,14 @@ def _field(t: Table) -> FieldConfig:
 def _decimal_year(d: _dt.date) -> float:
     start = _dt.date(d.year, 1, 1)
     return d.year + (d - start).days / (_dt.date(d.year + 1, 1, 1) - start).days
+
+
+def _choose_first(top: Table, table: str, selector: str, family: Mapping[str, Any]) -> None:
+    """Check the key that chooses a table's part (``field.model``, ``control.law``) before the table's
+    other keys, so that an unknown part is named before the keys it would have taken."""
+    raw = top.raw.get(table)
+    if isinstance(raw, Mapping) and selector in raw:
+        Table({selector: raw[selector]}, top.key(table), (selector,), top.where).string(selector, choices=tuple(family))
 
 
 def field_keys() -> tuple[str, ...]:
@@ -1150,7 +1206,12 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
 
     sat = _satellite(top.table("satellite", ("inertia_kg_m2",)))
     orbit = _orbit(top.table("orbit", ("altitude_km", "inclination_deg", "raan_deg", "u0_deg")))
+    from magstab.numeric.field import FIELD_MODELS
+    from magstab.numeric.torques import CONTROL_LAWS
+
+    _choose_first(top, "field", "model", FIELD_MODELS)
     fld = _field(top.table("field", field_keys()))
+    _choose_first(top, "control", "law", CONTROL_LAWS)
     control = _control(top.table("control", control_keys())) if "control" in raw else None
     magnet = (
         _magnet(top.table("magnet", ("dipole_A_m2", "eta", "axis")), sat, orbit, fld) if "magnet" in raw else None
@@ -1159,6 +1220,10 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     if not isinstance(rods_raw, list):
         raise top.err("rods", rods_raw, "expected an array of tables [[rods]]")
     rods = tuple(_rod(Table(r, f"rods[{j}]", _ROD_KEYS, where)) for j, r in enumerate(rods_raw))
+    torques_raw = raw.get("torques", [])
+    if not isinstance(torques_raw, list):
+        raise top.err("torques", torques_raw, "expected an array of tables [[torques]]")
+    torques = tuple(_torque(r, f"torques[{j}]", where) for j, r in enumerate(torques_raw))
     if control is not None and (magnet is not None or rods):
         raise InputError(f"{where}a case is either active ([control]) or passive ([magnet], [[rods]]), not both")
     if control is None and magnet is None and not rods:
@@ -1190,6 +1255,9 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         smooth, why_not = False, "the sampled control law switches at its sample and actuation instants"
     elif control is not None and not control.term.smooth:
         smooth, why_not = False, f"control.law = {control.law!r} ({control.title}) switches"
+    elif any(not tq.term.smooth for tq in torques):
+        rough = next(tq for tq in torques if not tq.term.smooth)
+        smooth, why_not = False, f"the torque term {rough.kind!r} switches"
     else:
         smooth, why_not = True, ""
     run = _run(
@@ -1213,6 +1281,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         control=control,
         magnet=magnet,
         rods=rods,
+        torques=torques,
         gravity_gradient=gg,
         initial=initial,
         run=run,

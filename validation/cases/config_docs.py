@@ -25,6 +25,7 @@ __all__ = ["MEANINGS", "PART_TABLES", "part_keys", "record_schema", "schema_mark
 PART_TABLES: dict[str, tuple[str, str]] = {
     "field": ("model", "magstab.numeric.field:FIELD_MODELS"),
     "control": ("law", "magstab.numeric.torques:CONTROL_LAWS"),
+    "torques[]": ("kind", "magstab.numeric.torques:TORQUES"),
 }
 
 #: What each key means (units, defaults and ranges come from the validator).
@@ -76,6 +77,8 @@ MEANINGS: dict[str, str] = {
     "rods[].bias_A_m": "Constant field along the rods from on-board magnets (the Munin paper's (17)).",
     "rods[].distance_to_magnet_m": "Distance from the permanent magnet (the paper's l_s): the report checks the "
                                    "magnet's field along the rod there against H_c; omit: not checked (said so).",
+    "torques": "Further torque terms: a list of tables ([[torques]]), each with kind = a registered term and that "
+                "term's own keys (listed below, under its kind).",
     "gravity_gradient": "Gravity-gradient torque.",
     "gravity_gradient.enabled": "Include the gravity-gradient torque.",
     "initial": "Initial state.",
@@ -245,7 +248,7 @@ def record_schema() -> dict[str, dict[str, Any]]:
 
 def _order(name: str) -> tuple:
     tops = ["name", "description", "source", "notes", "satellite", "orbit", "field", "control", "magnet", "rods",
-            "gravity_gradient", "initial", "run", "analysis"]
+            "torques", "gravity_gradient", "initial", "run", "analysis"]
     head = name.split(".")[0]
     return (tops.index(head) if head in tops else len(tops), name.count("."), name)
 

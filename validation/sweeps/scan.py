@@ -131,7 +131,7 @@ def _check_base(base: CaseConfig) -> None:
             f"control.law = {base.control.law!r}" + (" sampled" if base.control.sampled else ""))
         raise InputError(f"scan base case {base.name!r}: {what}; allowed: a continuous -Bdot case "
                          "([control] law = 'bdot' without sample_period_s; the scan checks the -Bdot formulas)")
-    if base.field.model != "direct-dipole":
+    if not base.field.part.axial_dipole:
         raise InputError(f"scan base case {base.name!r}: field.model = {base.field.model!r}; allowed: 'direct-dipole'")
     if base.gravity_gradient:
         raise InputError(f"scan base case {base.name!r}: gravity_gradient on; allowed: off (the formulas have no gravity gradient)")

@@ -128,11 +128,10 @@ def _defaults(raw: Mapping[str, Any], cfg: CaseConfig) -> dict[tuple, Any]:
         for k in cfg.control.part.KEYS:
             if k.kind == "number" and k.name not in given:
                 out[("control", k.name)] = cfg.control.value(k.name)
-    if cfg.field.model == "inclined-dipole":
-        fld = raw.get("field", {})
-        for k, v in (("tilt_deg", cfg.field.tilt_deg), ("pole_longitude_deg", cfg.field.pole_longitude_deg)):
-            if k not in fld:
-                out[("field", k)] = v
+    fld = raw.get("field", {})
+    for k in cfg.field.part.KEYS:  # the model's own numeric keys the file omits, at their defaults
+        if k.kind == "number" and k.name not in fld and cfg.field.value(k.name) is not None:
+            out[("field", k.name)] = cfg.field.value(k.name)
     ini = raw.get("initial", {})
     if "rate_orbital" not in ini and "rate_deg_s" not in ini:
         for j, v in enumerate(cfg.initial.rate_orbital):

@@ -149,3 +149,170 @@ def test_the_plugged_law_s_keys_are_checked_like_any_other(plugged: Path, edit, 
 def test_an_unknown_law_is_an_error_everywhere() -> None:
     with pytest.raises(InputError, match="control law 'test-spin-damper' is not known"):
         T.control_law("test-spin-damper", gain=1.0)
+
+
+# --------------------------------------------------------------------------------------------
+# a test-only field model and a test-only torque term, through case files
+
+import casadi as ca  # noqa: E402
+
+from magstab.numeric import field as F  # noqa: E402
+
+
+@dataclass(frozen=True)
+class UniformField(F.FieldModel):
+    """Test-only field: uniform and fixed in inertial space, ``B_Y = B`` [T] (a Helmholtz cage)."""
+
+    B: tuple[float, float, float] = (0.0, 0.0, 3e-5)
+    name: ClassVar[str] = "test_uniform"
+    key: ClassVar[str] = "test-uniform"
+    title: ClassVar[str] = "uniform field (test)"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        ConfigKey("B_uT", "vector3", unit="uT", required=True, lo=-100.0, hi=100.0, meaning="The field in Y."),
+    )
+    param_names: ClassVar[tuple[str, ...]] = ("Bu1", "Bu2", "Bu3")
+
+    @classmethod
+    def from_config(cls, values: Mapping[str, Any]) -> "UniformField":
+        return cls(tuple(1e-6 * float(v) for v in values["B_uT"]))
+
+    def default_params(self) -> dict[str, float]:
+        return {f"Bu{j + 1}": v for j, v in enumerate(self.B)}
+
+    def expressions(self, orbit, fp):
+        return ca.vertcat(fp["Bu1"], fp["Bu2"], fp["Bu3"]) + 0 * orbit.t, ca.SX.zeros(3)
+
+
+@dataclass(frozen=True)
+class LinearDrag(T.TorqueTerm):
+    """Test-only torque: linear rate damping ``M = -c w`` [N m] (parameter ``c_drag``)."""
+
+    c: float
+    name: ClassVar[str] = "test-drag"
+    title: ClassVar[str] = "linear drag (test)"
+    label: ClassVar[str] = "drag"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        ConfigKey("c_N_m_s", "number", unit="N m s", required=True, lo=0.0, hi=1.0, meaning="Damping coefficient."),
+    )
+
+    @classmethod
+    def from_config(cls, values: Mapping[str, Any]) -> "LinearDrag":
+        return cls(values["c_N_m_s"])
+
+    def parameters(self) -> dict[str, float]:
+        return {"c_drag": float(self.c)}
+
+    def parts(self, ctx: T.TermContext) -> T.TermParts:
+        return T.TermParts(torque=-ctx.params["c_drag"] * ctx.w)
+
+
+def _rotation(q: np.ndarray) -> np.ndarray:
+    """R(q), body -> Y, scalar-first Hamilton quaternion (written out here, not the model's)."""
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+FIELD_CASE = CASE.replace('model = "direct-dipole"', 'model = "test-uniform"\nB_uT = [10.0, -20.0, 30.0]').replace(
+    """law = "test-spin-damper"
+gain = 2e-4
+spin_axis = [0.0, 1.0, 1.0]
+spin_rate_deg_s = 0.5
+max_dipole_A_m2 = 0.05""", """law = "bdot"
+gain = 1e3""")
+
+TORQUE_CASE = """
+name = "plugin-torque"
+[satellite]
+inertia_kg_m2 = [0.02, 0.025, 0.03]
+[orbit]
+altitude_km = 600.0
+inclination_deg = 70.0
+[field]
+model = "direct-dipole"
+[magnet]
+dipole_A_m2 = [0.3, 0.0, 0.0]
+[[torques]]
+kind = "test-drag"
+c_N_m_s = 1e-5
+[initial]
+rate_deg_s = [2.0, -1.0, 0.5]
+[run]
+orbits = 0.02
+step_s = 1.0
+"""
+
+
+@pytest.fixture()
+def plugged_field_and_torque(tmp_path: Path):
+    F.FIELD_MODELS.register(UniformField)
+    T.TORQUES.register(LinearDrag)
+    try:
+        yield tmp_path
+    finally:
+        F.FIELD_MODELS.unregister(UniformField.key)
+        T.TORQUES.unregister(LinearDrag.name)
+
+
+def test_a_field_model_plugs_in_through_a_case_file(plugged_field_and_torque: Path) -> None:
+    from magstab.validation.runs.simulate import simulate_case
+
+    path = plugged_field_and_torque / "field.toml"
+    path.write_text(FIELD_CASE)
+    cfg = load_config(path)
+    assert cfg.field.model == "test-uniform" and cfg.field.value("B_uT") == (10.0, -20.0, 30.0)
+    system, _, _ = build_system(cfg)
+    B_Y = np.array([10.0, -20.0, 30.0]) * 1e-6
+    rng = np.random.default_rng(8)
+    for _ in range(4):
+        x = np.zeros(system.nx)
+        q = rng.normal(size=4)
+        x[:4] = q / np.linalg.norm(q)
+        x[4:7] = rng.normal(scale=0.05, size=3)
+        y = dict(zip(system.output_names, np.asarray(system.outputs(50.0, x, system.default_params)).ravel()))
+        B = np.array([y[f"B_body{j}"] for j in (1, 2, 3)])
+        np.testing.assert_allclose(B, _rotation(x[:4]).T @ B_Y, rtol=1e-12, atol=1e-18)
+        # a field fixed in inertial space: -Bdot is its first term alone, k (w x B)
+        np.testing.assert_allclose([y[f"m_ctrl{j}"] for j in (1, 2, 3)], 1e3 * np.cross(x[4:7], B), rtol=1e-10, atol=1e-18)
+    res = simulate_case(path, plugged_field_and_torque / "run-field", compiled=False)
+    assert not res.diverged
+
+
+def test_a_torque_term_plugs_in_through_a_case_file(plugged_field_and_torque: Path) -> None:
+    from magstab.validation.runs.simulate import simulate_case
+
+    path = plugged_field_and_torque / "torque.toml"
+    path.write_text(TORQUE_CASE)
+    cfg = load_config(path)
+    assert [tq.kind for tq in cfg.torques] == ["test-drag"]
+    system, _, terms = build_system(cfg)
+    assert isinstance(terms[-1], LinearDrag) and "c_drag" in system.param_names
+    J = np.diag([0.02, 0.025, 0.03])
+    rng = np.random.default_rng(9)
+    for _ in range(4):
+        x = np.zeros(system.nx)
+        q = rng.normal(size=4)
+        x[:4] = q / np.linalg.norm(q)
+        w = rng.normal(scale=0.05, size=3)
+        x[4:7] = w
+        y = dict(zip(system.output_names, np.asarray(system.outputs(50.0, x, system.default_params)).ravel()))
+        B = np.array([y[f"B_body{j}"] for j in (1, 2, 3)])
+        M = np.cross([0.3, 0.0, 0.0], B) - 1e-5 * w
+        dw = np.linalg.solve(J, M - np.cross(w, J @ w))
+        np.testing.assert_allclose(np.asarray(system.rhs(50.0, x, system.default_params)).ravel()[4:7], dw,
+                                   rtol=1e-10, atol=1e-16)
+    res = simulate_case(path, plugged_field_and_torque / "run-torque", compiled=False)
+    assert not res.diverged
+    summary = json.loads(res.logs.summary.read_text())
+    assert summary["case"]["torques"] == [{"kind": "test-drag", "c_N_m_s": 1e-5}]
+
+
+def test_unknown_field_and_torque_names_are_errors(tmp_path: Path) -> None:
+    path = tmp_path / "t.toml"
+    path.write_text(TORQUE_CASE)
+    with pytest.raises(InputError, match=r"torques\[0\]\.kind = 'test-drag'.*allowed"):
+        load_config(path)
+    path.write_text(FIELD_CASE)
+    with pytest.raises(InputError, match=r"field\.model = 'test-uniform'"):
+        load_config(path)
