@@ -86,10 +86,9 @@ def law_section(cfg: Any, claims: Iterable[Any] = ()) -> Section | None:
     sec.add("Numbers for this satellite from the registered derivations (symbolic/derived/bcross.md, bdot_sign.md, "
             "sampled_bdot.md), with the small parameters that bound them.")
     rows: list[list[str]] = []
-    if n["law"] == "bcross":
-        rows += _bcross_rows(n)
-    elif n["law"] == "bdot-sign":
-        rows += _sign_rows(n)
+    own_rows = LAW_ROWS.get(n["law"])
+    if own_rows is not None:
+        rows += own_rows(n)
     if "sampled" in n:
         rows += _sampled_rows(n["sampled"])
     sec.add(Table(["quantity", "value", "note"], rows))
@@ -103,3 +102,8 @@ def law_section(cfg: Any, claims: Iterable[Any] = ()) -> Section | None:
         sec.add(Table(["claim", "prediction", "simulation", "tolerance", "verdict", "why"],
                       [[c.name, fmt(c.prediction), fmt(c.simulation), fmt(c.tolerance), c.verdict, c.reason] for c in mine]))
     return sec
+
+
+#: The rows of a law's own derived numbers, by law name (the laws of
+#: :data:`magstab.validation.law_predictions.LAW_NUMBERS`).
+LAW_ROWS: dict[str, Any] = {"bcross": _bcross_rows, "bdot-sign": _sign_rows}

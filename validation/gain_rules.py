@@ -33,7 +33,6 @@ over ``[|i - theta|, i + theta]`` every day: the rule is evaluated over that ran
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np

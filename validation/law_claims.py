@@ -31,21 +31,14 @@ from typing import Any, Callable
 import numpy as np
 
 from magstab.validation.claims import Claim, judge
-from magstab.validation.cases.config import CaseConfig, config_from_dict
+from magstab.validation.cases.config import CaseConfig, config_from_dict, constructed_case
 from magstab.validation.predictions import Prediction, registry_value
 
 __all__ = ["BASE", "case", "run_rates", "bcross_claims", "sign_claims", "sampled_claims", "law_claims"]
 
 #: The experiments' satellite: 1U CubeSat, isotropic 0.002 kg m^2, 550 km, direct dipole, no other torque.
-BASE: dict[str, Any] = {
-    "name": "law-check",
-    "description": "control-law check: isotropic 1U CubeSat, 550 km, direct dipole",
-    "satellite": {"inertia_kg_m2": [0.002, 0.002, 0.002]},
-    "orbit": {"altitude_km": 550.0, "inclination_deg": 90.0},
-    "field": {"model": "direct-dipole", "earth_dipole": "preprint"},
-    "initial": {"frame": "S", "attitude_deg": [0.0, 0.0, 0.0], "rate_deg_s": [0.0, 0.0, 5.0]},
-    "run": {"orbits": 1.0, "step_s": 1.0, "integrator": "rk4"},
-}
+#: The experiments' base case, the constructed case file ``validation/cases/constructed/law-check.toml``.
+BASE: dict[str, Any] = constructed_case("law-check")
 
 
 def case(name: str, *, control: dict[str, Any], inclination_deg: float = 90.0, rate_deg_s=(0.0, 0.0, 5.0),

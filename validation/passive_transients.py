@@ -36,7 +36,7 @@ import numpy as np
 from magstab.numeric.attitude import dcm_from_quaternion
 from magstab.validation.runs.answers import stays_below_since
 from magstab.validation.claims import Claim
-from magstab.validation.cases.config import CaseConfig, config_from_dict, scenario_paths
+from magstab.validation.cases.config import CaseConfig, config_from_dict, constructed_case, scenario_paths
 
 __all__ = ["CUBESAT_1U", "AVERAGED_CASES", "case_from", "full_transient", "averaged_case", "compare_averaged",
            "top_case", "averaged_answer", "averaged_model_for", "AveragedAnswer",
@@ -44,24 +44,8 @@ __all__ = ["CUBESAT_1U", "AVERAGED_CASES", "case_from", "full_transient", "avera
 
 #: The issue's 1U CubeSat: 0.3 A m^2 magnet on x, two HyMu-80 rods 95 mm x 1 mm on y and z,
 #: 550 km sun-synchronous (i = 97.59 deg), 5 deg/s (split equally over the body axes).
-CUBESAT_1U: dict[str, Any] = {
-    "name": "cubesat-1u-hymu80",
-    "description": "1U CubeSat, 0.3 A m^2 magnet on x, HyMu-80 rods 95 mm x 1 mm on y and z, 550 km SSO, 5 deg/s",
-    "satellite": {"inertia_kg_m2": [0.002, 0.002, 0.002]},
-    "orbit": {"altitude_km": 550.0, "inclination_deg": 97.59},
-    "field": {"model": "direct-dipole", "earth_dipole": "munin"},
-    "magnet": {"dipole_A_m2": [0.3, 0.0, 0.0]},
-    "rods": [
-        {"axis": [0.0, 1.0, 0.0], "count": 1, "length_m": 0.095, "diameter_m": 0.001, "material": "HyMu-80",
-         "hysteresis": "play", "demagnetization": "ellipsoid"},
-        {"axis": [0.0, 0.0, 1.0], "count": 1, "length_m": 0.095, "diameter_m": 0.001, "material": "HyMu-80",
-         "hysteresis": "play", "demagnetization": "ellipsoid"},
-    ],
-    "gravity_gradient": {"enabled": True},
-    "initial": {"frame": "S", "attitude_deg": [0.0, 0.0, 0.0], "rate_deg_s": [5.0 / math.sqrt(3.0)] * 3},
-    "run": {"orbits": 151.0, "step_s": 1.0, "integrator": "rk4", "log_every": 10},
-    "analysis": {"window_orbits": [150.0, 151.0]},
-}
+#: The 1U CubeSat, the constructed case file ``validation/cases/constructed/cubesat-1u-hymu80.toml``.
+CUBESAT_1U: dict[str, Any] = constructed_case("cubesat-1u-hymu80")
 
 
 def case_from(base: str | dict, *, name: str | None = None, hysteresis: str | None = None, orbits: float | None = None,

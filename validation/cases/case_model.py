@@ -24,7 +24,6 @@ predictions), so every validation module may import it.
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
 import json
 import math
 from dataclasses import dataclass
@@ -32,7 +31,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from magstab.errors import InputError
 from magstab.numeric.attitude import quaternion_from_dcm
 from magstab.validation.cases.config import CaseConfig, RodConfig
 

@@ -70,6 +70,7 @@ __all__ = [
     "SatelliteConfig",
     "TorqueConfig",
     "config_from_dict",
+    "constructed_case",
     "load_config",
     "registry_choices",
     "scenario_paths",
@@ -1360,6 +1361,23 @@ LOG_SAMPLES = 10_000
 
 #: Folder of the shipped scenarios.
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+#: Folder of the cases ``validate``'s experiments are built from (``constructed/README.md``).
+CONSTRUCTED_DIR = Path(__file__).resolve().parent / "constructed"
+
+
+def constructed_case(name: str) -> dict[str, Any]:
+    """The parsed TOML of a constructed case (``validation/cases/constructed/NAME.toml``), a fresh dict.
+
+    Parameters
+    ----------
+    name : str
+        The file's stem.
+    """
+    p = CONSTRUCTED_DIR / f"{name}.toml"
+    if not p.is_file():
+        known = sorted(q.stem for q in CONSTRUCTED_DIR.glob("*.toml"))
+        raise InputError(f"constructed case {name!r} does not exist; one of {', '.join(known)}")
+    return tomllib.loads(p.read_text(encoding="utf-8"))
 
 
 def scenario_paths() -> dict[str, Path]:
