@@ -42,19 +42,23 @@ import numpy as np
 
 from magstab.errors import InputError
 from magstab.validation.claims import Claim, counts as claim_counts, judge, weaken
+from magstab.validation.experiments import (
+    EPS_SCAN_ORBITS,
+    EXPERIMENTS,
+    SCAN_ORBITS,
+    ExperimentContext,
+    ExperimentResult,
+    claim_classes,
+    claim_rows,
+)
 from magstab.validation.predictions import Prediction
 
-__all__ = ["ValidationOutcome", "validate", "derived_case", "derive_check", "QUICK_ORBITS", "DERIVED_CASES"]
+__all__ = ["ValidationOutcome", "validate", "derived_case", "derive_check", "QUICK_ORBITS", "DERIVED_CASES", "EPS_SCAN_ORBITS", "SCAN_ORBITS"]
 
 #: --quick run lengths [orbits] by case kind (the case's own length when shorter).
 QUICK_ORBITS = {"active": 40.0, "passive": 1.0}
-#: Inclination-scan length [orbits]: quick / full.  The spin relaxes at a rate O(eps i^2) near
-#: the equator (time constant ~50 orbits at i = 10 deg, ~190 at 5 deg for eps = 0.11); the
-#: batched scan is cheap (18 members x 300 orbits in ~10 s), so even --quick settles down to 10 deg.
-SCAN_ORBITS = {"quick": 300.0, "full": 1500.0}
-#: eps-scan length [orbits]: the nutation left by the initial tumble decays at a rate O(eps), so
-#: the smallest eps needs the longest run (at 40 orbits eps = 0.055 still carries it).
-EPS_SCAN_ORBITS = {"quick": 160.0, "full": 320.0}
+#: The scans' lengths [orbits] by mode: :data:`magstab.validation.experiments.SCAN_ORBITS`,
+#: :data:`~magstab.validation.experiments.EPS_SCAN_ORBITS`.
 
 
 @dataclass
@@ -162,33 +166,6 @@ def _cross_run_claims(runs: dict[str, dict[str, Any]]) -> list[Claim]:
     return out
 
 
-def _scan_claims(scan, kind: str) -> list[Claim]:
-    """The averaged prediction at every scan point (magstab's own), and the paper formulas in
-    their domain (|small parameter| <= 30 deg)."""
-    out = []
-    for pt in scan.points:
-        case = f"scan-{kind}:i={pt.inclination_deg:g},eps={pt.eps:.3g}"
-        stats = {k: {"mean": v} for k, v in pt.simulation.items()}
-        for qty in ("spin_rate_orbital", "max_axis_to_orbit_normal_deg"):
-            val = pt.averaged[qty]
-            tol = pt.eps**2 * val if qty == "spin_rate_orbital" else math.degrees(pt.eps**2)
-            pr = Prediction(f"numeric.averaged_spin.{'rate' if qty == 'spin_rate_orbital' else 'deviation'}", qty, "mean",
-                            val, tol, f"O(eps^2) of first-order averaging (eps = {pt.eps:.3g})", "magstab")
-            out.append(judge(pr, case, stats, remaining_drift=pt.remaining_drift[qty], diverged=pt.diverged))
-        if kind != "inclination":
-            continue
-        from magstab.validation.predictions import in_domain
-
-        for name, f in pt.formulas.items():
-            if not in_domain(name, pt.inclination_deg):
-                continue
-            pr = Prediction(name, f["quantity"], "mean", f.get("value"), f.get("tolerance"),
-                            f"O({f.get('small')}^2) relative + O(eps^{f.get('order')})", f["origin"],
-                            paper=f"printed: {f['paper']}" if f.get("paper") else "", reason=f.get("reason", ""))
-            out.append(judge(pr, case, stats, remaining_drift=pt.remaining_drift[f["quantity"]], diverged=pt.diverged))
-    return out
-
-
 # --------------------------------------------------------------------------------------------
 # plots
 
@@ -221,94 +198,6 @@ def _run_figure(name: str, t: np.ndarray, series: dict[str, np.ndarray], preds: 
     f = figure_from_matplotlib(fig, f"{name}: full simulation with the predictions (dashed, tolerance band shaded; analysis window yellow)", f"run_{name}")
     plt.close(fig)
     return f
-
-
-def _transient_figure(table: dict, tc):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from magstab.validation.document import figure_from_matplotlib
-
-    fig, ax = plt.subplots(figsize=(6.5, 3.4))
-    orb = np.array(table["orbit"])
-    ax.plot(orb, table["simulation_deg"], "o", color="0.2", label="full simulation (mean over an orbit)")
-    for k, name in enumerate(n for n in table if n.startswith("munin.theta")):
-        ax.plot(orb, table[name], "-", color=f"C{k}", label=name)
-    ax.set_xlabel("orbits")
-    ax.set_ylabel("magnet to field [deg]")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    f = figure_from_matplotlib(fig, f"Theta(u): eta = {tc.eta:.4g}, delta_M = {tc.delta_M:.3g}, epsbar = {tc.epsbar:.3g}", "transient_cone")
-    plt.close(fig)
-    return f
-
-
-def _scan_table(inc):
-    """Per inclination: simulation, averaged prediction, and each limit formula's error."""
-    from magstab.validation.document import Table, fmt
-
-    names = [n for n, f in inc.points[0].formulas.items() if f.get("value") is not None or True]
-    head = ["i [deg]", "spin sim", "spin averaged", "dev sim [deg]", "dev averaged"] + [n.replace("bdot.", "") for n in names]
-    rows = []
-    for p in inc.points:
-        cells = [fmt(p.inclination_deg), fmt(p.simulation["spin_rate_orbital"]), fmt(p.averaged["spin_rate_orbital"]),
-                 fmt(p.simulation["max_axis_to_orbit_normal_deg"]), fmt(p.averaged["max_axis_to_orbit_normal_deg"])]
-        for n in names:
-            f = p.formulas[n]
-            if f.get("value") is None:
-                cells.append("not derived")
-                continue
-            mark = {True: "holds", False: "BREAKS", None: "not judged"}[f["holds"]]
-            if not f.get("in_domain"):
-                mark = "outside domain"
-            cells.append(f"{fmt(f['value'])} (err {fmt(f['error'], 2)}, tol {fmt(f['tolerance'], 2)}: {mark})")
-        rows.append(cells)
-    return Table(head, rows, "Inclination scan: where each formula holds (within its own tolerance, in its domain) and where it breaks; 'not judged' = not settled")
-
-
-def _scan_figures(inc, eps_scan) -> list:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from magstab.validation.document import figure_from_matplotlib
-
-    figs = []
-    i = np.array([p.inclination_deg for p in inc.points])
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for ax, q, lab in ((axes[0], "spin_rate_orbital", "spin rate / omega0"), (axes[1], "max_axis_to_orbit_normal_deg", "max axis to orbit normal [deg]")):
-        sim = np.array([p.simulation[q] for p in inc.points])
-        settled = np.array([p.remaining_drift[q] <= 0.5 * (p.eps**2 * (p.averaged[q] if q == "spin_rate_orbital" else 57.2958)) for p in inc.points])
-        ax.plot(i, [p.averaged[q] for p in inc.points], "k-", label="numeric.averaged_spin (every i)")
-        ax.plot(i[settled], sim[settled], "o", color="C0", label="full simulation, settled")
-        ax.plot(i[~settled], sim[~settled], "x", color="C3", label="full simulation, not settled")
-        for k, (name, f0) in enumerate(inc.points[0].formulas.items()):
-            vals = np.array([p.formulas[name].get("value") if p.formulas[name].get("value") is not None else np.nan for p in inc.points], dtype=float)
-            if f0["quantity"] == q and np.isfinite(vals).any():
-                ax.plot(i, vals, "--", color=f"C{k + 1}", label=name)
-        ax.set_xlabel("inclination [deg]")
-        ax.set_ylabel(lab)
-        ax.legend(fontsize=6)
-    fig.suptitle(f"inclination scan: {inc.orbits:g} orbits, window {inc.window_orbits[0]:g}..{inc.window_orbits[1]:g}, RK4 {inc.dt_s:g} s", fontsize=9)
-    fig.tight_layout()
-    figs.append(figure_from_matplotlib(fig, "Steady spin against inclination: full simulations, the averaged prediction valid at every inclination, and the preprint's limit formulas over the whole range (they hold near their limit and break away from it).", "scan_inclination"))
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(5.5, 3.6))
-    e = np.array([p.eps for p in eps_scan.points])
-    for q, mk in (("spin_rate_orbital", "o-"), ("max_axis_to_orbit_normal_deg", "s-")):
-        err = np.array([abs(p.simulation[q] - p.averaged[q]) for p in eps_scan.points])
-        ax.loglog(e, err, mk, label=f"|sim - averaged|, {q} (fitted order {eps_scan.fitted_order.get(q, float('nan')):.2f})")
-    ax.loglog(e, e**2 * 1.82, "k:", label="eps^2 * 1.82 (rate tolerance)")
-    ax.set_xlabel("eps (Section 3 definition)")
-    ax.legend(fontsize=6)
-    fig.tight_layout()
-    figs.append(figure_from_matplotlib(fig, f"Error of the averaged prediction against eps at i = {eps_scan.points[0].inclination_deg:g} deg: the measured order of the averaging error.", "scan_eps"))
-    plt.close(fig)
-    return figs
 
 
 # --------------------------------------------------------------------------------------------
@@ -477,118 +366,10 @@ def _validate_in(
                                             shown_path=final(res.logs.rrd)).blocks())
     claims.extend(_cross_run_claims(runs))
 
-    # the inclined-dipole claim under each reading, over 8 pole phases (validation.inclined_readings)
-    inclined_table = None
-    if scenarios is None or "bdot-polar-75-inclined" in names:
-        try:
-            _skip_if(should_stop, "the inclined-dipole readings")
-            from magstab.validation.inclined_readings import inclined_readings
-
-            progress("inclined dipole vs direct: 4 readings of 'accuracy' x 8 pole phases (batched) ...")
-            i_claims, inclined_table = inclined_readings()
-            claims.extend(i_claims)
-            if os.environ.get("MAGSTAB_RECORD_MEASUREMENTS") == "1":
-                from magstab.validation.inclined_readings import record
-
-                record(inclined_table)
-        except _Skipped as exc:
-            not_run.append(str(exc))
-        except Exception as exc:
-            failures.append(f"inclined-dipole readings crashed: {exc!r}")
-            progress(f"    inclined readings CRASHED: {exc!r}\n{traceback.format_exc()}")
-
-    # the Munin transient law on a case built for its premises (validation.transient)
-    transient_fig = None
-    try:
-        _skip_if(should_stop, "the Munin cone transient")
-        from magstab.validation.transient import compare_cone, cone_case
-
-        n_orb = 12.0 if quick else 24.0
-        progress(f"Munin cone transient (Rayleigh rods, circular cone), {n_orb:g} orbits ...")
-        tc = cone_case(15.0, epsbar=0.01, orbits=n_orb)
-        t_claims, t_table, t_res = compare_cone(out / "runs" / tc.config.name, tc)
-        claims.extend(t_claims)
-        runs[tc.config.name] = {"run": str(final(t_res.logs.directory)), "diverged": t_res.diverged, "settled": True, "transient": t_table}
-        transient_fig = _transient_figure(t_table, tc)
-    except _Skipped as exc:
-        not_run.append(str(exc))
-    except Exception as exc:
-        failures.append(f"cone transient crashed: {exc!r}")
-        progress(f"    cone transient CRASHED: {exc!r}\n{traceback.format_exc()}")
-
-    # the Munin paper's Section 5 transients, rerun with the play rod and Flatley-Henretty
-    # (validation.passive_transients): every printed number judged
-    section5_rows: list = []
-    try:
-        from magstab.validation.passive_transients import section5_claims
-
-        progress("Munin Section 5 transients (play and Flatley-Henretty rods) ...")
-        # shortened scenario runs (run_orbits given: tests) or a scenario subset: the Section 5
-        # runs (minutes, their own lengths) are not run, and say so
-        skip = (f"validate called with run_orbits = {run_orbits:g} (shortened runs)" if run_orbits is not None else
-                "validate called with a scenario subset" if scenarios else None)
-        s5_claims, section5_rows = section5_claims(quick=quick, skip=skip, out_dir=out / "runs",
-                                                   progress=lambda m: progress("    " + m))
-        claims.extend(s5_claims)
-    except Exception as exc:
-        failures.append(f"Section 5 transients crashed: {exc!r}")
-        progress(f"    Section 5 transients CRASHED: {exc!r}\n{traceback.format_exc()}")
-
-    # the Munin paper's resonance values, on the full model (validation.resonances)
-    resonance_table = None
-    try:
-        _skip_if(should_stop, "the Munin forced-motion resonances")
-        from magstab.validation.resonances import resonance_claims
-
-        progress("Munin forced-motion resonances (full model: shooting + continuation in eta) ...")
-        r_claims, resonance_table = resonance_claims()
-        claims.extend(r_claims)
-    except _Skipped as exc:
-        not_run.append(str(exc))
-    except Exception as exc:
-        failures.append(f"resonances crashed: {exc!r}")
-        progress(f"    resonances CRASHED: {exc!r}\n{traceback.format_exc()}")
-
-    # the control laws' derivations against full runs of the compiled model (validation.law_claims)
-    law_tables: dict[str, Any] = {}
-    try:
-        _skip_if(should_stop, "the control-law checks")
-        if run_orbits is not None or scenarios:
-            law_tables = {"skipped": "validate called with shortened runs or a scenario subset"}
-        else:
-            from magstab.validation.law_claims import law_claims
-
-            progress("control laws: B-cross, sign -Bdot, sampled -Bdot against their derivations ...")
-            l_claims, law_tables = law_claims(quick=quick, progress=lambda m: progress("    " + m))
-            claims.extend(l_claims)
-    except _Skipped as exc:
-        not_run.append(str(exc))
-    except Exception as exc:
-        failures.append(f"control-law checks crashed: {exc!r}")
-        progress(f"    control-law checks CRASHED: {exc!r}\n{traceback.format_exc()}")
-
-    scans: dict[str, Any] = {}
-    scan_figs = []
-    try:
-        _skip_if(should_stop, "the inclination and eps scans")
-        from magstab.validation.sweeps.scan import DEFAULT_EPS, DEFAULT_INCLINATIONS
-
-        so = scan_orbits or SCAN_ORBITS[mode]
-        incs = inclinations_deg or DEFAULT_INCLINATIONS
-        progress(f"inclination scan {min(incs):g}..{max(incs):g} deg ({len(incs)} members), {so:g} orbits (batched) ...")
-        inc = inclination_scan(inclinations_deg=incs, orbits=so)
-        eo = scan_orbits or EPS_SCAN_ORBITS[mode]
-        progress(f"eps scan at i = 75 deg, {eo:g} orbits (batched) ...")
-        es = eps_scan(eps_values=eps_values or DEFAULT_EPS, orbits=eo)
-        scans = {"inclination": inc.to_dict(), "eps": es.to_dict()}
-        claims.extend(_scan_claims(inc, "inclination"))
-        claims.extend(_scan_claims(es, "eps"))
-        scan_figs = _scan_figures(inc, es)
-    except _Skipped as exc:
-        not_run.append(str(exc))
-    except Exception as exc:
-        failures.append(f"scans crashed: {exc!r}")
-        progress(f"    scans CRASHED: {exc!r}\n{traceback.format_exc()}")
+    # the registered experiments (validation.experiments), one loop
+    ctx = ExperimentContext(out, final, quick, scenarios, names, run_orbits, scan_orbits, inclinations_deg, eps_values,
+                            progress, should_stop, runs)
+    results = _run_experiments(ctx, claims, failures, not_run)
 
     # one weak rule for every claim, however it was built
     claims = [weaken(c) for c in claims]
@@ -624,10 +405,9 @@ def _validate_in(
         "counts": counts,
         "failures": failures,
         "runs": {k: {kk: vv for kk, vv in v.items() if kk != "statistics"} for k, v in runs.items()},
-        "scans": scans,
-        "inclined_readings": inclined_table,
+        **{exp.summary_key: (results[name].summary if results.get(name) is not None else exp.empty)
+           for name, exp in EXPERIMENTS.items() if exp.summary_key},
         "independent_model": independent,
-        "law_checks": law_tables,
         "time_s": time.perf_counter() - t_start,
         "interrupted": bool(not_run),
         "not_run": not_run,
@@ -653,12 +433,7 @@ def _validate_in(
     dc_state = "skipped (check_derivations=False)" if dc.get("skipped") else ("ok" if dc["ok"] else "FAILED")
     doc.add(Section("Derivations", [f"`magstab derive --check`: {dc_state}.", "```\n" + dc["output"][-1500:] + "\n```"]))
     head = ["claim", "case", "origin", "prediction", "simulation", "tolerance", "verdict", "why / tolerance basis"]
-
-    def rows(cs):
-        return [[c.name, c.case, c.origin, fmt(c.prediction), fmt(c.simulation), fmt(c.tolerance), c.verdict, f"{c.reason} [{c.basis}]"] for c in cs]
-
-    def classes(cs):
-        return [{"confirmed": "ok", "consistent": "ok", "refuted": "bad", "inconsistent": "bad"}.get(c.verdict, "warn") for c in cs]
+    rows, classes = claim_rows, claim_classes
 
     consistency = [c for c in claims if c.kind == "consistency"]
     claims_tested = [c for c in claims if c.kind != "consistency"]
@@ -669,22 +444,15 @@ def _validate_in(
             ["claim", "case", "printed", "prediction", "simulation", "tolerance", "margin"],
             [[c.name, c.case, c.paper, fmt(c.prediction), fmt(c.simulation), fmt(c.tolerance), c.reason] for c in refuted_paper],
             "A refuted paper claim is a finding, not a failure of magstab", ["bad"] * len(refuted_paper))]))
-    scan_claims = [c for c in claims_tested if c.case.startswith("scan-")]
     doc.add(Section("Claims on the scenarios", [Table(head, rows(run_claims), "Every claim on every shipped scenario", classes(run_claims))]))
     if consistency:
         doc.add(Section("Consistency checks (not confirmations)", [Table(
             head, rows(consistency), "Two routes to one definition: they can catch a coding slip, not test a claim",
             classes(consistency))]))
-    if inclined_table is not None:
-        rt = inclined_table["ratio"]
-        doc.add(Section("Inclined dipole: 'almost three times worse accuracy' under each reading", [
-            "Ratio inclined/direct of the deviation statistic over orbits "
-            f"{inclined_table['window_orbits'][0]:g}-{inclined_table['window_orbits'][1]:g}, for each pole longitude "
-            f"(minus RAAN) at t = 0; the reading the preprint most plausibly meant is '{inclined_table['most_plausible']}' "
-            "(worst-case pointing).",
-            Table(["pole phase [deg]"] + list(rt), [[fmt(p)] + [fmt(rt[k][j]) for k in rt] for j, p in
-                                                    enumerate(inclined_table["phases_deg"])],
-                  "The printed claim: 3 +- 0.5")]))
+    sections = {name: EXPERIMENTS[name]().section(results.get(name), claims) for name in EXPERIMENTS}
+    for name, exp in EXPERIMENTS.items():
+        if exp.early and sections[name] is not None:
+            doc.add(sections[name])
     if independent:
         doc.add(Section("Independent right-hand side", [Table(
             ["case", "largest state difference", "tolerance", "agrees", "note"],
@@ -692,57 +460,37 @@ def _validate_in(
              for k, v in independent.items()],
             "Every scenario re-run through validation/independent.py (numpy, written apart from symbolic/ and numeric/)")]))
     doc.add(Section("Runs", figures))
-    if resonance_table is not None:
-        doc.add(Section("Munin resonances of the forced motion", [
-            "Folds (in plane) and out-of-plane multipliers +1 of the planar forced-motion branch of the full "
-            f"model ({resonance_table['case']}), eta in {resonance_table['eta_range']}: in plane "
-            + ", ".join(f"{e:.4g}" for e in resonance_table["in_plane"]) + "; out of plane "
-            + ", ".join(f"{e:.4g}" for e in resonance_table["out_of_plane"])
-            + ". The paper: 95, 130 (in plane), 92, 126 (out of plane), from asymptotic formulas.",
-        ]))
-    if law_tables and "skipped" not in law_tables:
-        doc.add(Section("Control laws against their derivations", [
-            "Full runs of the compiled model (validation/law_claims.py) against symbolic/derived/bcross.md, "
-            "bdot_sign.md and sampled_bdot.md (verdicts in the claims table, names bcross.*, bdot_sign.*, sampled_bdot.*).",
-            *[Table(list(rows[0]), [[fmt(v) for v in r.values()] for r in rows], f"{name}: derived and measured")
-              for name, rows in law_tables.items() if rows]]))
-    if section5_rows:
-        from magstab.validation.passive_transients import loops_figure
-
-        doc.add(Section("Munin Section 5 transients", [
-            loops_figure(),
-            "The paper's printed transients rerun with the play-operator rod (the stand-in for its "
-            "magnetomechanical model, fitted to Table 3 / Table 5) and with Flatley-Henretty, side by side "
-            "(verdicts in the claims table, names paper.munin.5.*).",
-            Table(["run", "rod model", "Theta max, last orbit [deg]", "axial rate, last orbit [omega0]", "rotation stops [orbits]", "wall [s]"],
-                  [[r["run"], r["model"], fmt(r["theta_max_last_orbit_deg"]), fmt(r["axial_rate_last_orbit_omega0"]),
-                    fmt(r["rotation_stops_orbits"]) if math.isfinite(r["rotation_stops_orbits"]) else "not within the run",
-                    fmt(r["wall_s"])] for r in section5_rows], "Section 5 runs")]))
-    if transient_fig is not None:
-        doc.add(Section("Munin transient law on the circular cone", [
-            "A case built for the premises of (15)-(16) (validation/transient.py): Rayleigh rods, start on the "
-            "circular cone, Theta0 = 15 deg, epsbar = 0.01. The simulated magnet-to-field angle and both laws "
-            "as means over whole orbits (the laws are orbit-averaged): the registry's derived law and the paper's "
-            "printed exponential law. The residual's strongest line (simulation minus derived law) is at "
-            f"{t_table['residual_line']['cycles_per_orbit']:.3g} cycles per orbit, amplitude "
-            f"{t_table['residual_line']['amplitude']:.2g} deg (the cone's precession; a one-orbit mean removes it).",
-            transient_fig]))
-    scan_blocks: list[Any] = list(scan_figs)
-    if scans:
-        scan_blocks.append(_scan_table(inc))
-        scan_blocks.append(
-            f"eps scan at i = {es.points[0].inclination_deg:g} deg, {es.orbits:g} orbits: the error of the averaged "
-            f"prediction scales as eps^{es.fitted_order.get('spin_rate_orbital', float('nan')):.2f} (spin rate) and "
-            f"eps^{es.fitted_order.get('max_axis_to_orbit_normal_deg', float('nan')):.2f} (deviation); the tolerance "
-            "assumes O(eps^2)."
-        )
-    scan_blocks.append(Table(head, rows(scan_claims), "Claims along the scans", classes(scan_claims)))
-    doc.add(Section("Scans", scan_blocks))
+    for name in sorted((n for n, e in EXPERIMENTS.items() if not e.early), key=lambda n: EXPERIMENTS[n].report_rank):
+        if sections[name] is not None:
+            doc.add(sections[name])
     report_paths = doc.write(out, "report")
     code = 130 if not_run else 1 if failures else 0
     state = "interrupted" if not_run else "done"
     progress(f"{state} in {time.perf_counter() - t_start:.0f} s: {counts}; exit {code}; {shown / 'report.html'}")
     return ValidationOutcome(code, claims, failures, final(spath), [final(p) for p in report_paths], not_run)
+
+
+def _run_experiments(ctx: ExperimentContext, claims: list[Claim], failures: list[str],
+                     not_run: list[str]) -> dict[str, ExperimentResult | None]:
+    """Run every registered experiment that applies; its claims go to ``claims``, an interruption to
+    ``not_run``, a crash to ``failures`` (a crash of one does not stop the others)."""
+    results: dict[str, ExperimentResult | None] = {}
+    for name, cls in EXPERIMENTS.items():
+        exp = cls()
+        results[name] = None
+        try:
+            if not exp.applies(ctx):
+                continue
+            if exp.interruptible:
+                _skip_if(ctx.should_stop, exp.step)
+            results[name] = res = exp.run(ctx)
+            claims.extend(res.claims)
+        except _Skipped as exc:
+            not_run.append(str(exc))
+        except Exception as exc:
+            failures.append(f"{exp.crash} crashed: {exc!r}")
+            ctx.progress(f"    {exp.crash} CRASHED: {exc!r}\n{traceback.format_exc()}")
+    return results
 
 
 class _Skipped(Exception):
