@@ -282,10 +282,7 @@ def _validate_in(
 ) -> ValidationOutcome:
     """The job of :func:`validate`, written into the staging folder ``out`` (``shown`` is where the
     reader will find it)."""
-    from magstab.validation.cases.config import load_config, scenario_paths
-    from magstab.validation.document import Callout, Document, Section, Table, fmt
-    from magstab.validation.sweeps.scan import eps_scan, inclination_scan
-    from magstab.validation.runs.simulate import simulate_case
+    from magstab.validation.cases.config import scenario_paths
 
     def final(path: Path | str) -> Path:
         """Where a file written into the staging folder will be after the move."""
@@ -311,10 +308,62 @@ def _validate_in(
     unknown = [n for n in names if n not in known and n not in DERIVED_CASES]
     if unknown:
         raise InputError(f"scenarios: {unknown} are not shipped or derived scenarios; allowed: {sorted(known) + sorted(DERIVED_CASES)}")
-    runs: dict[str, dict[str, Any]] = {}
-    figures = []
+    ctx = ExperimentContext(out, final, quick, scenarios, names, run_orbits, scan_orbits, inclinations_deg, eps_values,
+                            progress, should_stop, {})
+    runs = ctx.runs
+    figures, cfgs = _run_scenarios(ctx, claims, failures, not_run)
+    claims.extend(_cross_run_claims(runs))
+
+    # the registered experiments (validation.experiments), one loop
+    results = _run_experiments(ctx, claims, failures, not_run)
+
+    # one weak rule for every claim, however it was built
+    claims = [weaken(c) for c in claims]
+    for c in claims:
+        if c.origin == "magstab" and c.verdict in ("refuted", "inconsistent"):
+            failures.append(f"magstab's own {'prediction' if c.verdict == 'refuted' else 'consistency check'} "
+                            f"{c.name} {c.verdict} on {c.case}: {c.reason}")
+    # the independent numpy right-hand side (validation.independent), every run of --full
+    independent = {} if quick else _independent(ctx, [cfgs[n] for n in names if n in cfgs], failures, not_run)
+
+    counts = claim_counts(claims)
+    summary = {
+        "mode": mode,
+        "derive_check": dc,
+        "claims": [c.to_dict() for c in claims],
+        "counts": counts,
+        "failures": failures,
+        "runs": {k: {kk: vv for kk, vv in v.items() if kk != "statistics"} for k, v in runs.items()},
+        **{exp.summary_key: (results[name].summary if results.get(name) is not None else exp.empty)
+           for name, exp in EXPERIMENTS.items() if exp.summary_key},
+        "independent_model": independent,
+        "time_s": time.perf_counter() - t_start,
+        "interrupted": bool(not_run),
+        "not_run": not_run,
+    }
+    spath = out / "summary.json"
+    tmp = spath.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(_finite(summary), indent=2, default=_json_default, allow_nan=False), encoding="utf-8")
+    tmp.replace(spath)
+    report_paths = _write_report(out, mode, dc, claims, failures, not_run, figures, independent, results, counts)
+    code = 130 if not_run else 1 if failures else 0
+    state = "interrupted" if not_run else "done"
+    progress(f"{state} in {time.perf_counter() - t_start:.0f} s: {counts}; exit {code}; {shown / 'report.html'}")
+    return ValidationOutcome(code, claims, failures, final(spath), [final(p) for p in report_paths], not_run)
+
+
+def _run_scenarios(ctx: ExperimentContext, claims: list[Claim], failures: list[str],
+                   not_run: list[str]) -> tuple[list, dict[str, Any]]:
+    """Run every scenario of the job (claims, failures and interruptions recorded as they come);
+    the report's figures and the resolved cases by name."""
+    from magstab.validation.cases.config import load_config
+    from magstab.validation.document import Callout
+    from magstab.validation.runs.simulate import simulate_case
     from magstab.validation.viewer.pictures import pictures_for_run, pictures_unavailable
 
+    out, final, progress, should_stop, runs = ctx.out, ctx.final, ctx.progress, ctx.should_stop, ctx.runs
+    quick, run_orbits, names = ctx.quick, ctx.run_orbits, ctx.names
+    figures: list = []
     no_pictures = pictures_unavailable()  # checked once: one sentence for the whole report
     if no_pictures is not None:
         figures.append(Callout("warn", f"No rerun-viewer pictures of the runs: {no_pictures}."))
@@ -364,60 +413,37 @@ def _validate_in(
             figures.extend(pictures_for_run(res.logs.rrd, period_s=cfg.orbit.period_s, duration_s=float(t[-1]),
                                             window_s=tuple(res.summary["analysis_window_s"]), prefix=f"viewer_{name}",
                                             shown_path=final(res.logs.rrd)).blocks())
-    claims.extend(_cross_run_claims(runs))
+    return figures, cfgs
 
-    # the registered experiments (validation.experiments), one loop
-    ctx = ExperimentContext(out, final, quick, scenarios, names, run_orbits, scan_orbits, inclinations_deg, eps_values,
-                            progress, should_stop, runs)
-    results = _run_experiments(ctx, claims, failures, not_run)
 
-    # one weak rule for every claim, however it was built
-    claims = [weaken(c) for c in claims]
-    for c in claims:
-        if c.origin == "magstab" and c.verdict in ("refuted", "inconsistent"):
-            failures.append(f"magstab's own {'prediction' if c.verdict == 'refuted' else 'consistency check'} "
-                            f"{c.name} {c.verdict} on {c.case}: {c.reason}")
+def _independent(ctx: ExperimentContext, cfgs: list, failures: list[str], not_run: list[str]) -> dict[str, Any]:
+    """Every scenario again through the independent numpy right-hand side (:mod:`magstab.validation.independent`)."""
+    from magstab.validation.independent import compare_runs
 
-    # the independent numpy right-hand side (validation.independent), every run of --full
+    progress, should_stop = ctx.progress, ctx.should_stop
     independent: dict[str, Any] = {}
-    if not quick:
-        from magstab.validation.independent import compare_runs
+    progress("independent numpy right-hand side: every scenario again ...")
+    try:
+        _skip_if(should_stop, "the independent right-hand side")
+        independent = compare_runs(cfgs, progress=progress)
+        for name, rec in independent.items():
+            if rec.get("ok") is False:
+                failures.append(f"{name}: the independent model differs by {rec['max_state_difference']:.3g} "
+                                f"(> {rec['tolerance']:.3g})")
+    except _Skipped as exc:
+        not_run.append(str(exc))
+    except Exception as exc:
+        failures.append(f"independent model crashed: {exc!r}")
+        progress(f"    independent model CRASHED: {exc!r}\n{traceback.format_exc()}")
+    return independent
 
-        progress("independent numpy right-hand side: every scenario again ...")
-        try:
-            _skip_if(should_stop, "the independent right-hand side")
-            independent = compare_runs([cfgs[n] for n in names if n in cfgs], progress=progress)
-            for name, rec in independent.items():
-                if rec.get("ok") is False:
-                    failures.append(f"{name}: the independent model differs by {rec['max_state_difference']:.3g} "
-                                    f"(> {rec['tolerance']:.3g})")
-        except _Skipped as exc:
-            not_run.append(str(exc))
-        except Exception as exc:
-            failures.append(f"independent model crashed: {exc!r}")
-            progress(f"    independent model CRASHED: {exc!r}\n{traceback.format_exc()}")
 
-    counts = claim_counts(claims)
-    summary = {
-        "mode": mode,
-        "derive_check": dc,
-        "claims": [c.to_dict() for c in claims],
-        "counts": counts,
-        "failures": failures,
-        "runs": {k: {kk: vv for kk, vv in v.items() if kk != "statistics"} for k, v in runs.items()},
-        **{exp.summary_key: (results[name].summary if results.get(name) is not None else exp.empty)
-           for name, exp in EXPERIMENTS.items() if exp.summary_key},
-        "independent_model": independent,
-        "time_s": time.perf_counter() - t_start,
-        "interrupted": bool(not_run),
-        "not_run": not_run,
-    }
-    spath = out / "summary.json"
-    tmp = spath.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(_finite(summary), indent=2, default=_json_default, allow_nan=False), encoding="utf-8")
-    tmp.replace(spath)
+def _write_report(out: Path, mode: str, dc: dict[str, Any], claims: list[Claim], failures: list[str],
+                  not_run: list[str], figures: list, independent: dict[str, Any],
+                  results: dict[str, ExperimentResult | None], counts: dict[str, int]) -> list[Path]:
+    """``report.md`` and ``report.html`` of the job; their paths."""
+    from magstab.validation.document import Callout, Document, Section, Table, fmt
 
-    # ---- report
     doc = Document("magstab validate", subtitle=(
         f"{mode} run; {counts['confirmed']} confirmed, {counts['weak']} weak (tolerance too wide to count), "
         f"{counts['refuted']} refuted, {counts['inconclusive']} inconclusive, {counts['does not apply']} do not apply; "
@@ -463,11 +489,7 @@ def _validate_in(
     for name in sorted((n for n, e in EXPERIMENTS.items() if not e.early), key=lambda n: EXPERIMENTS[n].report_rank):
         if sections[name] is not None:
             doc.add(sections[name])
-    report_paths = doc.write(out, "report")
-    code = 130 if not_run else 1 if failures else 0
-    state = "interrupted" if not_run else "done"
-    progress(f"{state} in {time.perf_counter() - t_start:.0f} s: {counts}; exit {code}; {shown / 'report.html'}")
-    return ValidationOutcome(code, claims, failures, final(spath), [final(p) for p in report_paths], not_run)
+    return doc.write(out, "report")
 
 
 def _run_experiments(ctx: ExperimentContext, claims: list[Claim], failures: list[str],

@@ -1235,32 +1235,8 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     initial = _initial(
         top.table("initial", ("frame", "attitude_deg", "quaternion_wxyz", "rate_orbital", "rate_deg_s", "mode")), orbit
     )
-    if initial.mode == "periodic" and rods:
-        raise InputError(
-            f"{where}initial.mode = 'periodic': with hysteresis rods the equations admit no periodic "
-            "solution (Munin paper, Section 5.3); use mode = 'given'"
-        )
-    if initial.mode == "periodic" and not fld.part.periodic_on_orbit:
-        from magstab.numeric.field import FIELD_MODELS
-
-        periodic = [k for k, m in FIELD_MODELS.items() if m.periodic_on_orbit and m.in_case_files]
-        raise InputError(
-            f"{where}initial.mode = 'periodic' with field.model = {fld.model!r}: the field seen on the "
-            f"orbit is periodic only for {' and '.join(map(repr, periodic))} (the Earth's "
-            "rotation breaks the period); use mode = 'given'"
-        )
-    hysteretic = [r.hysteresis for r in rods]
-    if hysteretic:
-        smooth, why_not = False, f"hysteresis rods ({', '.join(sorted(set(hysteretic)))}) switch branches"
-    elif control is not None and control.sampled:
-        smooth, why_not = False, "the sampled control law switches at its sample and actuation instants"
-    elif control is not None and not control.term.smooth:
-        smooth, why_not = False, f"control.law = {control.law!r} ({control.title}) switches"
-    elif any(not tq.term.smooth for tq in torques):
-        rough = next(tq for tq in torques if not tq.term.smooth)
-        smooth, why_not = False, f"the torque term {rough.kind!r} switches"
-    else:
-        smooth, why_not = True, ""
+    _check_periodic_start(where, initial, rods, fld)
+    smooth, why_not = _smoothness(rods, control, torques)
     run = _run(
         top.table("run", ("orbits", "step_s", "integrator", "rtol", "atol", "log_every", "log_every_s")),
         orbit,
@@ -1289,6 +1265,40 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         analysis=analysis,
         path=path,
     )
+
+
+def _check_periodic_start(where: str, initial: InitialConfig, rods: tuple[RodConfig, ...], fld: FieldConfig) -> None:
+    """``initial.mode = "periodic"`` needs equations with a periodic solution."""
+    if initial.mode == "periodic" and rods:
+        raise InputError(
+            f"{where}initial.mode = 'periodic': with hysteresis rods the equations admit no periodic "
+            "solution (Munin paper, Section 5.3); use mode = 'given'"
+        )
+    if initial.mode == "periodic" and not fld.part.periodic_on_orbit:
+        from magstab.numeric.field import FIELD_MODELS
+
+        periodic = [k for k, m in FIELD_MODELS.items() if m.periodic_on_orbit and m.in_case_files]
+        raise InputError(
+            f"{where}initial.mode = 'periodic' with field.model = {fld.model!r}: the field seen on the "
+            f"orbit is periodic only for {' and '.join(map(repr, periodic))} (the Earth's "
+            "rotation breaks the period); use mode = 'given'"
+        )
+
+
+def _smoothness(rods: tuple[RodConfig, ...], control: ControlConfig | None,
+                torques: tuple[TorqueConfig, ...]) -> tuple[bool, str]:
+    """Whether the case's right-hand side is smooth (the adaptive integrator needs it), and why not."""
+    hysteretic = [r.hysteresis for r in rods]
+    if hysteretic:
+        return False, f"hysteresis rods ({', '.join(sorted(set(hysteretic)))}) switch branches"
+    if control is not None and control.sampled:
+        return False, "the sampled control law switches at its sample and actuation instants"
+    if control is not None and not control.term.smooth:
+        return False, f"control.law = {control.law!r} ({control.title}) switches"
+    rough = [tq.kind for tq in torques if not tq.term.smooth]
+    if rough:
+        return False, f"the torque term {rough[0]!r} switches"
+    return True, ""
 
 
 def load_config(path: str | Path) -> CaseConfig:
