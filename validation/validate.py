@@ -2,7 +2,8 @@
 
 Steps (progress on stderr):
 
-1. ``magstab derive --check`` (a subprocess with ``PYTHONHASHSEED=0``, as the CLI runs it);
+1. ``magstab derive --check`` (a subprocess with ``PYTHONHASHSEED=0``, as the CLI runs it; ``--quick``
+   reuses a passing check of the same inputs, :func:`derivation_fingerprint`, ``--full`` always runs it);
 2. every shipped scenario through :func:`magstab.validation.runs.simulate.simulate_case` -- each run
    folder ``DIR/runs/<case>/`` holds ``run.rrd``, ``run.mcap``, ``summary.json``;
 3. the inclination scan and the eps scan (:mod:`magstab.validation.sweeps.scan`, batched);
@@ -53,7 +54,7 @@ from magstab.validation.experiments import (
 )
 from magstab.validation.predictions import Prediction
 
-__all__ = ["ValidationOutcome", "validate", "derived_case", "derive_check", "QUICK_ORBITS", "DERIVED_CASES", "EPS_SCAN_ORBITS", "SCAN_ORBITS"]
+__all__ = ["ValidationOutcome", "validate", "derived_case", "derive_check", "derivation_fingerprint", "QUICK_ORBITS", "DERIVED_CASES", "EPS_SCAN_ORBITS", "SCAN_ORBITS"]
 
 #: --quick run lengths [orbits] by case kind (the case's own length when shorter).
 QUICK_ORBITS = {"active": 40.0, "passive": 1.0}
@@ -122,13 +123,51 @@ def _progress(msg: str) -> None:
     print(f"[validate {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
 
 
-def derive_check() -> dict[str, Any]:
-    """Run ``magstab derive --check``; returns ``{"ok", "returncode", "output", "time_s"}``."""
+def derivation_fingerprint() -> str:
+    """A content hash of everything ``magstab derive --check`` reads: every file of ``symbolic/``
+    (the sympy sources, ``derived/`` artifacts, ``measured.json``), the README (its generated
+    findings table), and the versions of Python and sympy."""
+    import hashlib
+    import platform
+
+    import sympy
+
+    from magstab.symbolic import findings
+
+    root = findings.README.parent / "symbolic"
+    h = hashlib.sha256(f"python {platform.python_version()} sympy {sympy.__version__}\n".encode())
+    files = sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+    for p in files + ([findings.README] if findings.README.is_file() else []):
+        h.update(str(p.relative_to(findings.README.parent)).encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def derive_check(*, reuse: bool = False) -> dict[str, Any]:
+    """Run ``magstab derive --check``; returns ``{"ok", "returncode", "output", "time_s", "fingerprint"}``.
+
+    Parameters
+    ----------
+    reuse : bool
+        Skip the regeneration when a check of exactly these inputs (:func:`derivation_fingerprint`)
+        passed before on this machine (a marker in the compile cache folder): ``--quick`` takes the
+        regeneration off its critical path, ``--full`` (and CI) always regenerates.
+    """
+    from magstab.numeric.codegen import cache_dir
+
     t0 = time.perf_counter()
+    fp = derivation_fingerprint()
+    marker = cache_dir() / f"derive-check-{fp}.ok"
+    if reuse and marker.is_file():
+        return {"ok": True, "returncode": 0, "reused": True, "fingerprint": fp, "time_s": time.perf_counter() - t0,
+                "output": f"not regenerated: symbolic/ and README.md (content hash {fp[:12]}) are unchanged since a "
+                          f"passing derive --check on this machine; `validate --full` regenerates"}
     env = dict(os.environ, PYTHONHASHSEED="0")
     res = subprocess.run([sys.executable, "-m", "magstab.cli", "derive", "--check"], capture_output=True, text=True, env=env)
     out = (res.stdout + res.stderr).strip()
-    return {"ok": res.returncode == 0, "returncode": res.returncode, "output": out[-4000:], "time_s": time.perf_counter() - t0}
+    if res.returncode == 0:
+        marker.write_text(out[-4000:] + "\n", encoding="utf-8")
+    return {"ok": res.returncode == 0, "returncode": res.returncode, "output": out[-4000:], "fingerprint": fp,
+            "time_s": time.perf_counter() - t0}
 
 
 # --------------------------------------------------------------------------------------------
@@ -296,7 +335,7 @@ def _validate_in(
 
     if check_derivations:
         progress("derive --check ...")
-        dc = derive_check()
+        dc = derive_check(reuse=quick)
         progress(f"derive --check: {'ok' if dc['ok'] else 'FAILED'} ({dc['time_s']:.0f} s)")
     else:
         dc = {"ok": True, "skipped": True, "returncode": None, "output": "skipped", "time_s": 0.0}
