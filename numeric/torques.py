@@ -13,8 +13,14 @@ GravityGradient(), Rods(...)]``; each term carries
 
 A new torque is a new subclass of :class:`TorqueTerm`; ``build_model`` needs no edit.
 
+A term a case file may add as a ``[[torques]]`` entry is a part of :data:`TORQUES` (its ``name``,
+``title``, declared ``KEYS`` and ``from_config``; ``docs/extending.md``).
+
 Control laws (:data:`CONTROL_LAWS`, the ``[control] law`` choices of a case file)
 -------------------------------------------------------------------------------
+Each law is one registered class: its ``KEYS`` (its keys of ``[control]``), ``from_config``, ``title``
+and a sympy dipole of named parameters (:class:`LawSymbols`).
+
 ``"bdot"``  :class:`BDot`, ``m = -k dB_body/dt`` (the papers' law, both terms of the preprint's (2.1));
 ``"bdot-sign"``  :class:`BDotSign`, ``m_j = -m_max sign(dB_j/dt)``;
 ``"bcross"``  :class:`BCross`, ``m = k (w x B) / |B|^2``.

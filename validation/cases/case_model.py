@@ -3,13 +3,14 @@
 :func:`build_system` is what ``simulate``, ``sweep``, ``scan``, the reports and ``validate`` call;
 the pieces are public for the callers that need one of them:
 
-- :func:`field_model_for`: ``[field]`` -> a :mod:`magstab.numeric.field` model (chosen by its key in
-  :data:`magstab.numeric.field.FIELD_MODELS`, the spelling of ``field.model``);
+- :func:`field_model_for`: ``[field]`` -> the :mod:`magstab.numeric.field` model its ``from_config`` built
+  (a part of :data:`magstab.numeric.field.FIELD_MODELS`, chosen by ``field.model``);
 - :func:`hysteresis_model_for`, :func:`rods_for`: ``[[rods]]`` -> :class:`magstab.numeric.rods.Rod`
   (material models through :func:`magstab.numeric.hysteresis_kinds.make_model`, keyed by ``hysteresis``);
-- :func:`control_term_for`: ``[control]`` -> a control-law term (:data:`magstab.numeric.torques.CONTROL_LAWS`,
-  keyed by ``control.law``);
-- :func:`torques_for`: the case's list of torque terms (magnet, control law, rods, gravity gradient);
+- :func:`control_term_for`: ``[control]`` -> the control-law term its ``from_config`` built
+  (:data:`magstab.numeric.torques.CONTROL_LAWS`, chosen by ``control.law``);
+- :func:`torques_for`: the case's list of torque terms (magnet, control law, rods, gravity gradient,
+  ``[[torques]]`` entries of :data:`magstab.numeric.torques.TORQUES`);
 - :func:`initial_state_for`: ``[initial]`` (and the terms' states) -> the model state at ``t = 0``.
 
 Model reuse (``magstab sweep``): :func:`param_values` maps a case to the values of the model
