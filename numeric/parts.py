@@ -29,7 +29,7 @@ from typing import Any, Generic, Iterator, Mapping, TypeVar
 
 from magstab.errors import InputError
 
-__all__ = ["ConfigKey", "Registry", "KINDS"]
+__all__ = ["ConfigKey", "KeyValueError", "Registry", "KINDS", "key_named"]
 
 #: The value kinds a :class:`ConfigKey` may have (what ``Table.read`` checks).
 KINDS: tuple[str, ...] = ("number", "integer", "boolean", "string", "vector3", "vector")
@@ -85,6 +85,32 @@ class ConfigKey:
             raise ValueError(f"ConfigKey {self.name!r}: a required key has no default")
 
 
+class KeyValueError(InputError):
+    """A part refuses a value of one of its declared keys (a check across keys, in ``from_config``).
+
+    The config validator re-raises it as the table's own error, so the message names the dotted
+    key, the value and what is allowed exactly like a check of a key read by hand.
+
+    Parameters
+    ----------
+    key : str
+        The declared key (``"duty_cycle"``).
+    value : Any
+        The value refused (None: the key is missing).
+    allowed : str
+        What is allowed, or why the value is refused.
+    """
+
+    def __init__(self, key: str, value: Any, allowed: str) -> None:
+        self.key, self.value, self.allowed = key, value, allowed
+        super().__init__(f"{key} = {value!r}: {allowed}")
+
+
+def key_named(keys: tuple[ConfigKey, ...], name: str) -> ConfigKey | None:
+    """The key called ``name`` among ``keys`` (None when the part does not declare it)."""
+    return next((k for k in keys if k.name == name), None)
+
+
 T = TypeVar("T")
 
 
@@ -95,17 +121,21 @@ class Registry(Generic[T], Mapping[str, T]):
     ----------
     family : str
         What the names are, for messages (``"control law"``, ``"field model"``).
+    key_attr : str
+        The part's attribute that holds its registry key (``"name"``; the field models keep
+        ``name`` as their identifier in system names and register under ``key``).
     """
 
-    def __init__(self, family: str) -> None:
+    def __init__(self, family: str, key_attr: str = "name") -> None:
         self.family = family
+        self.key_attr = key_attr
         self._parts: dict[str, T] = {}
 
     def register(self, part: T) -> T:
-        """Add ``part`` under its ``name`` attribute (usable as a class decorator)."""
-        name = getattr(part, "name", None)
+        """Add ``part`` under its key attribute (usable as a class decorator)."""
+        name = getattr(part, self.key_attr, None)
         if not isinstance(name, str) or not name:
-            raise ValueError(f"{self.family}: a part needs a non-empty string 'name', got {name!r}")
+            raise ValueError(f"{self.family}: a part needs a non-empty string {self.key_attr!r}, got {name!r}")
         if name in self._parts and self._parts[name] is not part:
             raise ValueError(f"{self.family}: {name!r} is registered twice")
         self._parts[name] = part

@@ -16,7 +16,7 @@ from magstab.validation.document import Section, Table, fmt
 __all__ = ["law_section"]
 
 
-def _bcross_rows(n: dict[str, Any]) -> list[list[str]]:
+def _bcross_rows(n: dict[str, Any], cfg: Any) -> list[list[str]]:
     P = n["orbit_period_s"]
     rows = [
         ["gain k", f"{fmt(n['gain_N_m_s'])} N m s", "m = k (ω × B)/|B|², torque −k (ω − (ω·b) b)"],
@@ -38,7 +38,7 @@ def _bcross_rows(n: dict[str, Any]) -> list[list[str]]:
     return rows
 
 
-def _sign_rows(n: dict[str, Any]) -> list[list[str]]:
+def _sign_rows(n: dict[str, Any], cfg: Any) -> list[list[str]]:
     rows = [
         ["dipole per axis m_max", f"{fmt(n['m_max_A_m2'])} A m²", "m_i = −m_max sign(dB_i/dt)"],
         ["mean |B × h| over the orbit", f"{fmt(n['mean_cross_field_T'] * 1e9)} nT", n["mean_cross_field_route"]],
@@ -50,6 +50,10 @@ def _sign_rows(n: dict[str, Any]) -> list[list[str]]:
         rows.append([f"detumble {fmt(n['initial_rate_deg_s'], 3)} → {fmt(n['threshold_deg_s'], 3)} deg/s",
                      f"{fmt(t)} s = {fmt(t / 3600)} h = {fmt(t / P)} orbits", "bdot_sign.detumble_time"])
     rows.append(["small parameter ω0/ω_thr", fmt(n["omega0_over_threshold"]), "the tumble estimate needs it ≪ 1"])
+    if "sampled" not in n:  # the field-line trap is derived for the continuous sign law
+        from magstab.validation.field_line_trap import trap_rows
+
+        rows += trap_rows(cfg)
     return rows
 
 
@@ -86,14 +90,9 @@ def law_section(cfg: Any, claims: Iterable[Any] = ()) -> Section | None:
     sec.add("Numbers for this satellite from the registered derivations (symbolic/derived/bcross.md, bdot_sign.md, "
             "sampled_bdot.md), with the small parameters that bound them.")
     rows: list[list[str]] = []
-    if n["law"] == "bcross":
-        rows += _bcross_rows(n)
-    elif n["law"] == "bdot-sign":
-        rows += _sign_rows(n)
-        if "sampled" not in n:  # the trap is derived for the continuous sign law
-            from magstab.validation.field_line_trap import trap_rows
-
-            rows += trap_rows(cfg)
+    own_rows = LAW_ROWS.get(n["law"])
+    if own_rows is not None:
+        rows += own_rows(n, cfg)
     if "sampled" in n:
         rows += _sampled_rows(n["sampled"])
     sec.add(Table(["quantity", "value", "note"], rows))
@@ -107,3 +106,8 @@ def law_section(cfg: Any, claims: Iterable[Any] = ()) -> Section | None:
         sec.add(Table(["claim", "prediction", "simulation", "tolerance", "verdict", "why"],
                       [[c.name, fmt(c.prediction), fmt(c.simulation), fmt(c.tolerance), c.verdict, c.reason] for c in mine]))
     return sec
+
+
+#: The rows of a law's own derived numbers, by law name (the laws of
+#: :data:`magstab.validation.law_predictions.LAW_NUMBERS`).
+LAW_ROWS: dict[str, Any] = {"bcross": _bcross_rows, "bdot-sign": _sign_rows}

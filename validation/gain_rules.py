@@ -33,12 +33,11 @@ over ``[|i - theta|, i + theta]`` every day: the rule is evaluated over that ran
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-__all__ = ["AG_SOURCE", "avanzini_giulietti_gain", "dipole_tilt_deg", "magnetic_inclination_range_deg"]
+__all__ = ["AG_SOURCE", "GAIN_RULES", "avanzini_giulietti_gain", "dipole_tilt_deg", "magnetic_inclination_range_deg"]
 
 #: Where the rule comes from.
 AG_SOURCE = ("Avanzini & Giulietti, J. Guid. Control Dyn. 35(4), 2012, doi:10.2514/1.53074; "
@@ -52,16 +51,13 @@ def dipole_tilt_deg(cfg: Any) -> float:
     ----------
     cfg : CaseConfig
     """
-    f = cfg.field
-    if f.model in ("direct-dipole", "simplified-dipole"):
-        return 0.0
-    if f.model == "inclined-dipole":
-        return float(f.tilt_deg)
-    from magstab.numeric.igrf import igrf14
+    from magstab.errors import InputError
 
-    c = igrf14(1)
-    g10, g11, h11 = (float(np.interp(f.epoch_year, c.years, x)) for x in (c.g[1, 0], c.g[1, 1], c.h[1, 1]))
-    return math.degrees(math.acos(-g10 / math.sqrt(g10**2 + g11**2 + h11**2)))
+    tilt = cfg.field.instance.dipole_tilt_deg()
+    if tilt is None:
+        raise InputError(f"field.model = {cfg.field.model!r} has no dipole axis: the gain rule needs the angle between "
+                         "the orbit normal and a dipole's axis")
+    return float(tilt)
 
 
 def magnetic_inclination_range_deg(cfg: Any) -> tuple[float, float]:
@@ -106,3 +102,8 @@ def avanzini_giulietti_gain(cfg: Any) -> dict[str, Any]:
         "assumptions": "B-cross law with measured rate and field direction, unsaturated torquers, dipole field; "
                        "a criterion for a reasonable (quasi-minimum-time) gain, not an optimum",
     }
+
+
+#: Published gain rules by the name a control law gives in its ``gain_rule``
+#: (:class:`magstab.numeric.torques.ControlLaw`).
+GAIN_RULES: dict[str, Any] = {"avanzini-giulietti": avanzini_giulietti_gain}

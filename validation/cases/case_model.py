@@ -3,13 +3,14 @@
 :func:`build_system` is what ``simulate``, ``sweep``, ``scan``, the reports and ``validate`` call;
 the pieces are public for the callers that need one of them:
 
-- :func:`field_model_for`: ``[field]`` -> a :mod:`magstab.numeric.field` model (chosen by its key in
-  :data:`magstab.numeric.field.FIELD_MODELS`, the spelling of ``field.model``);
+- :func:`field_model_for`: ``[field]`` -> the :mod:`magstab.numeric.field` model its ``from_config`` built
+  (a part of :data:`magstab.numeric.field.FIELD_MODELS`, chosen by ``field.model``);
 - :func:`hysteresis_model_for`, :func:`rods_for`: ``[[rods]]`` -> :class:`magstab.numeric.rods.Rod`
   (material models through :func:`magstab.numeric.hysteresis_kinds.make_model`, keyed by ``hysteresis``);
-- :func:`control_term_for`: ``[control]`` -> a control-law term (:data:`magstab.numeric.torques.CONTROL_LAWS`,
-  keyed by ``control.law``);
-- :func:`torques_for`: the case's list of torque terms (magnet, control law, rods, gravity gradient);
+- :func:`control_term_for`: ``[control]`` -> the control-law term its ``from_config`` built
+  (:data:`magstab.numeric.torques.CONTROL_LAWS`, chosen by ``control.law``);
+- :func:`torques_for`: the case's list of torque terms (magnet, control law, rods, gravity gradient,
+  ``[[torques]]`` entries of :data:`magstab.numeric.torques.TORQUES`);
 - :func:`initial_state_for`: ``[initial]`` (and the terms' states) -> the model state at ``t = 0``.
 
 Model reuse (``magstab sweep``): :func:`param_values` maps a case to the values of the model
@@ -24,7 +25,6 @@ predictions), so every validation module may import it.
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
 import json
 import math
 from dataclasses import dataclass
@@ -32,7 +32,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from magstab.errors import InputError
 from magstab.numeric.attitude import quaternion_from_dcm
 from magstab.validation.cases.config import CaseConfig, RodConfig
 
@@ -78,29 +77,14 @@ class CaseModel(NamedTuple):
 
 
 def field_model_for(cfg: CaseConfig):
-    """The numeric field model (:mod:`magstab.numeric.field`) a case describes, with its parameters.
+    """The numeric field model (:mod:`magstab.numeric.field`) a case describes, with its parameters:
+    the model its ``from_config`` built from the validated ``[field]``.
 
     Parameters
     ----------
     cfg : CaseConfig
     """
-    from magstab.numeric import field as F
-    from magstab.symbolic.constants import OMEGA_EARTH
-
-    f = cfg.field
-    cls = F.FIELD_MODELS.get(f.model)
-    if cls is None or not cls.in_case_files:  # unreachable after validation
-        raise InputError(f"field.model = {f.model!r} has no numeric model")
-    if cls is F.InclinedDipole:
-        return cls(
-            mu_e=f.earth_dipole_T_m3,
-            dipole_tilt=math.radians(f.tilt_deg),
-            pole_lon0=math.radians(f.pole_longitude_deg),
-            omega_earth=OMEGA_EARTH if f.earth_rotation else 0.0,
-        )
-    if cls is F.Igrf:
-        return cls(epoch=_dt.date.fromisoformat(f.epoch), nmax=f.max_degree)
-    return cls(mu_e=f.earth_dipole_T_m3)
+    return cfg.field.instance
 
 
 def hysteresis_model_for(rod: RodConfig):
@@ -148,23 +132,18 @@ def rods_for(cfg: CaseConfig) -> tuple:
 
 
 def control_term_for(cfg: CaseConfig):
-    """The ``[control]`` law as a torque term (None for a passive case).
+    """The ``[control]`` law as a torque term (None for a passive case): the term the law's
+    ``from_config`` built from the validated table.
 
     Parameters
     ----------
     cfg : CaseConfig
     """
-    from magstab.numeric.torques import Sampling, control_law
-
-    c = cfg.control
-    if c is None:
-        return None
-    sampling = Sampling(c.sample_period_s, c.duty_cycle if c.duty_cycle is not None else 1.0) if c.sampled else None
-    return control_law(c.law, gain=c.gain, max_dipole=c.max_dipole_A_m2, sampling=sampling)
+    return None if cfg.control is None else cfg.control.term
 
 
 def torques_for(cfg: CaseConfig) -> tuple:
-    """The case's torque terms: magnet, control law, rods, gravity gradient (in that order).
+    """The case's torque terms: magnet, control law, rods, gravity gradient, ``[[torques]]`` (in that order).
 
     Parameters
     ----------
@@ -183,6 +162,7 @@ def torques_for(cfg: CaseConfig) -> tuple:
         terms.append(Rods(rods))
     if cfg.gravity_gradient:
         terms.append(GravityGradient())
+    terms += [tq.term for tq in cfg.torques]  # [[torques]]: each term built by its from_config
     return tuple(terms)
 
 
@@ -309,11 +289,8 @@ def param_values(cfg: CaseConfig) -> dict[str, float]:
     if cfg.magnet is not None:
         vals.update({f"m_mag{k + 1}": v for k, v in enumerate(cfg.magnet.dipole_A_m2)})
     vals.update(orbit_for(cfg).values())
-    if cfg.field.model != "igrf":
-        vals["mu_e"] = cfg.field.earth_dipole_T_m3
-    if cfg.field.model == "inclined-dipole":
-        vals["dipole_tilt"] = math.radians(cfg.field.tilt_deg)
-        vals["pole_lon0"] = math.radians(cfg.field.pole_longitude_deg)
+    fm = field_model_for(cfg)
+    vals.update({k: v for k, v in fm.default_params().items() if k in fm.keyed_params})
     return {k: float(v) for k, v in vals.items()}
 
 
@@ -330,13 +307,14 @@ def model_key(cfg: CaseConfig) -> str:
         d.pop(k, None)
     c = d["control"]
     if c is not None:
-        c["gain"] = None
-        c["max_dipole_A_m2"] = c["max_dipole_A_m2"] is not None
-        c["sample_period_s"] = c.get("sample_period_s") is not None
-        c["duty_cycle"] = None
+        # a key the law names a parameter key shapes the model by its presence only; any other
+        # key's value is structural
+        for k in cfg.control.part.param_keys:
+            if k in c:
+                c[k] = c[k] is not None
     if d["magnet"] is not None:
         d["magnet"] = True
-    for k in ("earth_dipole", "earth_dipole_T_m3", "tilt_deg", "pole_longitude_deg"):
+    for k in cfg.field.part.param_keys + ("earth_dipole", "earth_dipole_T_m3"):
         d["field"][k] = None
     return json.dumps(d, sort_keys=True, default=str)
 

@@ -68,7 +68,9 @@ __all__ = [
     "RodConfig",
     "RunConfig",
     "SatelliteConfig",
+    "TorqueConfig",
     "config_from_dict",
+    "constructed_case",
     "load_config",
     "registry_choices",
     "scenario_paths",
@@ -84,16 +86,16 @@ __all__ = [
 _REGISTRY_CHOICES: tuple[str, ...] = ("FIELD_MODELS", "HYSTERESIS_MODELS", "CONTROL_LAWS", "SAMPLED_LAWS")
 
 
-@functools.lru_cache(maxsize=1)
 def registry_choices() -> dict[str, tuple[str, ...]]:
-    """The case-file choice lists from the numeric registries (see :data:`_REGISTRY_CHOICES`)."""
+    """The case-file choice lists from the numeric registries (see :data:`_REGISTRY_CHOICES`), read
+    at each call: a part registered later (a plug-in, a test's) is a choice at once."""
     from magstab.numeric import field, hysteresis_kinds, torques
 
     return {
         "FIELD_MODELS": tuple(k for k, m in field.FIELD_MODELS.items() if m.in_case_files),
         "HYSTERESIS_MODELS": tuple(hysteresis_kinds.MODEL_KINDS),
         "CONTROL_LAWS": tuple(torques.CONTROL_LAWS),
-        "SAMPLED_LAWS": tuple(torques.SAMPLED_LAWS),
+        "SAMPLED_LAWS": torques.sampled_laws(),
     }
 
 
@@ -106,12 +108,6 @@ INITIAL_FRAMES: tuple[str, ...] = ("S", "orbital")
 #: ``initial.mode``: integrate from the given state, or first find the forced periodic motion
 #: (shooting, numeric layer) using the given state as the initial guess.
 INITIAL_MODES: tuple[str, ...] = ("given", "periodic")
-#: Earth dipole strengths, as mu0*mu_m/(4 pi) in T m^3, named for the paper that uses them.
-EARTH_DIPOLES: dict[str, float] = {
-    "preprint": C.MU_E_PREPRINT,
-    "munin": C.MU0 * C.MU_M_MUNIN / (4.0 * math.pi),
-}
-
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 
 # --------------------------------------------------------------------------------------------
@@ -193,6 +189,11 @@ def _presets() -> dict[str, MaterialConfig]:
 
 
 def __getattr__(name: str) -> Any:
+    # ``EARTH_DIPOLES``: :data:`magstab.numeric.field.EARTH_DIPOLES` (loaded lazily: casadi)
+    if name == "EARTH_DIPOLES":
+        from magstab.numeric.field import EARTH_DIPOLES
+
+        return EARTH_DIPOLES
     # ``MATERIALS``: the rod material presets, from the numeric layer (loaded lazily).  The
     # Munin paper gives permeabilities, H_c and B_s only; remanence, Rayleigh and
     # Jiles-Atherton constants are not in it and must be given inline
@@ -283,81 +284,213 @@ class OrbitConfig:
 
 @dataclass(frozen=True)
 class FieldConfig:
-    """Geomagnetic field model.
+    """Geomagnetic field model: a model of :data:`FIELD_MODELS` and its validated keys.
+
+    The model is a part (:class:`magstab.numeric.field.FieldModel`): its ``KEYS`` say which keys of
+    ``[field]`` it takes and its ``from_config`` builds the numeric model from them, here, once.
 
     Parameters
     ----------
     model : str
-        One of :data:`FIELD_MODELS`.
-    earth_dipole : str
-        ``"preprint"`` (mu_e = 7.7245e15 T m^3) or ``"munin"`` (mu_m = 8.06e22 A m^2).
-    earth_dipole_T_m3 : float
-        mu0 mu_m / (4 pi) of that choice [T m^3].
-    tilt_deg : float or None
-        Dipole tilt from the Earth's axis (inclined dipole; default 11.5 deg).
-    pole_longitude_deg : float or None
-        Inclined dipole: inertial longitude at t = 0 of the northern geomagnetic pole, counted
-        in the equator from the orbit's ascending node (Y1) towards Y2 (default 0); the pole
-        then turns with the Earth when ``earth_rotation``.
-    earth_rotation : bool
-        Inclined dipole: whether the dipole turns with the Earth (IGRF always does).
-    epoch : str or None
-        IGRF: date of the Gauss coefficients, ISO ``YYYY-MM-DD``.
-    epoch_year : float or None
-        The same as a decimal year.
-    max_degree : int or None
-        IGRF: truncation degree (1..13).
+        ``field.model``, a key of :data:`FIELD_MODELS`.
+    values : mapping
+        Every key the model declares, as validated (defaults filled).
+    instance : magstab.numeric.field.FieldModel
+        The numeric model built from ``values``.
     """
 
     model: str
-    earth_dipole: str
-    earth_dipole_T_m3: float
-    tilt_deg: float | None = None
-    pole_longitude_deg: float | None = None
-    earth_rotation: bool = False
-    epoch: str | None = None
-    epoch_year: float | None = None
-    max_degree: int | None = None
+    values: Mapping[str, Any]
+    instance: Any
+
+    @property
+    def part(self) -> Any:
+        """The model's class (its ``key``, ``title``, ``KEYS``)."""
+        return type(self.instance)
+
+    @property
+    def title(self) -> str:
+        """The model's name for people."""
+        return self.part.title or self.model
+
+    def value(self, key: str) -> Any:
+        """The validated value of one of the model's keys (None: the model does not take it)."""
+        return self.values.get(key)
+
+    @property
+    def earth_dipole(self) -> str:
+        """``field.earth_dipole`` (``"preprint"``, ``"munin"``), or the model's key when it has none."""
+        return self.values.get("earth_dipole", self.model)
+
+    @property
+    def earth_dipole_T_m3(self) -> float:
+        """mu0 mu_m / (4 pi) [T m^3] of the case's dimensionless scales (IGRF: the Munin paper's)."""
+        return self.instance.dipole_strength_T_m3()
+
+    @property
+    def tilt_deg(self) -> float | None:
+        """``field.tilt_deg`` (None: the model has no such key)."""
+        return self.values.get("tilt_deg")
+
+    @property
+    def pole_longitude_deg(self) -> float | None:
+        """``field.pole_longitude_deg`` (None: the model has no such key)."""
+        return self.values.get("pole_longitude_deg")
+
+    @property
+    def earth_rotation(self) -> bool:
+        """Whether the field turns with the Earth."""
+        return bool(self.instance.rotates_with_earth)
+
+    @property
+    def epoch(self) -> str | None:
+        """``field.epoch`` as ISO ``YYYY-MM-DD`` (None: the model has no epoch)."""
+        return self.values.get("epoch")
+
+    @property
+    def epoch_year(self) -> float | None:
+        """The epoch as a decimal year."""
+        e = self.epoch
+        return None if e is None else _decimal_year(_dt.date.fromisoformat(e))
+
+    @property
+    def max_degree(self) -> int | None:
+        """``field.max_degree`` (None: the model has no such key)."""
+        return self.values.get("max_degree")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved ``[field]`` (summary.json): the model, its keys, the derived strength."""
+        d: dict[str, Any] = {"model": self.model, "earth_dipole": self.earth_dipole,
+                             "earth_dipole_T_m3": self.earth_dipole_T_m3, "tilt_deg": self.tilt_deg,
+                             "pole_longitude_deg": self.pole_longitude_deg, "earth_rotation": self.earth_rotation,
+                             "epoch": self.epoch, "epoch_year": self.epoch_year, "max_degree": self.max_degree}
+        d.update({k: v for k, v in _plain(dict(self.values)).items() if k not in d})
+        return d
 
 
 @dataclass(frozen=True)
 class ControlConfig:
-    """Active magnetorquer control (B in body axes, dB/dt its body-frame rate).
+    """Active magnetorquer control: a law of :data:`CONTROL_LAWS` and its validated keys.
+
+    The law is a part (:class:`magstab.numeric.torques.ControlLaw`): its ``KEYS`` say which keys of
+    ``[control]`` it takes and :meth:`~magstab.numeric.torques.ControlLaw.from_config` builds the
+    torque term from them, here, once.
 
     Parameters
     ----------
     law : str
-        One of :data:`CONTROL_LAWS`: ``"bdot"`` (``m = -k dB/dt``, the papers' law),
-        ``"bdot-sign"`` (``m_i = -m_max sign(dB_i/dt)``) or ``"bcross"``
-        (``m = k (w x B)/|B|^2``).
-    gain : float or None
-        k: [A m^2 s / T] for ``"bdot"``, [N m s] for ``"bcross"``; None for ``"bdot-sign"``.
-    max_dipole_A_m2 : float or None
-        Magnetorquer saturation, each dipole component clipped to +-this (the sign law's dipole,
-        required there); None for ideal torquers.
-    sample_period_s : float or None
-        Sampled law (``"bdot"``, ``"bdot-sign"``): magnetometer period T_s [s]; None for the
-        continuous law with the analytic dB/dt.
-    duty_cycle : float or None
-        Sampled law: the fraction d of each period the torquers are on (after a measurement
-        phase of (1 - d) T_s); 1 when ``sample_period_s`` is given without it.
+        The law's name (``control.law``), a key of :data:`CONTROL_LAWS`.
+    values : mapping
+        Every key the law declares, as validated (defaults filled, None: not given).
+    term : magstab.numeric.torques.ControlLaw
+        The control term built from ``values``.
     """
 
     law: str
-    gain: float | None = None
-    max_dipole_A_m2: float | None = None
-    sample_period_s: float | None = None
-    duty_cycle: float | None = None
+    values: Mapping[str, Any]
+    term: Any
+
+    def value(self, key: str) -> Any:
+        """The validated value of one of the law's keys (None: the law does not take it)."""
+        return self.values.get(key)
+
+    @property
+    def part(self) -> Any:
+        """The law's class (its ``name``, ``title``, ``KEYS``)."""
+        return type(self.term)
+
+    @property
+    def title(self) -> str:
+        """The law's name for people (``"-Bdot"``, ``"B-cross"``)."""
+        return self.part.title or self.law
+
+    @property
+    def gain(self) -> float | None:
+        """``control.gain`` (None for a law without one); its unit is :attr:`gain_unit`."""
+        return self.values.get("gain")
+
+    @property
+    def gain_unit(self) -> str:
+        """The unit of the law's gain, from its declared ``gain`` key."""
+        return self.part.gain_unit()
+
+    @property
+    def max_dipole_A_m2(self) -> float | None:
+        """``control.max_dipole_A_m2`` (saturation, or the sign law's dipole; None: not given)."""
+        return self.values.get("max_dipole_A_m2")
+
+    @property
+    def sample_period_s(self) -> float | None:
+        """The sampled law's period T_s [s] (None: continuous)."""
+        s = self.term.sampling_spec if self.sampled else None
+        return None if s is None else s.period_s
+
+    @property
+    def duty_cycle(self) -> float | None:
+        """The sampled law's duty cycle (1 when not given; None: continuous)."""
+        s = self.term.sampling_spec if self.sampled else None
+        return None if s is None else s.duty_cycle
 
     @property
     def sampled(self) -> bool:
         """True for the sample-and-hold form of the law."""
-        return self.sample_period_s is not None
+        return bool(getattr(self.term, "sampled", False))
 
     @property
     def continuous_bdot(self) -> bool:
         """True for the papers' continuous -Bdot law (what the -Bdot derivations describe)."""
-        return self.law == "bdot" and not self.sampled
+        return bool(getattr(self.part, "papers_law", False)) and not self.sampled
+
+    def to_dict(self) -> dict[str, Any]:
+        """``law``, the law's keys as validated, and the resolved sampling (summary.json)."""
+        d: dict[str, Any] = {"law": self.law, **_plain(dict(self.values))}
+        if self.sampled:
+            d.update(sample_period_s=self.sample_period_s, duty_cycle=self.duty_cycle)
+        return d
+
+
+@dataclass(frozen=True)
+class TorqueConfig:
+    """One ``[[torques]]`` entry: a torque term of :data:`magstab.numeric.torques.TORQUES` and its keys.
+
+    Parameters
+    ----------
+    kind : str
+        ``torques[].kind``, the term's name in the registry.
+    values : mapping
+        Every key the term declares, as validated.
+    term : magstab.numeric.torques.TorqueTerm
+        The term its ``from_config`` built from ``values``.
+    """
+
+    kind: str
+    values: Mapping[str, Any]
+    term: Any
+
+    def to_dict(self) -> dict[str, Any]:
+        """``kind`` and the term's keys (summary.json)."""
+        return {"kind": self.kind, **_plain(dict(self.values))}
+
+
+def torque_keys() -> tuple[str, ...]:
+    """Keys a ``[[torques]]`` entry may hold: ``kind`` and every registered term's own."""
+    from magstab.numeric.torques import TORQUES
+
+    names = ["kind"]
+    for term in TORQUES.values():
+        names += [k.name for k in term.KEYS if k.name not in names]
+    return tuple(names)
+
+
+def _torque(raw: Any, path: str, where: str) -> TorqueConfig:
+    from magstab.numeric.torques import TORQUES
+
+    # the kind first: an unknown kind is named before the keys it would have taken
+    head = {k: v for k, v in raw.items() if k == "kind"} if isinstance(raw, Mapping) else raw
+    kind = Table(head, path, ("kind",), where).string("kind", choices=tuple(TORQUES), required=True)
+    t = Table(raw, path, torque_keys(), where)
+    values, term = t.build_part(TORQUES.get_part(kind), "kind", TORQUES)
+    return TorqueConfig(kind=kind, values=values, term=term)
 
 
 @dataclass(frozen=True)
@@ -551,6 +684,7 @@ class CaseConfig:
     control: ControlConfig | None = None
     magnet: MagnetConfig | None = None
     rods: tuple[RodConfig, ...] = ()
+    torques: tuple[TorqueConfig, ...] = ()
     gravity_gradient: bool = False
     description: str = ""
     source: str = ""
@@ -582,7 +716,7 @@ class CaseConfig:
             "field_scale_T": b_scale,
             "n_steps": float(self.run.n_steps),
         }
-        if self.control is not None and self.control.law == "bdot":
+        if self.control is not None and self.control.part.papers_law:
             # the preprint's small parameter, for the -Bdot gain [A m^2 s/T]
             c_max = max(self.satellite.principal_moments_kg_m2)
             si2 = math.sin(math.radians(self.orbit.inclination_deg)) ** 2
@@ -609,14 +743,15 @@ class CaseConfig:
             "path": self.path,
             "satellite": _plain(asdict(self.satellite)),
             "orbit": _plain(asdict(self.orbit)),
-            "field": _plain(asdict(self.field)),
+            "field": self.field.to_dict(),
             "gravity_gradient": {"enabled": self.gravity_gradient},
             "initial": _plain(asdict(self.initial)),
             "run": _plain(asdict(self.run)),
             "analysis": _plain(asdict(self.analysis)),
-            "control": None if self.control is None else _plain(asdict(self.control)),
+            "control": None if self.control is None else self.control.to_dict(),
             "magnet": None if self.magnet is None else _plain(asdict(self.magnet)),
             "rods": [_plain(asdict(r)) for r in self.rods],
+            "torques": [tq.to_dict() for tq in self.torques],
             "derived": self.derived(),
         }
         return d
@@ -645,6 +780,7 @@ _TOP_KEYS = (
     "control",
     "magnet",
     "rods",
+    "torques",
     "gravity_gradient",
     "initial",
     "run",
@@ -711,86 +847,58 @@ def _orbit(t: Table) -> OrbitConfig:
 
 
 def _field(t: Table) -> FieldConfig:
+    from magstab.numeric.field import FIELD_MODELS
+
     model = t.string("model", choices=registry_choices()["FIELD_MODELS"], required=True)
-    inclined = model == "inclined-dipole"
-    igrf = model == "igrf"
-    t.only_for(("tilt_deg", "pole_longitude_deg", "earth_rotation"), inclined, f"by field.model = {model!r} (only by 'inclined-dipole')")
-    t.only_for(("epoch", "max_degree"), igrf, f"by field.model = {model!r} (only by 'igrf')")
-    t.only_for(("earth_dipole",), not igrf, "by field.model = 'igrf' (its Gauss coefficients set the strength)")
-    dip = t.string("earth_dipole", "preprint", choices=tuple(EARTH_DIPOLES))
-    epoch = epoch_year = None
-    if igrf:
-        epoch, epoch_year = _epoch(t)
-    return FieldConfig(
-        model=model,
-        earth_dipole=dip if not igrf else "igrf",
-        earth_dipole_T_m3=EARTH_DIPOLES[dip] if not igrf else _igrf_dipole_hint(),
-        tilt_deg=t.number("tilt_deg", math.degrees(C.DIPOLE_TILT), lo=0.0, hi=90.0, unit="deg") if inclined else None,
-        pole_longitude_deg=t.number("pole_longitude_deg", 0.0, lo=0.0, hi=360.0, hi_open=True, unit="deg") if inclined else None,
-        earth_rotation=t.boolean("earth_rotation", True) if inclined else igrf,
-        epoch=epoch,
-        epoch_year=epoch_year,
-        max_degree=t.integer("max_degree", 13, lo=1, hi=13) if igrf else None,
-    )
+    part = FIELD_MODELS.get_part(model)
+    if isinstance(t.raw.get("epoch"), (_dt.date, _dt.datetime)):  # a TOML date: the key is its ISO text
+        v = t.raw["epoch"]
+        t.raw = {**t.raw, "epoch": (v.date() if isinstance(v, _dt.datetime) else v).isoformat()}
+    values, instance = t.build_part(part, "model", FIELD_MODELS)
+    return FieldConfig(model=model, values=values, instance=instance)
 
 
-def _igrf_dipole_hint() -> float:
-    """Scale used for the derived quantities of an IGRF case: the Munin paper's dipole.
-
-    (The IGRF field itself comes from its Gauss coefficients; this only sets the dimensionless
-    scales eps/eta reported in ``derived``.)
-    """
-    return EARTH_DIPOLES["munin"]
+def _decimal_year(d: _dt.date) -> float:
+    start = _dt.date(d.year, 1, 1)
+    return d.year + (d - start).days / (_dt.date(d.year + 1, 1, 1) - start).days
 
 
-#: Years the shipped IGRF-14 coefficients cover (DGRF/IGRF 1900-2025, secular variation to 2030).
-IGRF_YEARS: tuple[float, float] = (1900.0, 2030.0)
+def _choose_first(top: Table, table: str, selector: str, family: Mapping[str, Any]) -> None:
+    """Check the key that chooses a table's part (``field.model``, ``control.law``) before the table's
+    other keys, so that an unknown part is named before the keys it would have taken."""
+    raw = top.raw.get(table)
+    if isinstance(raw, Mapping) and selector in raw:
+        Table({selector: raw[selector]}, top.key(table), (selector,), top.where).string(selector, choices=tuple(family))
 
 
-def _epoch(t: Table) -> tuple[str, float]:
-    if not t.has("epoch"):
-        raise InputError(f"{t.where}missing key 'field.epoch' (a date YYYY-MM-DD within {IGRF_YEARS[0]:.0f}..{IGRF_YEARS[1]:.0f}) for model 'igrf'")
-    v = t.raw["epoch"]
-    if isinstance(v, _dt.datetime):
-        v = v.date()
-    if isinstance(v, str):
-        try:
-            v = _dt.date.fromisoformat(v)
-        except ValueError:
-            raise t.err("epoch", v, "expected a date YYYY-MM-DD") from None
-    if not isinstance(v, _dt.date):
-        raise t.err("epoch", v, "expected a date YYYY-MM-DD (a TOML date or a string)")
-    start = _dt.date(v.year, 1, 1)
-    days = (_dt.date(v.year + 1, 1, 1) - start).days
-    year = v.year + (v - start).days / days
-    if not IGRF_YEARS[0] <= year <= IGRF_YEARS[1]:
-        raise t.err("epoch", v.isoformat(), f"IGRF-14 covers {IGRF_YEARS[0]:.0f}-01-01 .. {IGRF_YEARS[1]:.0f}-01-01")
-    return v.isoformat(), year
+def field_keys() -> tuple[str, ...]:
+    """Keys ``[field]`` may hold: ``model`` and every registered model's own (read at each call)."""
+    from magstab.numeric.field import FIELD_MODELS
+
+    names = ["model"]
+    for m in FIELD_MODELS.values():
+        names += [k.name for k in m.KEYS if k.name not in names]
+    return tuple(names)
 
 
-#: Keys of ``[control]``.
-CONTROL_KEYS: tuple[str, ...] = ("law", "gain", "max_dipole_A_m2", "sample_period_s", "duty_cycle")
+def control_keys() -> tuple[str, ...]:
+    """Keys ``[control]`` may hold: ``law`` and every registered law's own (read at each call, so
+    that a law registered later is known)."""
+    from magstab.numeric.torques import CONTROL_LAWS
+
+    names = ["law"]
+    for law in CONTROL_LAWS.values():
+        names += [k.name for k in law.KEYS if k.name not in names]
+    return tuple(names)
 
 
 def _control(t: Table) -> ControlConfig:
-    law = t.string("law", choices=registry_choices()["CONTROL_LAWS"], required=True)
-    unit = "N m s" if law == "bcross" else "A m^2 s / T"
-    if law == "bdot-sign":
-        t.only_for(("gain",), False, "by control.law = 'bdot-sign' (m_i = -max_dipole_A_m2 sign(dB_i/dt) has no gain)")
-        gain = None
-    else:
-        gain = t.number("gain", lo=0.0, lo_open=True, hi=1e12, unit=unit, required=True)
-    m_max = t.number("max_dipole_A_m2", None, lo=0.0, lo_open=True, hi=1e4, unit="A m^2")
-    if law == "bdot-sign" and m_max is None:
-        raise InputError(f"{t.where}missing key {t.key('max_dipole_A_m2')!r}: control.law = 'bdot-sign' drives each "
-                         "torquer at +-max_dipole_A_m2 [A m^2] (required)")
-    sampled_laws = registry_choices()["SAMPLED_LAWS"]
-    t.only_for(("sample_period_s", "duty_cycle"), law in sampled_laws,
-               f"by control.law = {law!r} (only {', '.join(sampled_laws)} may be sampled)")
-    period = t.number("sample_period_s", None, lo=0.0, lo_open=True, hi=1e4, unit="s")
-    t.only_for(("duty_cycle",), period is not None, "without control.sample_period_s")
-    duty = t.number("duty_cycle", 1.0, lo=0.0, lo_open=True, hi=1.0) if period is not None else None
-    return ControlConfig(law=law, gain=gain, max_dipole_A_m2=m_max, sample_period_s=period, duty_cycle=duty)
+    from magstab.numeric.torques import CONTROL_LAWS
+
+    law = t.string("law", choices=tuple(CONTROL_LAWS), required=True)
+    part = CONTROL_LAWS.get_part(law)
+    values, term = t.build_part(part, "law", CONTROL_LAWS)
+    return ControlConfig(law=law, values=values, term=term)
 
 
 def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
@@ -1120,13 +1228,13 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
 
     sat = _satellite(top.table("satellite", ("inertia_kg_m2",)))
     orbit = _orbit(top.table("orbit", ("altitude_km", "inclination_deg", "raan_deg", "u0_deg")))
-    fld = _field(
-        top.table(
-            "field",
-            ("model", "earth_dipole", "tilt_deg", "pole_longitude_deg", "earth_rotation", "epoch", "max_degree"),
-        )
-    )
-    control = _control(top.table("control", CONTROL_KEYS)) if "control" in raw else None
+    from magstab.numeric.field import FIELD_MODELS
+    from magstab.numeric.torques import CONTROL_LAWS
+
+    _choose_first(top, "field", "model", FIELD_MODELS)
+    fld = _field(top.table("field", field_keys()))
+    _choose_first(top, "control", "law", CONTROL_LAWS)
+    control = _control(top.table("control", control_keys())) if "control" in raw else None
     magnet = (
         _magnet(top.table("magnet", ("dipole_A_m2", "eta", "axis")), sat, orbit, fld) if "magnet" in raw else None
     )
@@ -1134,39 +1242,22 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     if not isinstance(rods_raw, list):
         raise top.err("rods", rods_raw, "expected an array of tables [[rods]]")
     rods = tuple(_rod(Table(r, f"rods[{j}]", _ROD_KEYS, where)) for j, r in enumerate(rods_raw))
+    torques_raw = raw.get("torques", [])
+    if not isinstance(torques_raw, list):
+        raise top.err("torques", torques_raw, "expected an array of tables [[torques]]")
+    torques = tuple(_torque(r, f"torques[{j}]", where) for j, r in enumerate(torques_raw))
     if control is not None and (magnet is not None or rods):
         raise InputError(f"{where}a case is either active ([control]) or passive ([magnet], [[rods]]), not both")
     if control is None and magnet is None and not rods:
         raise InputError(f"{where}no attitude control: add [control] (active -Bdot) or [magnet] / [[rods]] (passive)")
-    if fld.model == "simplified-dipole" and control is None:
-        raise InputError(
-            f"{where}field.model = 'simplified-dipole': the cone field is the preprint's model for "
-            "the -Bdot analysis; passive cases use 'direct-dipole', 'inclined-dipole' or 'igrf'"
-        )
+    if fld.part.active_only is not None and control is None:
+        raise InputError(f"{where}field.model = {fld.model!r}: {fld.part.active_only}")
     gg = top.table("gravity_gradient", ("enabled",)).boolean("enabled", False)
     initial = _initial(
         top.table("initial", ("frame", "attitude_deg", "quaternion_wxyz", "rate_orbital", "rate_deg_s", "mode")), orbit
     )
-    if initial.mode == "periodic" and rods:
-        raise InputError(
-            f"{where}initial.mode = 'periodic': with hysteresis rods the equations admit no periodic "
-            "solution (Munin paper, Section 5.3); use mode = 'given'"
-        )
-    if initial.mode == "periodic" and (fld.model not in ("direct-dipole", "simplified-dipole")):
-        raise InputError(
-            f"{where}initial.mode = 'periodic' with field.model = {fld.model!r}: the field seen on the "
-            "orbit is periodic only for 'direct-dipole' and 'simplified-dipole' (the Earth's "
-            "rotation breaks the period); use mode = 'given'"
-        )
-    hysteretic = [r.hysteresis for r in rods]
-    if hysteretic:
-        smooth, why_not = False, f"hysteresis rods ({', '.join(sorted(set(hysteretic)))}) switch branches"
-    elif control is not None and control.sampled:
-        smooth, why_not = False, "the sampled control law switches at its sample and actuation instants"
-    elif control is not None and control.law == "bdot-sign":
-        smooth, why_not = False, "control.law = 'bdot-sign' switches with the sign of dB/dt"
-    else:
-        smooth, why_not = True, ""
+    _check_periodic_start(where, initial, rods, fld)
+    smooth, why_not = _smoothness(rods, control, torques)
     run = _run(
         top.table("run", ("orbits", "step_s", "integrator", "rtol", "atol", "log_every", "log_every_s")),
         orbit,
@@ -1188,12 +1279,47 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         control=control,
         magnet=magnet,
         rods=rods,
+        torques=torques,
         gravity_gradient=gg,
         initial=initial,
         run=run,
         analysis=analysis,
         path=path,
     )
+
+
+def _check_periodic_start(where: str, initial: InitialConfig, rods: tuple[RodConfig, ...], fld: FieldConfig) -> None:
+    """``initial.mode = "periodic"`` needs equations with a periodic solution."""
+    if initial.mode == "periodic" and rods:
+        raise InputError(
+            f"{where}initial.mode = 'periodic': with hysteresis rods the equations admit no periodic "
+            "solution (Munin paper, Section 5.3); use mode = 'given'"
+        )
+    if initial.mode == "periodic" and not fld.part.periodic_on_orbit:
+        from magstab.numeric.field import FIELD_MODELS
+
+        periodic = [k for k, m in FIELD_MODELS.items() if m.periodic_on_orbit and m.in_case_files]
+        raise InputError(
+            f"{where}initial.mode = 'periodic' with field.model = {fld.model!r}: the field seen on the "
+            f"orbit is periodic only for {' and '.join(map(repr, periodic))} (the Earth's "
+            "rotation breaks the period); use mode = 'given'"
+        )
+
+
+def _smoothness(rods: tuple[RodConfig, ...], control: ControlConfig | None,
+                torques: tuple[TorqueConfig, ...]) -> tuple[bool, str]:
+    """Whether the case's right-hand side is smooth (the adaptive integrator needs it), and why not."""
+    hysteretic = [r.hysteresis for r in rods]
+    if hysteretic:
+        return False, f"hysteresis rods ({', '.join(sorted(set(hysteretic)))}) switch branches"
+    if control is not None and control.sampled:
+        return False, "the sampled control law switches at its sample and actuation instants"
+    if control is not None and not control.term.smooth:
+        return False, f"control.law = {control.law!r} ({control.title}) switches"
+    rough = [tq.kind for tq in torques if not tq.term.smooth]
+    if rough:
+        return False, f"the torque term {rough[0]!r} switches"
+    return True, ""
 
 
 def load_config(path: str | Path) -> CaseConfig:
@@ -1266,6 +1392,23 @@ LOG_SAMPLES = 10_000
 
 #: Folder of the shipped scenarios.
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
+#: Folder of the cases ``validate``'s experiments are built from (``constructed/README.md``).
+CONSTRUCTED_DIR = Path(__file__).resolve().parent / "constructed"
+
+
+def constructed_case(name: str) -> dict[str, Any]:
+    """The parsed TOML of a constructed case (``validation/cases/constructed/NAME.toml``), a fresh dict.
+
+    Parameters
+    ----------
+    name : str
+        The file's stem.
+    """
+    p = CONSTRUCTED_DIR / f"{name}.toml"
+    if not p.is_file():
+        known = sorted(q.stem for q in CONSTRUCTED_DIR.glob("*.toml"))
+        raise InputError(f"constructed case {name!r} does not exist; one of {', '.join(known)}")
+    return tomllib.loads(p.read_text(encoding="utf-8"))
 
 
 def scenario_paths() -> dict[str, Path]:

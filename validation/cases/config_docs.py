@@ -17,7 +17,16 @@ import json
 import tomllib
 from typing import Any, Iterator
 
-__all__ = ["MEANINGS", "record_schema", "schema_markdown"]
+__all__ = ["MEANINGS", "PART_TABLES", "part_keys", "record_schema", "schema_markdown"]
+
+#: Tables whose keys (beyond the one that chooses the part) are declared by the parts of a
+#: registry: ``table -> (selector key, "module:REGISTRY")``.  Their rows come from the parts'
+#: ``KEYS``, one block per part, not from the recording.
+PART_TABLES: dict[str, tuple[str, str]] = {
+    "field": ("model", "magstab.numeric.field:FIELD_MODELS"),
+    "control": ("law", "magstab.numeric.torques:CONTROL_LAWS"),
+    "torques[]": ("kind", "magstab.numeric.torques:TORQUES"),
+}
 
 #: What each key means (units, defaults and ranges come from the validator).
 MEANINGS: dict[str, str] = {
@@ -34,25 +43,10 @@ MEANINGS: dict[str, str] = {
     "orbit.raan_deg": "Right ascension of the ascending node.",
     "orbit.u0_deg": "Argument of latitude at t = 0.",
     "field": "Geomagnetic field model.",
-    "field.model": "direct-dipole (axis along the Earth's), inclined-dipole (tilted, turning with the Earth), "
-                   "simplified-dipole (the preprint's cone), igrf (IGRF-14 spherical harmonics, shipped).",
-    "field.earth_dipole": "Dipole strength: the preprint's mu_e or the Munin paper's mu_m.",
-    "field.tilt_deg": "Dipole tilt from the Earth's axis (inclined-dipole).",
-    "field.pole_longitude_deg": "Longitude of the dipole's north pole at t = 0 (inclined-dipole).",
-    "field.earth_rotation": "Let the field turn with the Earth (inclined-dipole).",
-    "field.epoch": "Date of the IGRF coefficients, YYYY-MM-DD (igrf; required).",
-    "field.max_degree": "Highest spherical-harmonic degree used (igrf).",
+    "field.model": "The field model; each model's own keys of [field] are listed below, under its name.",
     "control": "Active control (a magnetorquer law).",
-    "control.law": "The control law, B in body axes: bdot is m = -k dB/dt (the papers' law), bdot-sign is "
-                   "m_i = -max_dipole_A_m2 sign(dB_i/dt), bcross is m = k (w x B)/|B|^2.",
-    "control.gain": "Gain k of the law: A m^2 s/T for bdot, N m s for bcross; not used by bdot-sign.",
-    "control.max_dipole_A_m2": "Torquer saturation: each dipole component clipped to +-this; omit for ideal torquers. "
-                               "The torquers' dipole for bdot-sign (required there).",
-    "control.sample_period_s": "Sampled law (bdot, bdot-sign): magnetometer period T_s; dB/dt from the difference of "
-                               "consecutive samples, the dipole held until the next sample. Omit for the continuous "
-                               "law. run.step_s must divide it.",
-    "control.duty_cycle": "Sampled law: fraction d of each period the torquers are on, after a measurement phase of "
-                          "(1 - d) T_s with the torquers off; run.step_s must divide (1 - d) T_s.",
+    "control.law": "The control law (B in body axes); each law's own keys of [control] are listed below, under "
+                   "its name.",
     "magnet": "Permanent magnet (passive systems).",
     "magnet.dipole_A_m2": "Magnet dipole in body axes (give this, or axis + eta).",
     "magnet.axis": "Magnet direction in body axes (with eta).",
@@ -85,6 +79,8 @@ MEANINGS: dict[str, str] = {
     "rods[].bias_A_m": "Constant field along the rods from on-board magnets (the Munin paper's (17)).",
     "rods[].distance_to_magnet_m": "Distance from the permanent magnet (the paper's l_s): the report checks the "
                                    "magnet's field along the rod there against H_c; omit: not checked (said so).",
+    "torques": "Further torque terms: a list of tables ([[torques]]), each with kind = a registered term and that "
+                "term's own keys (listed below, under its kind).",
     "gravity_gradient": "Gravity-gradient torque.",
     "gravity_gradient.enabled": "Include the gravity-gradient torque.",
     "initial": "Initial state.",
@@ -113,7 +109,6 @@ _READ_DIRECTLY: dict[str, dict[str, Any]] = {
     "notes": {"kind": "list of strings"},
     "satellite.inertia_kg_m2": {"kind": "list of 3 numbers, or 3 lists of 3", "unit": "kg m^2", "required": True,
                                 "range": "positive definite, symmetric, triangle inequalities"},
-    "field.epoch": {"kind": "date YYYY-MM-DD", "range": "within the IGRF-14 years"},
     "rods[].material": {"kind": "preset name or table", "required": True},
 }
 
@@ -162,6 +157,48 @@ def _variants() -> Iterator[dict[str, Any]]:
         yield c
 
 
+def _registry(spec: str):
+    import importlib
+
+    module, name = spec.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def _range(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
+    a = "" if lo is None else (f"> {lo:g}" if lo_open else f">= {lo:g}")
+    b = "" if hi is None else (f"< {hi:g}" if hi_open else f"<= {hi:g}")
+    return ", ".join(x for x in (a, b) if x)
+
+
+def _key_facts(k: Any) -> dict[str, Any]:
+    """What the reference says of one declared key (:class:`magstab.numeric.parts.ConfigKey`)."""
+    kind = {"vector3": "list of 3 numbers", "vector": f"list of {k.length} numbers"}.get(k.kind, k.kind)
+    rec: dict[str, Any] = {"kind": kind, "meaning": k.meaning}
+    if k.unit:
+        rec["unit"] = k.unit
+    if k.default is not None:
+        rec["default"] = json.dumps(list(k.default) if isinstance(k.default, tuple) else k.default)
+    if k.choices:
+        rec["choices"] = list(k.choices)
+    if _range(k.lo, k.hi, k.lo_open, k.hi_open):
+        rec["range"] = _range(k.lo, k.hi, k.lo_open, k.hi_open)
+    if k.required:
+        rec["required"] = True
+    return rec
+
+
+def part_keys() -> dict[str, dict[str, dict[str, Any]]]:
+    """The declared keys of every part of :data:`PART_TABLES`: ``"control.law = 'bdot'" -> {key: facts}``."""
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for table, (selector, spec) in PART_TABLES.items():
+        for name, part in _registry(spec).items():
+            if not getattr(part, "in_case_files", True):
+                continue
+            title = getattr(part, "title", "") or name
+            out[f"{table}.{selector} = {name!r} ({title})"] = {f"{table}.{k.name}": _key_facts(k) for k in part.KEYS}
+    return out
+
+
 def record_schema() -> dict[str, dict[str, Any]]:
     """Every key the validator accepts, with what its accessor says (kind, unit, default, range).
 
@@ -183,6 +220,8 @@ def record_schema() -> dict[str, dict[str, Any]]:
                 pass  # a variant a later check refuses still recorded the keys it reached
     out: dict[str, dict[str, Any]] = {}
     for e in log:
+        if e["table"] in PART_TABLES and e["key"] != PART_TABLES[e["table"]][0]:
+            continue  # a part's own key: documented from its KEYS (part_keys)
         name = f"{e['table']}.{e['key']}" if e["table"] else e["key"]
         rec = out.setdefault(name, {})
         if e.get("kind") is None:
@@ -211,7 +250,7 @@ def record_schema() -> dict[str, dict[str, Any]]:
 
 def _order(name: str) -> tuple:
     tops = ["name", "description", "source", "notes", "satellite", "orbit", "field", "control", "magnet", "rods",
-            "gravity_gradient", "initial", "run", "analysis"]
+            "torques", "gravity_gradient", "initial", "run", "analysis"]
     head = name.split(".")[0]
     return (tops.index(head) if head in tops else len(tops), name.count("."), name)
 
@@ -223,7 +262,8 @@ def schema_markdown() -> str:
         "# Case file reference",
         "",
         "Generated by `magstab check-config --schema` from the validator (`validation/cases/config.py`: units, defaults,",
-        "ranges and choices) and the meanings in `validation/cases/config_docs.py`. Do not edit by hand.",
+        "ranges and choices), the meanings in `validation/cases/config_docs.py` and, for the keys of a chosen part",
+        "(a control law), the part's own declared keys (its `KEYS`; see docs/extending.md). Do not edit by hand.",
         "A case is a TOML file; `magstab init active|passive FILE` writes a commented starter.",
         "Unknown keys are refused with the nearest valid key; every error names the key, the value and what is",
         "allowed.",
@@ -232,11 +272,23 @@ def schema_markdown() -> str:
         "|---|---|---|---|---|",
     ]
     for name, rec in schema.items():
-        allowed = ", ".join(f"`{c}`" for c in rec["choices"]) if "choices" in rec else rec.get("range", rec.get("kind", "table"))
-        default = "**required**" if rec.get("required") else rec.get("default", "")
-        lines.append(f"| `{name}` | {MEANINGS.get(name, '')} | {rec.get('unit', '')} | {default} | {allowed} |")
+        lines.append(_row(name, MEANINGS.get(name, ""), rec))
+    for choice, keys in part_keys().items():
+        lines += ["", f"## `{choice.split(' (')[0]}` ({choice.split(' (', 1)[1]}", ""]
+        if not keys:
+            lines.append("No keys of its own.")
+            continue
+        lines += ["| key | meaning | unit | default | allowed |", "|---|---|---|---|---|"]
+        lines += [_row(name, rec["meaning"], rec) for name, rec in keys.items()]
     lines += _material_sections()
     return "\n".join(lines) + "\n"
+
+
+def _row(name: str, meaning: str, rec: dict[str, Any]) -> str:
+    allowed = ", ".join(f"`{c}`" for c in rec["choices"]) if "choices" in rec else rec.get("range", rec.get("kind", "table"))
+    default = "**required**" if rec.get("required") else rec.get("default", "")
+    cell = meaning.replace("|", "\\|")  # |B|^2 inside a table cell
+    return f"| `{name}` | {cell} | {rec.get('unit', '')} | {default} | {allowed} |"
 
 
 def _material_sections() -> list[str]:
