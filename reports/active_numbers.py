@@ -36,7 +36,11 @@ def _registry_value(name: str, **values: float) -> float | None:
 def _numbers_dict(cfg: Any) -> dict[str, Any]:
     """Every number of the active report, as plain JSON-able data (the figures' data under ``_plots``)."""
     J = np.asarray(cfg.satellite.inertia, dtype=float)
-    incl = math.radians(cfg.orbit.inclination_deg)
+    from magstab.validation.predictions import small_parameters
+
+    # the prograde mirror of a retrograde orbit (magstab.validation.domains): the formulas are
+    # derived for 0 <= i <= 90 deg, and delta = pi/2 - i must not turn negative
+    incl = small_parameters(cfg)["i"]
     alt = cfg.orbit.altitude_km * 1e3
     cases = mg.axis_cases(J)
     spin_case = cases[2]  # max moment
@@ -75,13 +79,13 @@ def _numbers_dict(cfg: Any) -> dict[str, Any]:
         "bdot.spin_rate.near_polar.mean / bdot.deviation.near_polar": {
             "spin_rate_orbital": _registry_value("bdot.spin_rate.near_polar.mean", eps=eps_dip),
             "deviation_deg": _scaled_deg(_registry_value("bdot.deviation.near_polar"), delta),
-            "small_parameter": f"delta = pi/2 - i = {delta:.3g} rad",
+            "small_parameter": f"delta = pi/2 - i = {delta:.3g} rad" + _mirror(cfg, incl),
             "applies": abs(delta) <= SMALL_LIMIT and cfg.field.model == "direct-dipole",
         },
         "bdot.spin_rate.near_equatorial / bdot.deviation.near_equatorial": {
             "spin_rate_orbital": _registry_value("bdot.spin_rate.near_equatorial", eps=eps_dip),
             "deviation_deg": _scaled_deg(_registry_value("bdot.deviation.near_equatorial"), incl),
-            "small_parameter": f"i = {incl:.3g} rad",
+            "small_parameter": f"i = {incl:.3g} rad" + _mirror(cfg, incl),
             "applies": abs(incl) <= SMALL_LIMIT and cfg.field.model == "direct-dipole",
         },
     }
@@ -167,6 +171,12 @@ def _verdicts(label: str) -> str:
         except KeyError:
             continue
     return "; ".join(out)
+
+
+def _mirror(cfg: Any, incl: float) -> str:
+    """" (mirror of i = ... deg)" when the formulas were evaluated at the retrograde orbit's mirror."""
+    i_deg = cfg.orbit.inclination_deg
+    return "" if abs(math.degrees(incl) - i_deg) < 1e-9 else f" (at the mirror inclination {math.degrees(incl):g} deg of i = {i_deg:g} deg)"
 
 
 def _scaled_deg(coeff: float | None, small: float) -> float | None:

@@ -37,8 +37,9 @@ import numpy as np
 
 from magstab.numeric.inertia import PrincipalAxes, principal_axes
 from magstab.validation.cases.config import CaseConfig
+from magstab.validation.domains import retrograde_note
 
-__all__ = ["Prediction", "predictions_for", "registry_value", "small_parameters", "averaged_spin_for", "limit_values", "limit_tolerance", "in_domain", "LIMIT_FORMULAS"]
+__all__ = ["Prediction", "predictions_for", "registry_value", "small_parameters", "averaged_spin_for", "limit_values", "limit_tolerance", "in_domain", "domain_reason", "LIMIT_FORMULAS"]
 
 #: Where a formula of a limit is applied at all: the inclination's distance from its limit
 #: [deg].  Outside, the claim is not made for the case (the scans still evaluate it everywhere).
@@ -198,12 +199,20 @@ def small_parameters(cfg: CaseConfig) -> dict[str, float]:
     -------
     dict
         ``eps`` (the definition the case's field calls for, named in ``eps_name``), ``i`` and
-        ``delta = pi/2 - i`` [rad], ``theta_A``, ``theta_B``, ``lambda_A``, ``lambda_B`` (C the
+        ``delta = pi/2 - i`` [rad] at the effective inclination (``180 deg - i`` for a retrograde
+        orbit in a mirror-symmetric field, :func:`magstab.validation.domains.effective_inclination_deg`),
+        ``i_case`` (the case's own inclination [rad]), ``theta_A``, ``theta_B``, ``lambda_A``, ``lambda_B`` (C the
         largest moment), and with a magnet ``eta``, ``delta_M = 1/sqrt(eta)``.
     """
+    from magstab.validation.domains import effective_inclination_deg
+
     d = cfg.derived()
-    i = math.radians(cfg.orbit.inclination_deg)
-    out = {"i": i, "delta": math.pi / 2 - i}
+    # a retrograde orbit in a mirror-symmetric field is the mirror image of the prograde orbit at
+    # 180 deg - i (derived in magstab.validation.domains): the papers' formulas, derived for
+    # 0 <= i <= 90 deg, are evaluated there, so that delta = pi/2 - i never turns negative
+    i_eff, _ = effective_inclination_deg(cfg.orbit.inclination_deg, cfg.field.model)
+    i = math.radians(i_eff)
+    out = {"i": i, "delta": math.pi / 2 - i, "i_case": math.radians(cfg.orbit.inclination_deg)}
     if cfg.control is not None and cfg.control.law == "bdot":
         # The preprint's two eps (DESIGN.md, known traps): Section 2 (cone field's B0) for the
         # simplified dipole, Section 3 (mu_e/r^3) for the others.
@@ -278,15 +287,39 @@ LIMIT_FORMULAS: dict[str, tuple[str, str, int]] = {
 def in_domain(name: str, inclination_deg: float) -> bool:
     """Whether ``inclination_deg`` lies within :data:`NEAR_LIMIT_DEG` of the limit of formula ``name``.
 
+    Both limits are tested on ``min(i, 180 deg - i)``: a retrograde orbit is the mirror of the
+    prograde one (:mod:`magstab.validation.domains`), the polar limit is 90 deg from either side
+    and the equatorial limit is 0 deg or 180 deg.
+
     Parameters
     ----------
     name : str
         A key of :data:`LIMIT_FORMULAS` (``.near_polar`` or ``.near_equatorial``).
     inclination_deg : float
+        0-180 deg.
     """
+    prograde = min(inclination_deg, 180.0 - inclination_deg)
     if ".near_polar" in name:
-        return abs(90.0 - inclination_deg) <= NEAR_LIMIT_DEG
-    return min(inclination_deg, 180.0 - inclination_deg) <= NEAR_LIMIT_DEG
+        return 90.0 - prograde <= NEAR_LIMIT_DEG
+    return prograde <= NEAR_LIMIT_DEG
+
+
+def domain_reason(name: str, inclination_deg: float, effective_deg: float) -> str:
+    """Why formula ``name`` does not apply at ``inclination_deg`` ("does not apply: ...").
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LIMIT_FORMULAS`.
+    inclination_deg, effective_deg : float
+        The case's inclination and its prograde mirror (:func:`magstab.validation.domains.effective_inclination_deg`).
+    """
+    mirror = f" (mirror inclination {effective_deg:g} deg)" if effective_deg != inclination_deg else ""
+    if ".near_polar" in name:
+        return (f"does not apply: the near-polar formula expands in delta = pi/2 - i; at i = {inclination_deg:g} deg{mirror} "
+                f"|delta| = {90.0 - effective_deg:g} deg, beyond the {NEAR_LIMIT_DEG:g} deg it is applied within")
+    return (f"does not apply: the near-equatorial formula expands in i; at i = {inclination_deg:g} deg{mirror} the "
+            f"distance from the equatorial limit is {effective_deg:g} deg, beyond the {NEAR_LIMIT_DEG:g} deg it is applied within")
 
 
 def limit_tolerance(quantity: str, value: float, small: float, eps: float, order: int) -> float:
@@ -398,20 +431,29 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
             ("bdot.averaged.deviation", "max_axis_to_orbit_normal_deg", lambda v: _fold_deg(v), lambda v: math.degrees(eps**2)),
         ):
             v, why = registry_value(name, {"i": i, "delta": dl})
+            why = "; ".join(x for x in (why, retrograde_note(i_deg, math.degrees(i)) if sp_["i_case"] != i else "") if x)
             val = conv(v) if isinstance(v, float) else None
             out.append(Prediction(name, qty, "mean", val, tol(val) if val is not None else None, avg_basis, "magstab", reason=why))
 
     # the preprint's limits (derived for the direct dipole, Section 3)
     bind = {k: v for k, v in sp_.items() if isinstance(v, float)}
     direct = cfg.field.model == "direct-dipole"
+    i_eff = math.degrees(i)
+    mirror = retrograde_note(i_deg, i_eff) if i_eff != i_deg else ""
     for name, (qty, sname, order) in LIMIT_FORMULAS.items():
-        if not direct or not in_domain(name, i_deg):
-            continue  # the claim is not made for this case (scan.py evaluates it everywhere)
+        if not direct:
+            continue  # derived for the direct dipole only: magstab's averaging above covers this field
         small = bind[sname]
+        basis = (f"O({sname}^2) relative ({sname} = {small:.3g} rad) + O(eps^{order}) of the averaging "
+                 f"({eps_name} = {eps:.3g})")
+        if not in_domain(name, i_eff):
+            # shown with its reason, never judged (scan.py evaluates it everywhere)
+            out.append(Prediction(name, qty, "mean", None, None, basis, "paper", applies=False,
+                                  reason=domain_reason(name, i_deg, i_eff)))
+            continue
         for cname, val, origin, paper, why in limit_values(name, bind):
             tol = None if val is None else limit_tolerance(qty, val, small, eps, order)
-            basis = (f"O({sname}^2) relative ({sname} = {small:.3g} rad) + O(eps^{order}) of the averaging "
-                     f"({eps_name} = {eps:.3g})")
+            why = "; ".join(x for x in (why, mirror) if x)
             out.append(Prediction(cname, qty, "mean", val, tol, basis, origin, paper=paper, reason=why))
 
     if cfg.field.model == "simplified-dipole":
@@ -485,7 +527,7 @@ def max_axis_time_constant_orbits(cfg: CaseConfig) -> float:
     A, B, C = pa.moments
     args = (C / A, C / B, (B - C) / A, (C - A) / B)
     r = cfg.derived()["orbit_radius_m"]
-    Theta, _ = cone_parameters(math.radians(cfg.orbit.inclination_deg), cfg.field.earth_dipole_T_m3, r)
+    Theta, _ = cone_parameters(small_parameters(cfg)["i"], cfg.field.earth_dipole_T_m3, r)  # mirror for retrograde
     eps = cfg.derived()["eps_cone"]
     names = ("theta_A", "theta_B", "lambda_A", "lambda_B", "Theta", "eps")
     coeffs = [float(compile_expression(f"bdot.charpoly.C{j}", names)(*args, Theta, eps)) for j in range(5, -1, -1)]
@@ -512,7 +554,8 @@ def _gate_on_max_axis_settling(cfg: CaseConfig, preds: list[Prediction], window_
     why = (f"not settled about the max axis: the analysis window starts at {start:.3g} orbits, before "
            f"{SETTLING_TIME_CONSTANTS:g} time constants of the slowest mode of the linearised spin about it "
            f"(tau = {tau:.3g} orbits, from the roots of bdot.charpoly; largest moment {principal_axes(cfg.satellite.inertia).largest_gap:.2g} above the next)")
-    return [replace(p, tolerance=None, reason=why) if p.quantity in MAX_AXIS_QUANTITIES and p.applies else p
+    return [replace(p, tolerance=None, reason=why + (f"; {p.reason}" if p.reason else ""))
+            if p.quantity in MAX_AXIS_QUANTITIES and p.applies else p
             for p in preds]
 
 

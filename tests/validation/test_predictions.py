@@ -115,7 +115,9 @@ def test_predictions_of_the_near_polar_case() -> None:
     d = preds["numeric.averaged_spin.deviation"]
     assert d.tolerance == pytest.approx(math.degrees(eps**2))
     # i = 75 deg is 15 deg from the pole, 75 deg from the equator
-    assert "bdot.spin_rate.near_polar" in preds and "bdot.spin_rate.near_equatorial" not in preds
+    assert preds["bdot.spin_rate.near_polar"].applies
+    eq = preds["bdot.spin_rate.near_equatorial"]
+    assert not eq.applies and eq.value is None and eq.reason.startswith("does not apply")
     p = preds["bdot.spin_rate.near_polar"]
     if p.value is not None:
         dl = math.radians(15.0)
