@@ -39,7 +39,10 @@ from magstab.numeric.inertia import PrincipalAxes, principal_axes
 from magstab.validation.cases.config import CaseConfig
 from magstab.validation.domains import retrograde_note
 
-__all__ = ["Prediction", "predictions_for", "registry_value", "small_parameters", "averaged_spin_for", "limit_values", "limit_tolerance", "in_domain", "domain_reason", "LIMIT_FORMULAS"]
+__all__ = ["Prediction", "predictions_for", "registry_value", "small_parameters", "averaged_spin_for", "limit_values", "limit_tolerance", "in_domain", "domain_reason", "LIMIT_FORMULAS", "EPS_MAX"]
+
+#: The gain parameter eps beyond which no -Bdot expansion in eps is offered as a prediction.
+EPS_MAX = 1.0
 
 #: Where a formula of a limit is applied at all: the inclination's distance from its limit
 #: [deg].  Outside, the claim is not made for the case (the scans still evaluate it everywhere).
@@ -477,6 +480,12 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
         "another principal axis, lies 90 deg away", "paper",
         paper="stable spin about the axis of the largest moment (Section 2)", reason=why, scale=90.0,
     ))
+    if eps >= EPS_MAX:
+        # every -Bdot result here is an expansion in eps (first-order averaging, the O(eps)
+        # nutation of the stable-axis claim): past EPS_MAX its number is not a prediction
+        out = [replace(p, applies=False, value=None, tolerance=None, series=None, series_t_s=None, reason=(
+            f"does not apply: {eps_name} = {eps:.3g} is not small (the result is an expansion in {eps_name}, "
+            f"used for {eps_name} < {EPS_MAX:g}); lower control.gain for a prediction")) for p in out]
     if cfg.gravity_gradient:
         # Every -Bdot result here has the control torque alone; with the gravity gradient on, the
         # premise fails.  The control-only values are kept in the reason, for the reader.

@@ -43,11 +43,12 @@ def test_summary_claims_have_the_issue_fields(small_job) -> None:
 
 
 def test_short_runs_decide_nothing(small_job) -> None:
-    """0.05-orbit runs are not settled: every claim on them is inconclusive."""
+    """0.05-orbit runs are not settled: every claim on them is inconclusive (or, for a formula
+    outside its inclination range, does not apply)."""
     out, res = small_job
     for c in res.claims:
         if c.case == "bdot-polar-75-direct" and c.statistic != "value":
-            assert c.verdict == "inconclusive", c
+            assert c.verdict in ("inconclusive", "does not apply"), c
 
 
 def test_exit_status_follows_magstabs_own_claims(small_job) -> None:

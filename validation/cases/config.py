@@ -1156,7 +1156,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     if control is not None:
         _check_sampling(where, control, run)
     analysis = _analysis(top.table("analysis", ("window_orbits",)), run, orbit)
-    return CaseConfig(
+    cfg = CaseConfig(
         name=name,
         description=top.string("description", ""),
         source=top.string("source", ""),
@@ -1173,6 +1173,10 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         analysis=analysis,
         path=path,
     )
+    from magstab.validation.step_check import check_step
+
+    check_step(cfg, where)  # the laws' and magnets' fastest rates against RK4's stability limit
+    return cfg
 
 
 def load_config(path: str | Path) -> CaseConfig:

@@ -223,7 +223,10 @@ def test_point_mass_bodies_always_pass_the_triangle_inequalities() -> None:
         r = rng.normal(size=(rng.integers(2, 9), 3)) * rng.uniform(0.01, 2.0, size=3)
         m = rng.uniform(0.1, 5.0, size=r.shape[0])
         J = sum(mi * (ri @ ri * np.eye(3) - np.outer(ri, ri)) for mi, ri in zip(m, r))
-        cfg = config_from_dict(with_(base(), "satellite.inertia_kg_m2", J.tolist()))
+        # the adaptive integrator: a random body's smallest moment can be so small that the
+        # base gain's damping k|B|^2/J_min is beyond RK4's stability at the base step (refused)
+        case = with_(with_(base(), "run.integrator", "adaptive"), "satellite.inertia_kg_m2", J.tolist())
+        cfg = config_from_dict(case)
         assert np.allclose(cfg.satellite.inertia, J)
 
 

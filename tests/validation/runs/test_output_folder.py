@@ -245,7 +245,7 @@ def test_a_run_stopped_between_calls_is_written_as_interrupted(tmp_path: Path) -
     assert 0 < status["interrupted_at_s"] < full * 6000 and status["samples"] > 1
     summary = json.loads((tmp_path / "cut" / "summary.json").read_text())
     assert summary["status"]["status"] == "interrupted"
-    assert all(v["verdict"] == "inconclusive" for v in summary["verdicts"] if v["statistic"] != "value")
+    assert all(v["verdict"] in ("inconclusive", "does not apply") for v in summary["verdicts"] if v["statistic"] != "value")
 
 
 def _long_case(tmp_path: Path) -> Path:

@@ -226,9 +226,10 @@ def test_summary_has_the_headline_statistics(bdot_run) -> None:
     assert summary["spin_rate_orbital"]["min"] >= 0.0  # absolute value
     names = [p["name"] for p in summary["predictions"]]
     assert "numeric.averaged_spin.rate" in names and len(summary["verdicts"]) == len(names)
-    assert {v["verdict"] for v in summary["verdicts"]} <= {"confirmed", "refuted", "inconclusive"}
+    # "does not apply": the near-equatorial formulas at i = 75 deg, listed with the reason
+    assert {v["verdict"] for v in summary["verdicts"]} <= {"confirmed", "refuted", "inconclusive", "does not apply"}
     # 0.1 orbit: nothing can be settled, so nothing is confirmed or refuted
-    assert all(v["verdict"] == "inconclusive" for v in summary["verdicts"] if v["statistic"] != "value")
+    assert all(v["verdict"] in ("inconclusive", "does not apply") for v in summary["verdicts"] if v["statistic"] != "value")
 
 
 def test_axis_line_angle_from_the_logged_attitude(bdot_run) -> None:
