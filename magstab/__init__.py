@@ -1,5 +1,13 @@
 """magstab: analysis of magnetic attitude control of small satellites.
 
+The Python API (:mod:`magstab.api`, documented in docs/api.md)::
+
+    import magstab
+    case = magstab.load("examples/cubesat-6u-sso.toml").with_values({"control.gain": 4e4})
+    run = magstab.simulate(case, orbits=10)
+    run.answers, run.series_frame(), run.verdicts_frame()
+    magstab.report(case, "out/report")
+
 The distribution installs five import packages:
 
 - :mod:`magstab.symbolic` -- sympy models, linearisation, averaging, periodic solutions;
@@ -8,7 +16,25 @@ The distribution installs five import packages:
 - :mod:`magstab.reports` -- stability-margin reports;
 - :mod:`magstab.cli` -- the thin ``magstab`` command line.
 
-Imports point one way: symbolic <- numeric <- validation <- reports <- cli.
+Imports point one way: symbolic <- numeric <- validation <- reports <- api, cli.  The API's names
+are loaded on first use, so ``import magstab`` (and ``magstab --help``) stays cheap.
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
+
+from typing import Any
+
+from magstab.version import __version__
+
+#: The API's names, loaded from :mod:`magstab.api` on first use.
+API = ("Case", "Run", "load", "build", "simulate", "derive", "report", "scenarios")
+
+__all__ = ["__version__", *API]
+
+
+def __getattr__(name: str) -> Any:
+    if name in API:
+        from magstab import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'magstab' has no attribute {name!r}")

@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
             "(casadi -> C), validation against full simulations (rerun, MCAP) and reports."
         ),
     )
-    from magstab import __version__
+    from magstab.version import __version__
 
     parser.add_argument("--version", action="version", version=f"magstab {__version__}")
     parser.add_argument(

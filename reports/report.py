@@ -147,7 +147,8 @@ def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
                 viewer = viewer_section(cfg, tmp / "run", shown_dir=folder.path / "run", should_stop=stop)
                 answers = answers_section(tmp / "run" / "summary.json")
                 if answers is not None:
-                    doc.add(answers)
+                    # the user's numbers first, then the warnings, then the analysis (like passive)
+                    doc.blocks.insert(0, answers)
                 doc.add(viewer)
                 if stop():
                     not_run.append("the rest of the logged run and the viewer pictures (run/status.json says "

@@ -83,3 +83,15 @@ def test_degenerate_inertia_is_reported_plainly(tmp_path: Path) -> None:
     assert m["gain"]["best_eps"] == "nan"  # undefined, written as such
     md = (tmp_path / "out" / "report.md").read_text()
     assert "neutral exponent" in md and "Best gain: undefined" in md
+
+
+def test_the_first_screen_is_the_answer(preprint_report: Path) -> None:
+    """The user's numbers (detumble time and its criterion, final rate in deg/s, pointing, the
+    torquers) come first, then the warnings, then the analysis."""
+    md = (preprint_report / "report.md").read_text()
+    headings = re.findall(r"^## (.+)$", md, flags=re.M)
+    assert headings[0] == "Answers from the full simulation"
+    first = md.split("\n## ")[1]
+    for row in ("detumble time (\\|w\\| stays below", "deg/s = ", "spin axis to orbit normal", "torquers"):
+        assert row in first, row
+    assert md.index("## Answers from the full simulation") < md.index("No physical inconsistency") < md.index("## Satellite")

@@ -309,7 +309,7 @@ class OutputFolder:
         folder.rmdir()
 
     def _write_manifest(self, files: list[str]) -> None:
-        from magstab import __version__
+        from magstab.version import __version__
 
         data = {
             "written_by": f"magstab {__version__}",

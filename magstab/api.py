@@ -1,0 +1,288 @@
+"""magstab's Python API: a case, a run, its answers and series, derivations and reports.
+
+The small surface a notebook needs; ``import magstab`` exposes it::
+
+    import magstab
+
+    case = magstab.load("examples/cubesat-6u-sso.toml")   # or a shipped scenario's name
+    case = case.with_values({"control.gain": 4e4})        # any case-file key, checked as in a file
+    run = magstab.simulate(case, orbits=10)                # the full simulation
+    run.answers["detumble"]["time_h"]                      # the engineer's answers (dict)
+    df = run.series_frame()                                # every logged series, a pandas DataFrame
+    run.verdicts_frame()                                   # the predictions against the run
+    magstab.report(case, "out/report")                     # the stability-margin report
+
+Every function here calls the same public functions the ``magstab`` commands call
+(:func:`magstab.validation.runs.simulate.simulate_case`, :func:`magstab.reports.report.write_report`,
+:func:`magstab.symbolic.derive_cmd.derive`): a notebook and the command line give the same
+numbers.  Bad input raises :class:`magstab.errors.InputError` naming the key, the value and what
+is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import tempfile
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from magstab.errors import InputError
+
+__all__ = ["Case", "Run", "load", "build", "simulate", "derive", "report", "scenarios"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validated case: the parsed case file and its resolved configuration.
+
+    Attributes
+    ----------
+    raw : dict
+        The case file's tables (as :mod:`tomllib` parses them); edit through :meth:`with_values`.
+    config : magstab.validation.cases.config.CaseConfig
+        The resolved, checked case (units in SI; ``config.derived()`` gives omega0, eps, ...).
+    """
+
+    raw: dict[str, Any]
+    config: Any = field(repr=False)
+
+    @property
+    def name(self) -> str:
+        """The case's ``name``."""
+        return str(self.config.name)
+
+    def with_values(self, values: Mapping[str, Any]) -> "Case":
+        """A copy with case-file keys changed, validated like a file.
+
+        Parameters
+        ----------
+        values : mapping
+            Dotted key -> value, e.g. ``{"control.gain": 4e4, "orbit.inclination_deg": 60.0}``;
+            a missing table is created.
+
+        Returns
+        -------
+        Case
+
+        Raises
+        ------
+        InputError
+            A key the case file does not have, or a value it refuses (the message names both).
+        """
+        raw = copy.deepcopy(self.raw)
+        for key, value in values.items():
+            parts = str(key).split(".")
+            if not all(parts):
+                raise InputError(f"{key!r}: allowed: a dotted case-file key such as 'control.gain'")
+            node = raw
+            for p in parts[:-1]:
+                node = node.setdefault(p, {})
+                if not isinstance(node, dict):
+                    raise InputError(f"{key!r}: {p!r} is not a table of the case file")
+            node[parts[-1]] = value
+        return build(raw)
+
+    def to_toml(self) -> str:
+        """The case as TOML text (write it to a file to use it with the ``magstab`` commands)."""
+        from magstab.validation.cases.starter_cases import case_toml
+
+        return case_toml(self.raw)
+
+
+def build(raw: Mapping[str, Any]) -> Case:
+    """A case from a dict with the case file's tables (``{"satellite": {...}, "orbit": {...}, ...}``).
+
+    Parameters
+    ----------
+    raw : mapping
+        What :mod:`tomllib` would parse from a case file.
+
+    Returns
+    -------
+    Case
+
+    Raises
+    ------
+    InputError
+        On any key or value the case-file validator refuses.
+    """
+    from magstab.validation.cases.config import config_from_dict
+
+    data = copy.deepcopy(dict(raw))
+    return Case(data, config_from_dict(data))
+
+
+def load(path_or_name: str | Path) -> Case:
+    """Read a case file, or a shipped scenario by name (:func:`scenarios`).
+
+    Parameters
+    ----------
+    path_or_name : str or Path
+
+    Returns
+    -------
+    Case
+
+    Raises
+    ------
+    InputError
+        A missing file (with the nearest scenario name), bad TOML, or a refused key or value.
+    """
+    from magstab.validation.cases.config import load_config, scenario_paths
+
+    p = Path(path_or_name)
+    if not p.is_file() and str(path_or_name) in scenario_paths():
+        p = scenario_paths()[str(path_or_name)]
+    cfg = load_config(p)  # its own errors: a missing file (with the nearest scenario), bad TOML, bad keys
+    return Case(tomllib.loads(p.read_text(encoding="utf-8")), cfg)
+
+
+def scenarios() -> list[str]:
+    """Names of the shipped scenarios (``magstab check-config --all`` checks them)."""
+    from magstab.validation.cases.config import scenario_paths
+
+    return sorted(scenario_paths())
+
+
+@dataclass(frozen=True)
+class Run:
+    """A finished simulation: where its files are, its answers, statistics, verdicts and series.
+
+    Attributes
+    ----------
+    case : Case
+    folder : Path
+        The run folder (``summary.json``, and the ``run.rrd`` / ``run.mcap`` logs when asked for).
+    summary : dict
+        ``summary.json``'s content.
+    t_s : ndarray
+        Logged sample times [s].
+    series : dict of str -> ndarray
+        Every logged series over ``t_s`` (rates in rad/s and omega0, angles in deg, the field in T ...).
+    diverged : bool
+    """
+
+    case: Case
+    folder: Path
+    summary: dict[str, Any] = field(repr=False)
+    t_s: np.ndarray = field(repr=False)
+    series: dict[str, np.ndarray] = field(repr=False)
+    diverged: bool = False
+    _result: Any = field(default=None, repr=False, compare=False)
+
+    @property
+    def answers(self) -> dict[str, Any]:
+        """The engineer's answers: detumble time (with its threshold), final rate, dipoles, ..."""
+        return dict(self.summary.get("answers") or {})
+
+    @property
+    def statistics(self) -> dict[str, dict[str, float]]:
+        """Series name -> mean/min/max over the analysis window."""
+        return dict(self._result.statistics)
+
+    def series_frame(self):
+        """Every logged series as a pandas DataFrame indexed by time [s] (a column ``t_orbits`` too).
+
+        Raises
+        ------
+        ImportError
+            When pandas is not installed (``pip install pandas``); :attr:`series` has the arrays.
+        """
+        import pandas as pd
+
+        cols = {k: np.asarray(v) for k, v in self.series.items() if np.ndim(v) == 1 and len(v) == len(self.t_s)}
+        wide = {f"{k}_{j}": np.asarray(v)[:, j] for k, v in self.series.items()
+                if np.ndim(v) == 2 and len(v) == len(self.t_s) for j in range(np.shape(v)[1])}
+        df = pd.DataFrame({**cols, **wide}, index=pd.Index(self.t_s, name="t_s"))
+        df.insert(0, "t_orbits", self.t_s / self.case.config.orbit.period_s)
+        return df
+
+    def verdicts_frame(self):
+        """The predictions judged against this run, one row each (pandas DataFrame)."""
+        import pandas as pd
+
+        rows = [{"name": c.name, "verdict": c.verdict, "prediction": c.prediction, "simulation": c.simulation,
+                 "tolerance": c.tolerance, "quantity": c.quantity, "origin": c.origin, "reason": c.reason}
+                for c in self._result.verdicts]
+        return pd.DataFrame(rows)
+
+
+def simulate(case: Case | str | Path, out_dir: str | Path | None = None, *, orbits: float | None = None,
+             overwrite: bool = False, logs: tuple[str, ...] = ()) -> Run:
+    """Run the full simulation of a case and judge its predictions.
+
+    Parameters
+    ----------
+    case : Case, or a case file / scenario name
+    out_dir : str or Path, optional
+        The run folder (default: a new temporary folder, kept; its path is :attr:`Run.folder`).
+    orbits : float, optional
+        Run this many orbits instead of the case's ``run.orbits``.
+    overwrite : bool
+        Allow a non-empty ``out_dir`` (only magstab's own files in it are replaced).
+    logs : tuple of {"rrd", "mcap"}
+        Log files to write (none by default: the series are in memory).
+
+    Returns
+    -------
+    Run
+    """
+    from magstab.validation.runs.simulate import simulate_case
+
+    c = case if isinstance(case, Case) else load(case)
+    folder = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix=f"magstab-{c.name}-"))
+    res = simulate_case(c.config, folder, orbits=orbits, overwrite=overwrite, formats=tuple(logs), keep_series=True)
+    t, series = res.trajectory
+    return Run(c, folder, res.summary, np.asarray(t), {k: np.asarray(v) for k, v in series.items()}, res.diverged, res)
+
+
+def derive(check: bool = False) -> int:
+    """Regenerate the derivation artifacts (``magstab derive``), or check them (``--check``).
+
+    Parameters
+    ----------
+    check : bool
+        Compare instead of writing: 0 when every committed artifact is what the code derives.
+
+    Returns
+    -------
+    int
+        The command's exit status (0: done / up to date).
+    """
+    import os
+    import subprocess
+    import sys
+
+    # a child process: sympy's printed output is reproducible only with PYTHONHASHSEED=0
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    return subprocess.run([sys.executable, "-m", "magstab.cli", "derive", *(["--check"] if check else [])],
+                          env=env, check=False).returncode
+
+
+def report(case: Case | str | Path, out_dir: str | Path, *, force: bool = False) -> list[Path]:
+    """Write the stability-margin report (``magstab report``): report.html, report.md, margins.json.
+
+    Parameters
+    ----------
+    case : Case, or a case file / scenario name
+        A :class:`Case` edited in Python is written next to the report as ``case.toml`` first.
+    out_dir : str or Path
+    force : bool
+        Allow a non-empty ``out_dir`` (only magstab's own files in it are replaced).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    from magstab.reports.report import write_report
+
+    if isinstance(case, Case):
+        src = Path(tempfile.mkdtemp(prefix="magstab-case-")) / f"{case.name}.toml"
+        src.write_text(case.to_toml(), encoding="utf-8")
+        case = src
+    return write_report(case, out_dir, force=force)

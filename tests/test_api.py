@@ -1,0 +1,73 @@
+"""The Python API (magstab.api, `import magstab`): the notebook example runs, the API and the
+command line give the same numbers, bad keys are refused like in a case file."""
+
+from __future__ import annotations
+
+import json
+import runpy
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import magstab
+from magstab.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[1]
+SSO = ROOT / "examples" / "cubesat-6u-sso.toml"
+
+
+def test_the_notebook_example_runs(capsys) -> None:
+    runpy.run_path(str(ROOT / "examples" / "notebook_6u.py"), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "detumbled (|w| < 0.5 deg/s)" in out and "bdot.deviation.near_polar" in out
+
+
+def test_import_magstab_is_cheap_and_names_the_api() -> None:
+    code = "import sys, magstab; print(sorted(m for m in ('sympy', 'casadi', 'rerun') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+    for name in magstab.API:
+        assert callable(getattr(magstab, name))
+    with pytest.raises(AttributeError):
+        magstab.no_such_name  # noqa: B018
+
+
+def test_with_values_checks_keys_like_a_case_file() -> None:
+    case = magstab.load(SSO)
+    assert case.with_values({"control.gain": 4e4}).config.control.gain == 4e4
+    assert case.config.control.gain == 2e4  # the original is unchanged
+    with pytest.raises(InputError, match="did you mean 'control.gain'"):
+        case.with_values({"control.gian": 1.0})
+    with pytest.raises(InputError, match="orbit.inclination_deg"):
+        case.with_values({"orbit.inclination_deg": 200.0})
+
+
+def test_build_load_and_scenarios() -> None:
+    assert "bdot-polar-75-direct" in magstab.scenarios()
+    a = magstab.load("bdot-polar-75-direct")
+    b = magstab.build(a.raw)
+    assert a.config == b.config
+    c = magstab.build(__import__("tomllib").loads(a.to_toml()))  # TOML text reads back as the same case
+    assert c.config == a.config
+    with pytest.raises(InputError):
+        magstab.load("no-such-case.toml")
+
+
+def test_api_and_cli_give_the_same_run(tmp_path: Path) -> None:
+    run = magstab.simulate(SSO, tmp_path / "api", orbits=2)
+    cli = subprocess.run([sys.executable, "-m", "magstab.cli", "simulate", str(SSO), "--orbits", "2",
+                          "--out", str(tmp_path / "cli"), "--format", "mcap"], capture_output=True, text=True)
+    assert cli.returncode == 0, cli.stderr
+    summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert run.answers["final_orbit_rate_deg_s"] == summary["answers"]["final_orbit_rate_deg_s"]
+    assert run.statistics["spin_rate_orbital"]["mean"] == summary["spin_rate_orbital"]["mean"]
+    df = run.series_frame()
+    assert len(df) == len(run.t_s) and np.allclose(df["t_orbits"].iloc[-1], 2.0)
+    assert set(run.verdicts_frame()["verdict"]) <= {"confirmed", "weak", "refuted", "inconclusive", "does not apply"}
+
+
+def test_every_parameter_of_the_api_is_documented(assert_module_documented) -> None:
+    assert_module_documented("magstab.api")
