@@ -1,7 +1,7 @@
-"""The README's speed table, generated from ``benchmarks/results.json`` (never typed).
+"""The speed table of docs/performance.md, generated from ``benchmarks/results.json`` (never typed).
 
 ``python benchmarks/readme_table.py`` rewrites the block between the markers
-``<!-- speed-table -->`` and ``<!-- /speed-table -->`` in README.md; ``benchmarks/run.py`` calls
+``<!-- speed-table -->`` and ``<!-- /speed-table -->`` in docs/performance.md; ``benchmarks/run.py`` calls
 it after writing ``results.json``.
 """
 
@@ -135,5 +135,5 @@ def update_readme(results: Path, readme: Path) -> None:
 
 
 if __name__ == "__main__":
-    update_readme(HERE / "results.json", HERE.parent / "README.md")
+    update_readme(HERE / "results.json", HERE.parent / "docs" / "performance.md")
     sys.exit(0)

@@ -718,8 +718,8 @@ def main(argv: list[str] | None = None) -> int:
         if output == HERE / "results.json":
             from readme_table import update_readme
 
-            update_readme(output, HERE.parent / "README.md")
-            log("updated the speed table in README.md")
+            update_readme(output, HERE.parent / "docs" / "performance.md")
+            log("updated the speed table in docs/performance.md")
     shutil.rmtree(cache, ignore_errors=True)
     return 0 if not failed else 1
 

@@ -274,7 +274,9 @@ def _announce(name: str, source: str, folder: Path) -> None:
         return
     _announced.add(model)
     rate = _rate(folder)
-    usual = f"usually ~{max(1.0, len(source) / rate):.0f} s here" if rate else "usually 5-60 s"
+    # an estimate from this cache's measured compile rates (bytes of C per second), never a guess
+    usual = (f"~{max(1.0, len(source) / rate):.0f} s at the rate of the last compiles here" if rate
+             else "no compile time measured in this cache yet")
     note(f"compiling {model} to C (first run of this model; cached in {folder}; {usual})")
 
 

@@ -16,7 +16,7 @@ def run(check: bool = False, as_json: bool = False, groups: Sequence[str] | None
     ----------
     check : bool
         Regenerate in memory and compare with the committed artifacts (and, for all groups, the
-        README's generated findings table); return 1 and name every differing result when any
+        generated findings table in docs/findings.md); return 1 and name every differing result when any
         differs.  Writes nothing.
     as_json : bool
         Print ``{"results": {NAME: record}}`` for every result to stdout.  Writes nothing.
@@ -56,9 +56,9 @@ def run(check: bool = False, as_json: bool = False, groups: Sequence[str] | None
 
         problems = registry.check_artifacts(derivations)
         if not groups and not findings.check_readme():
-            print("derive --check: README.md's findings table differs from the one generated from "
+            print("derive --check: docs/findings.md's findings table differs from the one generated from "
                   "symbolic/derived/*.json and symbolic/measured.json", file=sys.stderr)
-            print("run `magstab derive` and review the diff of README.md", file=sys.stderr)
+            print("run `magstab derive` and review the diff of docs/findings.md", file=sys.stderr)
             return 1
         if not problems:
             n = sum(len(d.results) for d in derivations)

@@ -189,6 +189,9 @@ def judge(
         if sim is None:
             why = shortened or "no samples of the series in the analysis window"
             return claim("inconclusive", why, None)
+        if remaining_drift is not None and math.isinf(remaining_drift):
+            return claim("inconclusive", "not settled: the analysis window holds fewer than three whole orbits, "
+                         "too short to tell whether its mean still moves" + (f"; {shortened}" if shortened else ""), sim)
         if remaining_drift is not None and not (remaining_drift <= 0.5 * pred.tolerance):
             return claim(
                 "inconclusive",

@@ -526,10 +526,14 @@ class AnalysisConfig:
         Start and end, in orbits from t = 0.
     window_s : tuple of 2 floats
         The same in seconds.
+    default_window : bool
+        True when the file gave no ``window_orbits`` (the second half of the run): a run
+        shortened or lengthened with ``--orbits`` then takes the second half of *its* length.
     """
 
     window_orbits: tuple[float, float]
     window_s: tuple[float, float]
+    default_window: bool = False
 
 
 @dataclass(frozen=True)
@@ -1060,7 +1064,8 @@ def _analysis(t: Table, run: RunConfig, orbit: OrbitConfig) -> AnalysisConfig:
     w = t.vector("window_orbits", 2, (run.orbits / 2.0, run.orbits), unit="orbits")
     if not 0.0 <= w[0] < w[1] <= run.orbits * (1 + 1e-12):
         raise t.err("window_orbits", list(w), f"needs 0 <= start < end <= run.orbits = {run.orbits:g}")
-    return AnalysisConfig(window_orbits=(w[0], w[1]), window_s=(w[0] * orbit.period_s, w[1] * orbit.period_s))
+    return AnalysisConfig(window_orbits=(w[0], w[1]), window_s=(w[0] * orbit.period_s, w[1] * orbit.period_s),
+                          default_window="window_orbits" not in t.raw)
 
 
 def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | None = None) -> CaseConfig:

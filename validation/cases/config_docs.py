@@ -19,6 +19,15 @@ from typing import Any, Iterator
 
 __all__ = ["MEANINGS", "record_schema", "schema_markdown"]
 
+#: Defaults computed from other keys, in words (the validator's value differs from case to case).
+COMPUTED_DEFAULTS: dict[str, str] = {
+    "analysis.window_orbits": "the second half of the run: [run.orbits / 2, run.orbits]",
+}
+#: Keys required only together with another key (the default column says when).
+CONDITIONALLY_REQUIRED: dict[str, str] = {
+    "magnet.axis": "required with `eta`; not used with `dipole_A_m2`",
+}
+
 #: What each key means (units, defaults and ranges come from the validator).
 MEANINGS: dict[str, str] = {
     "name": "Case name (letters, digits, '-', '_', '.'); names the run folder and the recording.",
@@ -202,7 +211,12 @@ def record_schema() -> dict[str, dict[str, Any]]:
         out.setdefault(name, {}).update(facts)
     for name, rec in out.items():
         if "defaults" in rec:
-            rec["default"] = " or ".join(sorted(rec.pop("defaults")))
+            seen = sorted(rec.pop("defaults"))
+            # a default computed from other keys differs between the recorded cases: say what it is
+            rec["default"] = seen[0] if len(seen) == 1 else COMPUTED_DEFAULTS.get(name, "depends on the case")
+        if name in CONDITIONALLY_REQUIRED:
+            rec.pop("required", None)
+            rec["default"] = CONDITIONALLY_REQUIRED[name]
         rec.setdefault("kind", "table")
     return dict(sorted(out.items(), key=lambda kv: _order(kv[0])))
 

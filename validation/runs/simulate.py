@@ -525,7 +525,9 @@ def simulate_case(
             raise InputError(f"orbits = {orbits!r}: the run ({duration:g} s) is shorter than one step ({cfg.run.step_s:g} s)")
         overrides["orbits"] = float(orbits)
         window = (min(window[0], duration), min(window[1], duration))
-        if window[0] >= window[1]:  # the case's window lies beyond the shortened run
+        if window[0] >= window[1] or cfg.analysis.default_window:
+            # the case's window lies beyond the shortened run, or the case gave none: the
+            # default is the second half of the run actually simulated
             window = (duration / 2.0, duration)
         overrides["window_s"] = list(window)
 

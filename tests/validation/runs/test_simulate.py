@@ -146,8 +146,15 @@ def test_passive_run_with_rods(tmp_path: Path) -> None:
 
 
 def test_a_diverging_run_is_kept_and_marked(tmp_path: Path) -> None:
-    # k = 1e11 with a 1 s RK4 step is far outside RK4's stability region: a genuine blow-up
-    cfg = config_from_dict(scenario("bdot-polar-75-direct", **{"control.gain": 1e11, "run.orbits": 0.05}))
+    # k = 1e11 with a 1 s RK4 step is far outside RK4's stability region: a genuine blow-up.
+    # The case-file check refuses it before the run (validation/step_check.py); the run machinery
+    # must still keep what a diverging run computed, so the gain is set past the check.
+    with pytest.raises(InputError, match="run.step_s"):
+        config_from_dict(scenario("bdot-polar-75-direct", **{"control.gain": 1e11, "run.orbits": 0.05}))
+    import dataclasses
+
+    cfg = config_from_dict(scenario("bdot-polar-75-direct", **{"run.orbits": 0.05}))
+    cfg = dataclasses.replace(cfg, control=dataclasses.replace(cfg.control, gain=1e11))
     res = simulate_case(cfg, tmp_path / "div")
     assert res.diverged
     status = read_status(res.logs.directory)
