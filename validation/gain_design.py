@@ -5,12 +5,22 @@ spin, for the cone model and ideal torquers; what an engineer chooses a gain for
 transient: the detumble time from their initial rate, with their torquers' saturation and field
 model.  :func:`gain_design` runs the case itself at a grid of gains, batched through one compiled
 model (the gain is a run-time parameter), and reads off per gain the detumble time (from when
-|omega| stays below the threshold), the rate and spin-axis pointing over the last orbit and whether
-the run diverged.
+|omega| stays below the threshold), the rate and spin-axis pointing over the last orbit, the
+fraction of the last orbit an axis spends at the torquer limit, and whether the run diverged.
 
-The recommended range is stated with its criterion: the gains whose detumble time is within
-:data:`NEAR_BEST` of the shortest on the grid.  A grid whose shortest time sits at an end of the
-grid says so (the optimum may lie outside it).
+The grid is fixed by the satellite's physics, not by the gain in the file
+(:func:`reference_gain`): ``k_ref`` is the gain whose averaging parameter is 1 (-Bdot:
+``eps = k (mu_e/r^3)^2 / (C omega0) = 1``; B-cross: ``eps_c = k / (J_min omega0) = 1``), and the grid
+is :data:`GRID_EPS` times ``k_ref``.  The same satellite therefore gets the same recommendation
+whatever gain its file holds.  Gains beyond RK4's stability limit at the case's step
+(:mod:`magstab.validation.step_check`, unsaturated torquers) are left out and listed.
+
+The recommended range is stated with its criteria: the gains whose detumble time is within
+:data:`NEAR_BEST` of the shortest on the grid, whose final pointing is within
+:data:`POINTING_MARGIN_DEG` of the best final pointing of the detumbled gains, and (with saturating
+torquers) whose last orbit spends at most :data:`SATURATION_LIMIT` of its time at the limit; the
+contiguous block of such gains with the shortest detumble time.  A best gain or a range at an end
+of the grid says so (the optimum or the range may continue beyond it).
 
 Any law with a gain (``CONTROL_LAWS[law].gain_name``: -Bdot, sampled or not, and B-cross).  For
 B-cross the published rule of Avanzini & Giulietti (:mod:`magstab.validation.gain_rules`) is
@@ -26,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["NEAR_BEST", "gain_design"]
+__all__ = ["NEAR_BEST", "POINTING_MARGIN_DEG", "SATURATION_LIMIT", "GRID_EPS", "reference_gain", "gain_design"]
 
 
 def _judge_rule(rule_rows: list[dict[str, Any]], best_h: float | None) -> dict[str, Any]:
@@ -45,19 +55,138 @@ def _judge_rule(rule_rows: list[dict[str, Any]], best_h: float | None) -> dict[s
 
 #: A gain is "recommended" when its detumble time is within this fraction of the shortest.
 NEAR_BEST = 0.10
+#: ... and its final spin-axis pointing within this many degrees of the best on the grid [deg].
+POINTING_MARGIN_DEG = 2.0
+#: ... and (saturating torquers) at most this fraction of its last orbit at the limit on an axis.
+SATURATION_LIMIT = 0.10
+#: The grid: multiples of the reference gain (averaging parameter 1), 1e-3 .. 3, log-spaced.
+GRID_EPS = np.geomspace(1e-3, 3.0, 22)
+
+
+def reference_gain(cfg: Any) -> tuple[float, str]:
+    """The satellite's own gain scale: the gain whose averaging parameter is 1.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        An active case with a gain.
+
+    Returns
+    -------
+    (float, str)
+        ``k_ref`` in the law's gain unit, and its definition with the numbers.
+    """
+    w0 = cfg.orbit.omega0_rad_s
+    moments = sorted(float(m) for m in cfg.satellite.principal_moments_kg_m2)
+    if cfg.control.law == "bcross":
+        k = moments[0] * w0
+        return k, f"eps_c = k/(J_min omega0) = 1: k_ref = {moments[0]:.4g} kg m^2 x {w0:.4g} rad/s = {k:.4g} N m s"
+    b = cfg.field.earth_dipole_T_m3 / cfg.orbit.radius_m**3
+    k = moments[2] * w0 / b**2
+    return k, (f"eps = k (mu_e/r^3)^2/(C omega0) = 1: k_ref = {moments[2]:.4g} kg m^2 x {w0:.4g} rad/s / "
+               f"({b * 1e6:.4g} uT)^2 = {k:.4g} A m^2 s/T")
+
+
+def _grid(cfg: Any, factors: np.ndarray | None) -> tuple[np.ndarray, dict[str, Any]]:
+    """The gains to run: the physics grid (or ``factors`` x the case's gain), less those RK4 cannot integrate."""
+    import dataclasses
+
+    from magstab.validation.step_check import fastest_rates
+
+    k_ref, ref_def = reference_gain(cfg)
+    if factors is None:
+        gains, basis = k_ref * GRID_EPS, f"{len(GRID_EPS)} gains from {GRID_EPS[0]:g} to {GRID_EPS[-1]:g} x k_ref ({ref_def})"
+    else:
+        gains, basis = cfg.control.gain * np.asarray(factors, dtype=float), "multiples of the case's gain (asked for)"
+    unstable: list[float] = []
+    if cfg.run.integrator == "rk4" and cfg.control.max_dipole_A_m2 is None:
+        keep = []
+        for k in gains:
+            rates = fastest_rates(dataclasses.replace(cfg, control=dataclasses.replace(cfg.control, gain=float(k))))
+            (keep if not rates or cfg.run.step_s <= rates[0].max_step_s else unstable).append(float(k))
+        gains = np.asarray(keep)
+    return gains, {"k_ref": k_ref, "k_ref_definition": ref_def, "grid": basis, "left_out_unstable": unstable}
+
+
+def _saturated_fraction(system: Any, t: np.ndarray, x: np.ndarray, p: np.ndarray, m_max: float | None) -> float | None:
+    """Fraction of the samples with an axis of the control dipole at the limit (None: ideal torquers)."""
+    if m_max is None or system.outputs is None or "m_ctrl1" not in system.output_names:
+        return None
+    j = system.output_names.index("m_ctrl1")
+    f = system.outputs.map(len(t))
+    y = np.asarray(f(t[None, :], x.T, np.repeat(p[:, None], len(t), axis=1)))
+    m = y[j:j + 3, :]
+    return float(np.mean(np.any(np.abs(m) >= m_max * (1 - 1e-9), axis=0)))
+
+
+def _recommend(rows: list[dict[str, Any]], thr: float, n_orb: float, saturating: bool) -> tuple[dict[str, Any] | None, str]:
+    """The contiguous block of gains that meets every criterion, with the shortest detumble time.
+
+    Its ends are interpolated between grid points where the neighbour outside fails on the
+    detumble time alone (log-linear in k); ``grid_points`` lists the grid gains inside.
+    """
+    times = [r["detumble_time_h"] for r in rows]
+    ok = [j for j, v in enumerate(times) if v is not None]
+    if not ok:
+        return None, f"no gain on the grid detumbles below {thr:g} deg/s within {n_orb:g} orbits"
+    best = min(times[j] for j in ok)
+    best_point = min(rows[j]["final_spin_axis_to_orbit_normal_deg"] for j in ok)
+    fit = [j in ok and times[j] <= (1 + NEAR_BEST) * best
+           and rows[j]["final_spin_axis_to_orbit_normal_deg"] <= best_point + POINTING_MARGIN_DEG
+           and (not saturating or (rows[j]["final_saturated_fraction"] or 0.0) <= SATURATION_LIMIT)
+           for j in range(len(rows))]
+    blocks, cur = [], []
+    for j, f in enumerate(fit):
+        if f:
+            cur.append(j)
+        elif cur:
+            blocks, cur = blocks + [cur], []
+    blocks += [cur] if cur else []
+    criterion = (f"detumble time (|omega| stays below {thr:g} deg/s) within {NEAR_BEST * 100:.0f} % of the shortest on "
+                 f"the grid ({best:.3g} h), final spin-axis pointing within {POINTING_MARGIN_DEG:g} deg of the best "
+                 f"({best_point:.3g} deg)" + (f", at most {SATURATION_LIMIT * 100:.0f} % of the last orbit at the torquer "
+                                               "limit" if saturating else ""))
+    if not blocks:
+        jb = min(ok, key=lambda j: times[j])
+        rb = rows[jb]
+        return None, (f"no gain meets every criterion ({criterion}); the fastest, k = {rb['gain']:.3g}, points its spin "
+                      f"axis {rb['final_spin_axis_to_orbit_normal_deg']:.3g} deg from the orbit normal"
+                      + (f" with {100 * (rb['final_saturated_fraction'] or 0.0):.3g} % of the last orbit saturated"
+                         if saturating else ""))
+    blk = min(blocks, key=lambda b: min(times[j] for j in b))
+    limit = (1 + NEAR_BEST) * best
+
+    def edge(inside: int, outside: int) -> float:
+        # between grid points the time criterion's edge is interpolated (log k, time linear) when
+        # the outside neighbour fails on time alone; else the range ends at the grid point
+        k_in, t_in = rows[inside]["gain"], times[inside]
+        t_out = times[outside] if 0 <= outside < len(rows) else None
+        if t_out is None or t_out <= limit or t_out == t_in:
+            return k_in
+        other_ok = (rows[outside]["final_spin_axis_to_orbit_normal_deg"] <= best_point + POINTING_MARGIN_DEG and
+                    (not saturating or (rows[outside]["final_saturated_fraction"] or 0.0) <= SATURATION_LIMIT))
+        if not other_ok:
+            return k_in
+        a = (limit - t_in) / (t_out - t_in)
+        return float(math.exp(math.log(k_in) + a * (math.log(rows[outside]["gain"]) - math.log(k_in))))
+
+    return {"k_min": edge(blk[0], blk[0] - 1), "k_max": edge(blk[-1], blk[-1] + 1), "criterion": criterion,
+            "grid_points": [rows[j]["gain"] for j in blk],
+            "at_grid_edge": blk[0] == 0 or blk[-1] == len(rows) - 1}, ""
 
 
 def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | None = None,
                 threshold_deg_s: float | None = None) -> dict[str, Any]:
-    """Detumble time and final spin against the gain, from batched full simulations.
+    """Detumble time, final spin and saturation against the gain, from batched full simulations.
 
     Parameters
     ----------
     cfg : CaseConfig
         An active case whose law has a gain (its saturation, field model and initial rate are
-        used as they are).
+        used as they are; its own gain only as the "this case" mark).
     factors : array, optional
-        Gains as multiples of the case's gain (default 13 values from 1/30 to 30, log-spaced).
+        Gains as multiples of the case's gain instead of the physics grid (:data:`GRID_EPS` x
+        :func:`reference_gain`).
     orbits : float, optional
         Length of each run (default the case's run length, at most 12 orbits).
     threshold_deg_s : float, optional
@@ -67,87 +196,50 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
     Returns
     -------
     dict
-        ``gains``, ``detumble_time_h`` / ``_orbits`` (None: not within the run), ``final_rate_omega0``,
-        ``final_spin_axis_to_orbit_normal_deg``, ``diverged``, ``recommended`` (``{"k_min",
-        "k_max", "criterion"}`` or None with the reason), ``best_at_grid_edge``; ``law``,
-        ``gain_name``, ``gain_unit``; ``published_rule`` (B-cross: the Avanzini-Giulietti gain,
-        its runs and ``verdict``; else None).
+        ``rows`` (per gain: ``gain``, ``detumble_time_h`` / ``_orbits`` (None: not within the run),
+        ``final_rate_omega0``, ``final_spin_axis_to_orbit_normal_deg``, ``final_saturated_fraction``,
+        ``diverged``), ``recommended`` (``{"k_min", "k_max", "criterion", "at_grid_edge"}`` or None
+        with ``reason``), ``best_at_grid_edge``, ``k_ref`` and its definition, ``grid``,
+        ``left_out_unstable``; ``law``, ``gain_name``, ``gain_unit``; ``published_rule``
+        (B-cross: the Avanzini-Giulietti gain, its runs and ``verdict``; else None).
 
     Raises
     ------
     InputError
         The case's law has no gain (the sign law).
     """
-    from magstab.numeric.integrators import simulate_batch
-    from magstab.validation.runs.answers import DETUMBLE_DEG_S, stays_below_since
-    from magstab.numeric.attitude import body_to_reference
-    from magstab.validation.cases.case_model import build_system, initial_state_for
-
     from magstab.errors import InputError
+    from magstab.numeric.integrators import simulate_batch
     from magstab.numeric.torques import CONTROL_LAWS
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+    from magstab.validation.runs.answers import DETUMBLE_DEG_S
 
     law = CONTROL_LAWS[cfg.control.law]
     if law.gain_name is None:
         raise InputError(f"control.law = {cfg.control.law!r} has no gain to design (allowed: "
                          f"{sorted(k for k, v in CONTROL_LAWS.items() if v.gain_name)})")
     thr = DETUMBLE_DEG_S if threshold_deg_s is None else float(threshold_deg_s)
-    f = np.geomspace(1 / 30, 30, 13) if factors is None else np.asarray(factors, dtype=float)
-    gains = cfg.control.gain * f
+    gains, grid = _grid(cfg, factors)
     rule = None
+    rule_gains: list[float] = []
     if cfg.control.law == "bcross":
         from magstab.validation.gain_rules import avanzini_giulietti_gain
 
         rule = avanzini_giulietti_gain(cfg)
         rule_gains = sorted({rule["k_min"], rule["k_max"]})
-    else:
-        rule_gains = []
     all_gains = np.concatenate([gains, rule_gains])
     system, orbit, rods = build_system(cfg)
     x0 = initial_state_for(cfg, system, rods)
     P = np.repeat(np.asarray(system.default_params, dtype=float)[None, :], len(all_gains), axis=0)
     P[:, system.param_names.index(law.gain_name)] = all_gains
-    period = cfg.orbit.period_s
     n_orb = min(cfg.run.orbits, 12.0) if orbits is None else float(orbits)
-    batch = simulate_batch(system, np.repeat(x0[None, :], len(all_gains), axis=0), P, t_end=n_orb * period,
-                           dt=cfg.run.step_s, output_every=cfg.run.log_steps(n_orb * period))
-    t = batch.t
-    i = math.radians(cfg.orbit.inclination_deg)
-    n_world = np.array([0.0, -math.sin(i), math.cos(i)])  # orbit normal in Y (as simulate logs it)
-    last = t >= t[-1] - period
-    rows = []
-    for b, k in enumerate(all_gains):
-        x = batch.x[b]
-        good = np.all(np.isfinite(x), axis=1)
-        diverged = bool(np.isfinite(batch.diverged_at[b])) if batch.diverged_at is not None else not good.all()
-        w = x[:, 4:7]
-        rate = np.degrees(np.linalg.norm(w, axis=1))
-        since = None if diverged else stays_below_since(t, rate, thr)
-        w_world = body_to_reference(x[:, 0:4], w)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            c = np.abs(w_world @ n_world) / np.linalg.norm(w_world, axis=1)
-        pointing = np.degrees(np.arccos(np.clip(c, 0.0, 1.0)))
-        rows.append({
-            "gain": float(k),
-            "detumble_time_h": None if since is None else since / 3600.0,
-            "detumble_time_orbits": None if since is None else since / period,
-            "final_rate_omega0": None if diverged else float(np.radians(rate[last]).mean() / orbit.omega0),
-            "final_spin_axis_to_orbit_normal_deg": None if diverged else float(np.nanmean(pointing[last])),
-            "diverged": diverged,
-        })
+    batch = simulate_batch(system, np.repeat(x0[None, :], len(all_gains), axis=0), P, t_end=n_orb * cfg.orbit.period_s,
+                           dt=cfg.run.step_s, output_every=cfg.run.log_steps(n_orb * cfg.orbit.period_s))
+    rows = [_row(cfg, system, batch, b, float(k), P[b], thr, orbit.omega0) for b, k in enumerate(all_gains)]
     rule_rows, rows = rows[len(gains):], rows[:len(gains)]
+    rec, reason = _recommend(rows, thr, n_orb, cfg.control.max_dipole_A_m2 is not None)
     times = [r["detumble_time_h"] for r in rows]
     ok = [j for j, v in enumerate(times) if v is not None]
-    rec: dict[str, Any] | None
-    if not ok:
-        rec = None
-        reason = f"no gain on the grid detumbles below {thr:g} deg/s within {n_orb:g} orbits"
-    else:
-        best = min(times[j] for j in ok)
-        near = [j for j in ok if times[j] <= (1 + NEAR_BEST) * best]
-        rec = {"k_min": float(gains[min(near)]), "k_max": float(gains[max(near)]),
-               "criterion": f"detumble time (|omega| stays below {thr:g} deg/s) within {NEAR_BEST * 100:.0f} % of the "
-                            f"shortest on the grid ({best:.3g} h)"}
-        reason = ""
     j_best = min(ok, key=lambda j: times[j]) if ok else None
     published = None
     if rule is not None:
@@ -155,15 +247,41 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
         every = [times[j] for j in ok] + [r["detumble_time_h"] for r in rule_rows if r["detumble_time_h"] is not None]
         published = {**rule, "rows": rule_rows, **_judge_rule(rule_rows, min(every, default=None))}
     return {
-        "law": cfg.control.law,
-        "gain_name": law.gain_name,
-        "gain_unit": law.gain_unit,
-        "published_rule": published,
-        "threshold_deg_s": thr,
-        "orbits": n_orb,
-        "rows": rows,
-        "recommended": rec,
-        "reason": reason,
+        "law": cfg.control.law, "gain_name": law.gain_name, "gain_unit": law.gain_unit, "published_rule": published,
+        "threshold_deg_s": thr, "orbits": n_orb, "rows": rows, "recommended": rec, "reason": reason,
         "best_at_grid_edge": j_best in (0, len(gains) - 1) if j_best is not None else None,
-        "saturation_A_m2": cfg.control.max_dipole_A_m2,
+        "saturation_A_m2": cfg.control.max_dipole_A_m2, **grid,
+        "criteria": {"near_best": NEAR_BEST, "pointing_margin_deg": POINTING_MARGIN_DEG,
+                     "saturation_limit": SATURATION_LIMIT},
+    }
+
+
+def _row(cfg: Any, system: Any, batch: Any, b: int, k: float, p: np.ndarray, thr: float, w0: float) -> dict[str, Any]:
+    """One gain's answers from its batch member."""
+    from magstab.numeric.attitude import body_to_reference
+    from magstab.validation.runs.answers import stays_below_since
+
+    t, period = batch.t, cfg.orbit.period_s
+    i = math.radians(cfg.orbit.inclination_deg)
+    n_world = np.array([0.0, -math.sin(i), math.cos(i)])  # orbit normal in Y (as simulate logs it)
+    last = t >= t[-1] - period
+    x = batch.x[b]
+    good = np.all(np.isfinite(x), axis=1)
+    diverged = bool(np.isfinite(batch.diverged_at[b])) if batch.diverged_at is not None else not good.all()
+    w = x[:, 4:7]
+    rate = np.degrees(np.linalg.norm(w, axis=1))
+    since = None if diverged else stays_below_since(t, rate, thr)
+    w_world = body_to_reference(x[:, 0:4], w)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.abs(w_world @ n_world) / np.linalg.norm(w_world, axis=1)
+    pointing = np.degrees(np.arccos(np.clip(c, 0.0, 1.0)))
+    sat = None if diverged else _saturated_fraction(system, t[last], x[last], p, cfg.control.max_dipole_A_m2)
+    return {
+        "gain": k,
+        "detumble_time_h": None if since is None else since / 3600.0,
+        "detumble_time_orbits": None if since is None else since / period,
+        "final_rate_omega0": None if diverged else float(np.radians(rate[last]).mean() / w0),
+        "final_spin_axis_to_orbit_normal_deg": None if diverged else float(np.nanmean(pointing[last])),
+        "final_saturated_fraction": sat,
+        "diverged": diverged,
     }

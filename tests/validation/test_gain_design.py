@@ -51,3 +51,43 @@ def test_a_law_without_a_gain_is_refused() -> None:
 
     with pytest.raises(InputError, match="no gain to design"):
         gain_design(load_config("cubesat-3u-bdot-sign"))
+
+
+def test_the_grid_and_the_recommendation_do_not_depend_on_the_files_gain() -> None:
+    """The same 6U from three starting gains: one grid (the satellite's k_ref), one range."""
+    import math
+    from pathlib import Path
+
+    import magstab
+    from magstab.validation.gain_design import GRID_EPS, POINTING_MARGIN_DEG, reference_gain
+
+    case = magstab.load(Path(__file__).resolve().parents[2] / "examples" / "cubesat-6u-sso.toml")
+    cfg = case.config
+    k_ref, _ = reference_gain(cfg)
+    # k_ref from its definition, computed here from the case's numbers: eps_direct(k_ref) = 1
+    assert cfg.derived()["eps_direct"] * k_ref / cfg.control.gain == __import__("pytest").approx(1.0, rel=1e-12)
+    out = [gain_design(case.with_values({"control.gain": k}).config, orbits=6.0) for k in (2e4, 3.2e5)]
+    assert [r["gain"] for r in out[0]["rows"]] == [r["gain"] for r in out[1]["rows"]]
+    np.testing.assert_allclose([r["gain"] for r in out[0]["rows"]], k_ref * GRID_EPS)
+    assert out[0]["recommended"] == out[1]["recommended"]
+    rec = out[0]["recommended"]
+    assert rec["k_min"] < rec["k_max"]  # a range, its ends interpolated between grid points
+    rows = out[0]["rows"]
+    done = [r for r in rows if r["detumble_time_h"] is not None]
+    best = min(r["detumble_time_h"] for r in done)
+    best_point = min(r["final_spin_axis_to_orbit_normal_deg"] for r in done)
+    for r in rows:
+        if r["gain"] in rec["grid_points"]:
+            assert r["detumble_time_h"] <= 1.1 * best
+            assert r["final_spin_axis_to_orbit_normal_deg"] <= best_point + POINTING_MARGIN_DEG
+    assert not rec["at_grid_edge"] and out[0]["best_at_grid_edge"] is False
+    assert all(math.isfinite(r["gain"]) for r in rows)
+
+
+def test_a_range_at_the_end_of_the_grid_is_flagged(tmp_path) -> None:
+    cfg = load_config(write_starter("active", tmp_path / "a.toml"))
+    g = gain_design(cfg, factors=np.array([1 / 30, 1 / 10, 1 / 3]), orbits=6.0)  # every gain too small
+    times = [r["detumble_time_h"] for r in g["rows"]]
+    if all(t is not None for t in times) and times[-1] == min(times):
+        assert g["best_at_grid_edge"] is True
+        assert g["recommended"] is None or g["recommended"]["at_grid_edge"] is True
