@@ -53,6 +53,24 @@ def test_a_law_without_a_gain_is_refused() -> None:
         gain_design(load_config("cubesat-3u-bdot-sign"))
 
 
+def test_the_grid_is_the_satellites_own() -> None:
+    """The grid is GRID_EPS x k_ref, whatever gain the file holds (k_ref: eps_direct = 1)."""
+    import pytest
+
+    import magstab
+    from pathlib import Path
+
+    from magstab.validation.gain_design import GRID_EPS, reference_gain
+
+    case = magstab.load(Path(__file__).resolve().parents[2] / "examples" / "cubesat-6u-sso.toml")
+    k_ref, _ = reference_gain(case.config)
+    assert reference_gain(case.with_values({"control.gain": 9e5}).config)[0] == k_ref
+    assert case.config.derived()["eps_direct"] * k_ref / case.config.control.gain == pytest.approx(1.0, rel=1e-12)
+    g = gain_design(case.with_values({"control.gain": 9e5}).config, orbits=1.0)
+    np.testing.assert_allclose([r["gain"] for r in g["rows"]], k_ref * GRID_EPS)
+
+
+@__import__("pytest").mark.slow
 def test_the_grid_and_the_recommendation_do_not_depend_on_the_files_gain() -> None:
     """The same 6U from three starting gains: one grid (the satellite's k_ref), one range."""
     import math

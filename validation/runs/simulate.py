@@ -427,7 +427,7 @@ def cached_predictions(cfg: CaseConfig, window_s: tuple[float, float], compute: 
 
     validation_dir = Path(__file__).resolve().parents[1]
     h = hashlib.sha256(source_digest().encode())
-    for f in [validation_dir / "predictions.py",
+    for f in [validation_dir / "predictions.py", validation_dir / "domains.py", validation_dir / "law_predictions.py",
               *sorted((validation_dir.parent / "symbolic" / "derived").glob("*.json"))]:
         h.update(f.read_bytes() if f.is_file() else b"")
     h.update(json.dumps([cfg.to_dict(), list(window_s)], sort_keys=True, default=repr).encode())
