@@ -400,6 +400,32 @@ def limit_values(name: str, bind: dict[str, float]) -> list[tuple[str, float | N
     return out
 
 
+def _limit_predictions(bind: dict[str, float], i_deg: float, eps_name: str) -> list[Prediction]:
+    """The preprint's near-polar and near-equatorial formulas at the case (direct dipole).
+
+    Evaluated at the effective inclination ``bind["i"]`` (the prograde mirror of a retrograde
+    orbit); outside its range a formula is listed as "does not apply" with the reason.
+    """
+    out: list[Prediction] = []
+    eps = bind["eps"]
+    i_eff = math.degrees(bind["i"])
+    mirror = retrograde_note(i_deg, i_eff) if i_eff != i_deg else ""
+    for name, (qty, sname, order) in LIMIT_FORMULAS.items():
+        small = bind[sname]
+        basis = (f"O({sname}^2) relative ({sname} = {small:.3g} rad) + O(eps^{order}) of the averaging "
+                 f"({eps_name} = {eps:.3g})")
+        if not in_domain(name, i_eff):
+            # shown with its reason, never judged (scan.py evaluates it everywhere)
+            out.append(Prediction(name, qty, "mean", None, None, basis, "paper", applies=False,
+                                  reason=domain_reason(name, i_deg, i_eff)))
+            continue
+        for cname, val, origin, paper, why in limit_values(name, bind):
+            tol = None if val is None else limit_tolerance(qty, val, small, eps, order)
+            why = "; ".join(x for x in (why, mirror) if x)
+            out.append(Prediction(cname, qty, "mean", val, tol, basis, origin, paper=paper, reason=why))
+    return out
+
+
 def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Prediction]:
     sp_ = small_parameters(cfg)
     eps, i, dl = sp_["eps"], sp_["i"], sp_["delta"]
@@ -440,24 +466,8 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
 
     # the preprint's limits (derived for the direct dipole, Section 3)
     bind = {k: v for k, v in sp_.items() if isinstance(v, float)}
-    direct = cfg.field.model == "direct-dipole"
-    i_eff = math.degrees(i)
-    mirror = retrograde_note(i_deg, i_eff) if i_eff != i_deg else ""
-    for name, (qty, sname, order) in LIMIT_FORMULAS.items():
-        if not direct:
-            continue  # derived for the direct dipole only: magstab's averaging above covers this field
-        small = bind[sname]
-        basis = (f"O({sname}^2) relative ({sname} = {small:.3g} rad) + O(eps^{order}) of the averaging "
-                 f"({eps_name} = {eps:.3g})")
-        if not in_domain(name, i_eff):
-            # shown with its reason, never judged (scan.py evaluates it everywhere)
-            out.append(Prediction(name, qty, "mean", None, None, basis, "paper", applies=False,
-                                  reason=domain_reason(name, i_deg, i_eff)))
-            continue
-        for cname, val, origin, paper, why in limit_values(name, bind):
-            tol = None if val is None else limit_tolerance(qty, val, small, eps, order)
-            why = "; ".join(x for x in (why, mirror) if x)
-            out.append(Prediction(cname, qty, "mean", val, tol, basis, origin, paper=paper, reason=why))
+    if cfg.field.model == "direct-dipole":  # else magstab's averaging above covers the field
+        out += _limit_predictions(bind, i_deg, eps_name)
 
     if cfg.field.model == "simplified-dipole":
         v, why = registry_value("bdot.spin_rate.cone", bind)
