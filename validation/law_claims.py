@@ -151,7 +151,8 @@ def bcross_claims(*, quick: bool = True, progress: Callable[[str], None] = print
         N = np.array(_value("bcross.averaged.field_direction", {"i": i}), dtype=float)
         n, V = np.linalg.eigh(N)  # ascending n: descending damping fraction f = 1 - n
         eps_c, J = 0.05, 0.002
-        probe = case("bcross-probe", control={"law": "bcross", "gain": 1.0}, inclination_deg=inc)
+        # the probe only gives omega0; its gain is a placeholder, small enough for the step check
+        probe = case("bcross-probe", control={"law": "bcross", "gain": 1e-9}, inclination_deg=inc)
         w0 = probe.derived()["omega0_rad_s"]
         k = eps_c * J * w0
         # one degree per second along each eigenvector (S axes = body axes at t = 0)
