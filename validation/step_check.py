@@ -147,8 +147,8 @@ def check_step(cfg, where: str = "") -> None:
         ``run.step_s`` with the value, the rate that forbids it, the largest step that works, and
         (when the right-hand side is smooth) the adaptive integrator as the alternative.
     """
-    if cfg.run.integrator != "rk4":
-        return
+    if cfg.run.integrator != "rk4" or not cfg.run.check_step:
+        return  # the adaptive integrator picks its own step; run.check_step = false opts out
     rates = [r for r in fastest_rates(cfg) if not (r.kind == "damping" and cfg.control.max_dipole_A_m2 is not None)]
     if not rates or cfg.run.step_s <= rates[0].max_step_s:
         return

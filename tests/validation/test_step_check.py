@@ -123,3 +123,10 @@ def test_no_prediction_outside_the_small_gain_range() -> None:
     assert cfg.derived()["eps_direct"] > EPS_MAX
     for p in predictions_for(cfg):
         assert p.value is None and not p.applies and p.reason.startswith("does not apply"), p.name
+
+
+def test_the_check_can_be_turned_off_on_purpose() -> None:
+    raw = tomllib.loads(PICO)
+    raw["run"]["check_step"] = False
+    cfg = config_from_dict(raw)  # accepted: the user asked to watch it diverge
+    assert cfg.run.check_step is False and cfg.run.step_s == 1.0

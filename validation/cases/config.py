@@ -485,6 +485,9 @@ class RunConfig:
         Log a sample every this many seconds (``run.log_every_s``, rounded to whole steps);
         with neither key, the logs hold about :data:`LOG_SAMPLES` samples of the run.  Statistics,
         predictions and verdicts are taken at every step whatever the log rate.
+    check_step : bool
+        Refuse an RK4 step beyond the stability limit of the case's fastest rate
+        (:mod:`magstab.validation.step_check`); False only to watch a run diverge on purpose.
     """
 
     orbits: float
@@ -495,6 +498,7 @@ class RunConfig:
     atol: float = 1e-12
     log_every: int | None = None
     log_every_s: float | None = None
+    check_step: bool = True
 
     def log_steps(self, duration_s: float | None = None) -> int:
         """Steps between logged samples for a run of ``duration_s`` (default: this one's).
@@ -1057,6 +1061,7 @@ def _run(t: Table, orbit: OrbitConfig, initial: InitialConfig, smooth: bool, why
         atol=t.number("atol", 1e-12, lo=0.0, lo_open=True, hi=1e-2),
         log_every=t.integer("log_every", None, lo=1, hi=10**7),
         log_every_s=t.number("log_every_s", None, lo=0.0, lo_open=True, hi=duration, unit="s"),
+        check_step=t.boolean("check_step", True),
     )
 
 
@@ -1152,7 +1157,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     else:
         smooth, why_not = True, ""
     run = _run(
-        top.table("run", ("orbits", "step_s", "integrator", "rtol", "atol", "log_every", "log_every_s")),
+        top.table("run", ("orbits", "step_s", "integrator", "rtol", "atol", "log_every", "log_every_s", "check_step")),
         orbit,
         initial,
         smooth=smooth,

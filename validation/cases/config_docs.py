@@ -108,6 +108,7 @@ MEANINGS: dict[str, str] = {
     "run.rtol": "Relative tolerance (adaptive).",
     "run.atol": "Absolute tolerance (adaptive).",
     "run.log_every": "Steps between logged samples (the logs only: statistics, predictions and verdicts are taken at every step); not with `run.log_every_s`.",
+    "run.check_step": "Refuse an RK4 step beyond the stability limit of the case's fastest rate (the control law's damping, a magnet's or the rods' libration); false only to watch a run diverge on purpose.",
     "run.log_every_s": "Seconds between logged samples, rounded to whole steps (the logs only). Neither key: about 10,000 samples a run.",
     "analysis": "Where the final-state statistics are taken.",
     "analysis.window_orbits": "Analysis window [start, end] (default: the second half of the run).",

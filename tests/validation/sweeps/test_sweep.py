@@ -20,13 +20,16 @@ from magstab.validation.sweeps.store import read_results
 
 
 def short_case(tmp_path: Path, orbits: float = 0.2, name: str = "bdot-short") -> Path:
-    """The preprint's i = 60 deg -Bdot case, cut to a fraction of an orbit (a few hundred steps)."""
+    """The preprint's i = 60 deg -Bdot case, cut to a fraction of an orbit (a few hundred steps).
+
+    ``run.check_step = false``: the tests make runs diverge on purpose (a gain of 1e12 at 1 s),
+    which the case-file check would otherwise refuse before the run."""
     text = scenario_paths()["bdot-60-direct"].read_text()
     raw = tomllib.loads(text)
     lines = []
     for line in text.splitlines():
         if line.startswith("orbits ="):
-            line = f"orbits = {orbits}"
+            line = f"orbits = {orbits}\ncheck_step = false"
         elif line.startswith("window_orbits ="):
             line = f"window_orbits = [{orbits / 2}, {orbits}]"
         elif line.startswith("name ="):
