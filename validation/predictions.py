@@ -400,7 +400,7 @@ def limit_values(name: str, bind: dict[str, float]) -> list[tuple[str, float | N
     return out
 
 
-def _limit_predictions(bind: dict[str, float], i_deg: float, eps_name: str) -> list[Prediction]:
+def _limit_predictions(bind: dict[str, float], i_deg: float, i_eff: float, eps_name: str) -> list[Prediction]:
     """The preprint's near-polar and near-equatorial formulas at the case (direct dipole).
 
     Evaluated at the effective inclination ``bind["i"]`` (the prograde mirror of a retrograde
@@ -408,7 +408,6 @@ def _limit_predictions(bind: dict[str, float], i_deg: float, eps_name: str) -> l
     """
     out: list[Prediction] = []
     eps = bind["eps"]
-    i_eff = math.degrees(bind["i"])
     mirror = retrograde_note(i_deg, i_eff) if i_eff != i_deg else ""
     for name, (qty, sname, order) in LIMIT_FORMULAS.items():
         small = bind[sname]
@@ -467,7 +466,11 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
     # the preprint's limits (derived for the direct dipole, Section 3)
     bind = {k: v for k, v in sp_.items() if isinstance(v, float)}
     if cfg.field.model == "direct-dipole":  # else magstab's averaging above covers the field
-        out += _limit_predictions(bind, i_deg, eps_name)
+        from magstab.validation.domains import effective_inclination_deg
+
+        # the domain is tested on the inclination in degrees as given (60 deg is 30 deg from the
+        # pole exactly, not 30.000000000000004 through radians and back)
+        out += _limit_predictions(bind, i_deg, effective_inclination_deg(i_deg, cfg.field.model)[0], eps_name)
 
     if cfg.field.model == "simplified-dipole":
         v, why = registry_value("bdot.spin_rate.cone", bind)
