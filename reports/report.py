@@ -110,6 +110,20 @@ def build_report(cfg: Any) -> tuple[Document, dict[str, Any]]:
     return doc, margins
 
 
+def _gain_answer(g: dict[str, Any] | None, cfg: Any) -> str:
+    """One sentence for the answers: the recommended gain range and its criteria ("" without a design)."""
+    if not g:
+        return ""
+    unit = g.get("gain_unit", "").replace("^2", "²")
+    here = f"this case's gain is {cfg.control.gain:.3g} {unit}"
+    rec = g.get("recommended")
+    if not rec:
+        return f"Gain design (section below): no recommended range ({g.get('reason', '')}); {here}."
+    edge = "; the range reaches an end of the grid" if rec.get("at_grid_edge") else ""
+    return (f"Recommended gain (full simulations, section below): {rec['k_min']:.3g} .. {rec['k_max']:.3g} {unit} "
+            f"({rec['criterion']}){edge}; {here}.")
+
+
 def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
                  should_stop: Callable[[], bool] | None = None) -> list[Path]:
     """Load a config, build its report and write it into ``out_dir``.
@@ -148,6 +162,9 @@ def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
                 answers = answers_section(tmp / "run" / "summary.json")
                 if answers is not None:
                     # the user's numbers first, then the warnings, then the analysis (like passive)
+                    gain = _gain_answer(margins.get("gain_design"), cfg)
+                    if gain:
+                        answers.add(gain)
                     doc.blocks.insert(0, answers)
                 doc.add(viewer)
                 if stop():
