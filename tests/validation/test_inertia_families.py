@@ -84,6 +84,9 @@ def test_a_nearly_symmetric_body_is_not_judged_before_it_can_settle(runs) -> Non
     assert res.statistics["spin_axis_to_max_axis_deg"]["mean"] > 10.0
     # ... so no claim about the max axis gets a verdict from the transient
     for c in res.verdicts:
+        if c.verdict == "does not apply":  # a limit formula outside its inclination range, never judged
+            assert c.reason.startswith("does not apply"), c
+            continue
         if c.quantity in (*MAX_AXIS, "spin_axis_to_max_axis_deg", "spin_rate_orbital"):
             assert c.verdict == "inconclusive" and "not settled about the max axis" in c.reason, c
 
