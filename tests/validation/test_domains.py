@@ -121,3 +121,24 @@ def test_full_runs_at_i_and_its_mirror_settle_to_the_same_spin(tmp_path) -> None
     b = simulate_case(_at(82.5), tmp_path / "b", formats=()).statistics
     for q in ("spin_rate_orbital", "max_axis_to_orbit_normal_deg"):
         assert a[q]["mean"] == pytest.approx(b[q]["mean"], rel=2e-3), q
+
+
+@pytest.mark.parametrize("incl", [97.5, 120.0, 170.0])
+def test_the_other_laws_numbers_are_mirror_symmetric_too(incl: float) -> None:
+    """B-cross's damping fractions and the sign law's mean |B x h| (orbit quadrature of the actual
+    field, no symmetry used) are the same at i and 180 deg - i, as the derivation says."""
+    import math as m
+
+    from magstab.validation.law_predictions import cross_field_means
+
+    a, b = cross_field_means(m.radians(incl), (0.3, -0.2, 0.9)), cross_field_means(m.radians(180.0 - incl), (-0.3, 0.2, 0.9))
+    assert a == pytest.approx(b, rel=1e-12)  # the mirrored axis -Q h in S: (x, y, z) -> (-x, -y, z)
+    from magstab.validation.law_predictions import bcross_numbers
+
+    raw = tomllib.loads(SSO.read_text())
+    raw["control"] = {"law": "bcross", "gain": 1e-4}
+    fr = []
+    for i_ in (incl, 180.0 - incl):
+        raw["orbit"]["inclination_deg"] = i_
+        fr.append(bcross_numbers(config_from_dict(raw))["fractions"])
+    assert fr[0] == pytest.approx(fr[1], rel=1e-12)
