@@ -37,8 +37,12 @@ import numpy as np
 
 from magstab.numeric.inertia import PrincipalAxes, principal_axes
 from magstab.validation.cases.config import CaseConfig
+from magstab.validation.domains import retrograde_note
 
-__all__ = ["Prediction", "predictions_for", "registry_value", "small_parameters", "averaged_spin_for", "limit_values", "limit_tolerance", "in_domain", "LIMIT_FORMULAS"]
+__all__ = ["Prediction", "predictions_for", "registry_value", "small_parameters", "averaged_spin_for", "limit_values", "limit_tolerance", "in_domain", "domain_reason", "LIMIT_FORMULAS", "EPS_MAX"]
+
+#: The gain parameter eps beyond which no -Bdot expansion in eps is offered as a prediction.
+EPS_MAX = 1.0
 
 #: Where a formula of a limit is applied at all: the inclination's distance from its limit
 #: [deg].  Outside, the claim is not made for the case (the scans still evaluate it everywhere).
@@ -198,12 +202,20 @@ def small_parameters(cfg: CaseConfig) -> dict[str, float]:
     -------
     dict
         ``eps`` (the definition the case's field calls for, named in ``eps_name``), ``i`` and
-        ``delta = pi/2 - i`` [rad], ``theta_A``, ``theta_B``, ``lambda_A``, ``lambda_B`` (C the
+        ``delta = pi/2 - i`` [rad] at the effective inclination (``180 deg - i`` for a retrograde
+        orbit in a mirror-symmetric field, :func:`magstab.validation.domains.effective_inclination_deg`),
+        ``i_case`` (the case's own inclination [rad]), ``theta_A``, ``theta_B``, ``lambda_A``, ``lambda_B`` (C the
         largest moment), and with a magnet ``eta``, ``delta_M = 1/sqrt(eta)``.
     """
+    from magstab.validation.domains import effective_inclination_deg
+
     d = cfg.derived()
-    i = math.radians(cfg.orbit.inclination_deg)
-    out = {"i": i, "delta": math.pi / 2 - i}
+    # a retrograde orbit in a mirror-symmetric field is the mirror image of the prograde orbit at
+    # 180 deg - i (derived in magstab.validation.domains): the papers' formulas, derived for
+    # 0 <= i <= 90 deg, are evaluated there, so that delta = pi/2 - i never turns negative
+    i_eff, _ = effective_inclination_deg(cfg.orbit.inclination_deg, cfg.field.part.axial_dipole)
+    i = math.radians(i_eff)
+    out = {"i": i, "delta": math.pi / 2 - i, "i_case": math.radians(cfg.orbit.inclination_deg)}
     if cfg.control is not None and cfg.control.part.papers_law:
         # The preprint's two eps (DESIGN.md, known traps): Section 2 (cone field's B0) for the
         # simplified dipole, Section 3 (mu_e/r^3) for the others.
@@ -278,15 +290,39 @@ LIMIT_FORMULAS: dict[str, tuple[str, str, int]] = {
 def in_domain(name: str, inclination_deg: float) -> bool:
     """Whether ``inclination_deg`` lies within :data:`NEAR_LIMIT_DEG` of the limit of formula ``name``.
 
+    Both limits are tested on ``min(i, 180 deg - i)``: a retrograde orbit is the mirror of the
+    prograde one (:mod:`magstab.validation.domains`), the polar limit is 90 deg from either side
+    and the equatorial limit is 0 deg or 180 deg.
+
     Parameters
     ----------
     name : str
         A key of :data:`LIMIT_FORMULAS` (``.near_polar`` or ``.near_equatorial``).
     inclination_deg : float
+        0-180 deg.
     """
+    prograde = min(inclination_deg, 180.0 - inclination_deg)
     if ".near_polar" in name:
-        return abs(90.0 - inclination_deg) <= NEAR_LIMIT_DEG
-    return min(inclination_deg, 180.0 - inclination_deg) <= NEAR_LIMIT_DEG
+        return 90.0 - prograde <= NEAR_LIMIT_DEG
+    return prograde <= NEAR_LIMIT_DEG
+
+
+def domain_reason(name: str, inclination_deg: float, effective_deg: float) -> str:
+    """Why formula ``name`` does not apply at ``inclination_deg`` ("does not apply: ...").
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LIMIT_FORMULAS`.
+    inclination_deg, effective_deg : float
+        The case's inclination and its prograde mirror (:func:`magstab.validation.domains.effective_inclination_deg`).
+    """
+    mirror = f" (mirror inclination {effective_deg:g} deg)" if effective_deg != inclination_deg else ""
+    if ".near_polar" in name:
+        return (f"does not apply: the near-polar formula expands in delta = pi/2 - i; at i = {inclination_deg:g} deg{mirror} "
+                f"|delta| = {90.0 - effective_deg:g} deg, beyond the {NEAR_LIMIT_DEG:g} deg it is applied within")
+    return (f"does not apply: the near-equatorial formula expands in i; at i = {inclination_deg:g} deg{mirror} the "
+            f"distance from the equatorial limit is {effective_deg:g} deg, beyond the {NEAR_LIMIT_DEG:g} deg it is applied within")
 
 
 def limit_tolerance(quantity: str, value: float, small: float, eps: float, order: int) -> float:
@@ -364,6 +400,31 @@ def limit_values(name: str, bind: dict[str, float]) -> list[tuple[str, float | N
     return out
 
 
+def _limit_predictions(bind: dict[str, float], i_deg: float, i_eff: float, eps_name: str) -> list[Prediction]:
+    """The preprint's near-polar and near-equatorial formulas at the case (direct dipole).
+
+    Evaluated at the effective inclination ``bind["i"]`` (the prograde mirror of a retrograde
+    orbit); outside its range a formula is listed as "does not apply" with the reason.
+    """
+    out: list[Prediction] = []
+    eps = bind["eps"]
+    mirror = retrograde_note(i_deg, i_eff) if i_eff != i_deg else ""
+    for name, (qty, sname, order) in LIMIT_FORMULAS.items():
+        small = bind[sname]
+        basis = (f"O({sname}^2) relative ({sname} = {small:.3g} rad) + O(eps^{order}) of the averaging "
+                 f"({eps_name} = {eps:.3g})")
+        if not in_domain(name, i_eff):
+            # shown with its reason, never judged (scan.py evaluates it everywhere)
+            out.append(Prediction(name, qty, "mean", None, None, basis, "paper", applies=False,
+                                  reason=domain_reason(name, i_deg, i_eff)))
+            continue
+        for cname, val, origin, paper, why in limit_values(name, bind):
+            tol = None if val is None else limit_tolerance(qty, val, small, eps, order)
+            why = "; ".join(x for x in (why, mirror) if x)
+            out.append(Prediction(cname, qty, "mean", val, tol, basis, origin, paper=paper, reason=why))
+    return out
+
+
 def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Prediction]:
     sp_ = small_parameters(cfg)
     eps, i, dl = sp_["eps"], sp_["i"], sp_["delta"]
@@ -405,21 +466,18 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
             ("bdot.averaged.deviation", "max_axis_to_orbit_normal_deg", lambda v: _fold_deg(v), lambda v: math.degrees(eps**2)),
         ):
             v, why = registry_value(name, {"i": i, "delta": dl})
+            why = "; ".join(x for x in (why, retrograde_note(i_deg, math.degrees(i)) if sp_["i_case"] != i else "") if x)
             val = conv(v) if isinstance(v, float) else None
             out.append(Prediction(name, qty, "mean", val, tol(val) if val is not None else None, avg_basis, "magstab", reason=why))
 
     # the preprint's limits (derived for the direct dipole, Section 3)
     bind = {k: v for k, v in sp_.items() if isinstance(v, float)}
-    direct = cfg.field.part.axial_dipole
-    for name, (qty, sname, order) in LIMIT_FORMULAS.items():
-        if not direct or not in_domain(name, i_deg):
-            continue  # the claim is not made for this case (scan.py evaluates it everywhere)
-        small = bind[sname]
-        for cname, val, origin, paper, why in limit_values(name, bind):
-            tol = None if val is None else limit_tolerance(qty, val, small, eps, order)
-            basis = (f"O({sname}^2) relative ({sname} = {small:.3g} rad) + O(eps^{order}) of the averaging "
-                     f"({eps_name} = {eps:.3g})")
-            out.append(Prediction(cname, qty, "mean", val, tol, basis, origin, paper=paper, reason=why))
+    if cfg.field.part.axial_dipole:  # else magstab's averaging above covers the field
+        from magstab.validation.domains import effective_inclination_deg
+
+        # the domain is tested on the inclination in degrees as given (60 deg is 30 deg from the
+        # pole exactly, not 30.000000000000004 through radians and back)
+        out += _limit_predictions(bind, i_deg, effective_inclination_deg(i_deg, True)[0], eps_name)
 
     if cfg.field.part.cone:
         v, why = registry_value("bdot.spin_rate.cone", bind)
@@ -442,6 +500,12 @@ def _bdot_predictions(cfg: CaseConfig, window_s: tuple[float, float]) -> list[Pr
         "another principal axis, lies 90 deg away", "paper",
         paper="stable spin about the axis of the largest moment (Section 2)", reason=why, scale=90.0,
     ))
+    if eps >= EPS_MAX:
+        # every -Bdot result here is an expansion in eps (first-order averaging, the O(eps)
+        # nutation of the stable-axis claim): past EPS_MAX its number is not a prediction
+        out = [replace(p, applies=False, value=None, tolerance=None, series=None, series_t_s=None, reason=(
+            f"does not apply: {eps_name} = {eps:.3g} is not small (the result is an expansion in {eps_name}, "
+            f"used for {eps_name} < {EPS_MAX:g}); lower control.gain for a prediction")) for p in out]
     if cfg.gravity_gradient:
         # Every -Bdot result here has the control torque alone; with the gravity gradient on, the
         # premise fails.  The control-only values are kept in the reason, for the reader.
@@ -492,7 +556,7 @@ def max_axis_time_constant_orbits(cfg: CaseConfig) -> float:
     A, B, C = pa.moments
     args = (C / A, C / B, (B - C) / A, (C - A) / B)
     r = cfg.derived()["orbit_radius_m"]
-    Theta, _ = cone_parameters(math.radians(cfg.orbit.inclination_deg), cfg.field.earth_dipole_T_m3, r)
+    Theta, _ = cone_parameters(small_parameters(cfg)["i"], cfg.field.earth_dipole_T_m3, r)  # mirror for retrograde
     eps = cfg.derived()["eps_cone"]
     names = ("theta_A", "theta_B", "lambda_A", "lambda_B", "Theta", "eps")
     coeffs = [float(compile_expression(f"bdot.charpoly.C{j}", names)(*args, Theta, eps)) for j in range(5, -1, -1)]
@@ -519,7 +583,8 @@ def _gate_on_max_axis_settling(cfg: CaseConfig, preds: list[Prediction], window_
     why = (f"not settled about the max axis: the analysis window starts at {start:.3g} orbits, before "
            f"{SETTLING_TIME_CONSTANTS:g} time constants of the slowest mode of the linearised spin about it "
            f"(tau = {tau:.3g} orbits, from the roots of bdot.charpoly; largest moment {principal_axes(cfg.satellite.inertia).largest_gap:.2g} above the next)")
-    return [replace(p, tolerance=None, reason=why) if p.quantity in MAX_AXIS_QUANTITIES and p.applies else p
+    return [replace(p, tolerance=None, reason=why + (f"; {p.reason}" if p.reason else ""))
+            if p.quantity in MAX_AXIS_QUANTITIES and p.applies else p
             for p in preds]
 
 

@@ -618,6 +618,9 @@ class RunConfig:
         Log a sample every this many seconds (``run.log_every_s``, rounded to whole steps);
         with neither key, the logs hold about :data:`LOG_SAMPLES` samples of the run.  Statistics,
         predictions and verdicts are taken at every step whatever the log rate.
+    check_step : bool
+        Refuse an RK4 step beyond the stability limit of the case's fastest rate
+        (:mod:`magstab.validation.step_check`); False only to watch a run diverge on purpose.
     """
 
     orbits: float
@@ -628,6 +631,7 @@ class RunConfig:
     atol: float = 1e-12
     log_every: int | None = None
     log_every_s: float | None = None
+    check_step: bool = True
 
     def log_steps(self, duration_s: float | None = None) -> int:
         """Steps between logged samples for a run of ``duration_s`` (default: this one's).
@@ -659,10 +663,14 @@ class AnalysisConfig:
         Start and end, in orbits from t = 0.
     window_s : tuple of 2 floats
         The same in seconds.
+    default_window : bool
+        True when the file gave no ``window_orbits`` (the second half of the run): a run
+        shortened or lengthened with ``--orbits`` then takes the second half of *its* length.
     """
 
     window_orbits: tuple[float, float]
     window_s: tuple[float, float]
+    default_window: bool = False
 
 
 @dataclass(frozen=True)
@@ -1182,6 +1190,7 @@ def _run(t: Table, orbit: OrbitConfig, initial: InitialConfig, smooth: bool, why
         atol=t.number("atol", 1e-12, lo=0.0, lo_open=True, hi=1e-2),
         log_every=t.integer("log_every", None, lo=1, hi=10**7),
         log_every_s=t.number("log_every_s", None, lo=0.0, lo_open=True, hi=duration, unit="s"),
+        check_step=t.boolean("check_step", True),
     )
 
 
@@ -1189,7 +1198,8 @@ def _analysis(t: Table, run: RunConfig, orbit: OrbitConfig) -> AnalysisConfig:
     w = t.vector("window_orbits", 2, (run.orbits / 2.0, run.orbits), unit="orbits")
     if not 0.0 <= w[0] < w[1] <= run.orbits * (1 + 1e-12):
         raise t.err("window_orbits", list(w), f"needs 0 <= start < end <= run.orbits = {run.orbits:g}")
-    return AnalysisConfig(window_orbits=(w[0], w[1]), window_s=(w[0] * orbit.period_s, w[1] * orbit.period_s))
+    return AnalysisConfig(window_orbits=(w[0], w[1]), window_s=(w[0] * orbit.period_s, w[1] * orbit.period_s),
+                          default_window="window_orbits" not in t.raw)
 
 
 def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | None = None) -> CaseConfig:
@@ -1259,7 +1269,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     _check_periodic_start(where, initial, rods, fld)
     smooth, why_not = _smoothness(rods, control, torques)
     run = _run(
-        top.table("run", ("orbits", "step_s", "integrator", "rtol", "atol", "log_every", "log_every_s")),
+        top.table("run", ("orbits", "step_s", "integrator", "rtol", "atol", "log_every", "log_every_s", "check_step")),
         orbit,
         initial,
         smooth=smooth,
@@ -1268,7 +1278,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     if control is not None:
         _check_sampling(where, control, run)
     analysis = _analysis(top.table("analysis", ("window_orbits",)), run, orbit)
-    return CaseConfig(
+    cfg = CaseConfig(
         name=name,
         description=top.string("description", ""),
         source=top.string("source", ""),
@@ -1286,6 +1296,10 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         analysis=analysis,
         path=path,
     )
+    from magstab.validation.step_check import check_step
+
+    check_step(cfg, where)  # the laws' and magnets' fastest rates against RK4's stability limit
+    return cfg
 
 
 def _check_periodic_start(where: str, initial: InitialConfig, rods: tuple[RodConfig, ...], fld: FieldConfig) -> None:

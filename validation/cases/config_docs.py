@@ -28,6 +28,15 @@ PART_TABLES: dict[str, tuple[str, str]] = {
     "torques[]": ("kind", "magstab.numeric.torques:TORQUES"),
 }
 
+#: Defaults computed from other keys, in words (the validator's value differs from case to case).
+COMPUTED_DEFAULTS: dict[str, str] = {
+    "analysis.window_orbits": "the second half of the run: [run.orbits / 2, run.orbits]",
+}
+#: Keys required only together with another key (the default column says when).
+CONDITIONALLY_REQUIRED: dict[str, str] = {
+    "magnet.axis": "required with `eta`; not used with `dipole_A_m2`",
+}
+
 #: What each key means (units, defaults and ranges come from the validator).
 MEANINGS: dict[str, str] = {
     "name": "Case name (letters, digits, '-', '_', '.'); names the run folder and the recording.",
@@ -97,6 +106,7 @@ MEANINGS: dict[str, str] = {
     "run.rtol": "Relative tolerance (adaptive).",
     "run.atol": "Absolute tolerance (adaptive).",
     "run.log_every": "Steps between logged samples (the logs only: statistics, predictions and verdicts are taken at every step); not with `run.log_every_s`.",
+    "run.check_step": "Refuse an RK4 step beyond the stability limit of the case's fastest rate (the control law's damping, a magnet's or the rods' libration); false only to watch a run diverge on purpose.",
     "run.log_every_s": "Seconds between logged samples, rounded to whole steps (the logs only). Neither key: about 10,000 samples a run.",
     "analysis": "Where the final-state statistics are taken.",
     "analysis.window_orbits": "Analysis window [start, end] (default: the second half of the run).",
@@ -243,7 +253,12 @@ def record_schema() -> dict[str, dict[str, Any]]:
         out.setdefault(name, {}).update(facts)
     for name, rec in out.items():
         if "defaults" in rec:
-            rec["default"] = " or ".join(sorted(rec.pop("defaults")))
+            seen = sorted(rec.pop("defaults"))
+            # a default computed from other keys differs between the recorded cases: say what it is
+            rec["default"] = seen[0] if len(seen) == 1 else COMPUTED_DEFAULTS.get(name, "depends on the case")
+        if name in CONDITIONALLY_REQUIRED:
+            rec.pop("required", None)
+            rec["default"] = CONDITIONALLY_REQUIRED[name]
         rec.setdefault("kind", "table")
     return dict(sorted(out.items(), key=lambda kv: _order(kv[0])))
 

@@ -427,7 +427,7 @@ def cached_predictions(cfg: CaseConfig, window_s: tuple[float, float], compute: 
 
     validation_dir = Path(__file__).resolve().parents[1]
     h = hashlib.sha256(source_digest().encode())
-    for f in [validation_dir / "predictions.py",
+    for f in [validation_dir / "predictions.py", validation_dir / "domains.py", validation_dir / "law_predictions.py",
               *sorted((validation_dir.parent / "symbolic" / "derived").glob("*.json"))]:
         h.update(f.read_bytes() if f.is_file() else b"")
     h.update(json.dumps([cfg.to_dict(), list(window_s)], sort_keys=True, default=repr).encode())
@@ -529,7 +529,9 @@ def simulate_case(
             raise InputError(f"orbits = {orbits!r}: the run ({duration:g} s) is shorter than one step ({cfg.run.step_s:g} s)")
         overrides["orbits"] = float(orbits)
         window = (min(window[0], duration), min(window[1], duration))
-        if window[0] >= window[1]:  # the case's window lies beyond the shortened run
+        if window[0] >= window[1] or cfg.analysis.default_window:
+            # the case's window lies beyond the shortened run, or the case gave none: the
+            # default is the second half of the run actually simulated
             window = (duration / 2.0, duration)
         overrides["window_s"] = list(window)
 

@@ -146,8 +146,15 @@ def test_passive_run_with_rods(tmp_path: Path) -> None:
 
 
 def test_a_diverging_run_is_kept_and_marked(tmp_path: Path) -> None:
-    # k = 1e11 with a 1 s RK4 step is far outside RK4's stability region: a genuine blow-up
-    cfg = config_from_dict(scenario("bdot-polar-75-direct", **{"control.gain": 1e11, "run.orbits": 0.05}))
+    # k = 1e11 with a 1 s RK4 step is far outside RK4's stability region: a genuine blow-up.
+    # The case-file check refuses it before the run (validation/step_check.py); the run machinery
+    # must still keep what a diverging run computed, so the gain is set past the check.
+    with pytest.raises(InputError, match="run.step_s"):
+        config_from_dict(scenario("bdot-polar-75-direct", **{"control.gain": 1e11, "run.orbits": 0.05}))
+    import dataclasses
+
+    cfg = config_from_dict(scenario("bdot-polar-75-direct", **{"run.orbits": 0.05}))
+    cfg = dataclasses.replace(cfg, control=dataclasses.replace(cfg.control, gain=1e11))
     res = simulate_case(cfg, tmp_path / "div")
     assert res.diverged
     status = read_status(res.logs.directory)
@@ -226,9 +233,10 @@ def test_summary_has_the_headline_statistics(bdot_run) -> None:
     assert summary["spin_rate_orbital"]["min"] >= 0.0  # absolute value
     names = [p["name"] for p in summary["predictions"]]
     assert "numeric.averaged_spin.rate" in names and len(summary["verdicts"]) == len(names)
-    assert {v["verdict"] for v in summary["verdicts"]} <= {"confirmed", "refuted", "inconclusive"}
+    # "does not apply": the near-equatorial formulas at i = 75 deg, listed with the reason
+    assert {v["verdict"] for v in summary["verdicts"]} <= {"confirmed", "refuted", "inconclusive", "does not apply"}
     # 0.1 orbit: nothing can be settled, so nothing is confirmed or refuted
-    assert all(v["verdict"] == "inconclusive" for v in summary["verdicts"] if v["statistic"] != "value")
+    assert all(v["verdict"] in ("inconclusive", "does not apply") for v in summary["verdicts"] if v["statistic"] != "value")
 
 
 def test_axis_line_angle_from_the_logged_attitude(bdot_run) -> None:
