@@ -42,6 +42,7 @@ import shutil
 import subprocess
 import tempfile
 import json
+import math
 import re
 import threading
 import time
@@ -66,6 +67,7 @@ __all__ = [
     "last_compile_info",
     "compile_library",
     "generate_c",
+    "register_c_body",
 ]
 
 #: Default compiler flags.  ``-O3`` per the design; ``-ffp-contract=off`` keeps gcc from fusing
@@ -138,8 +140,46 @@ def _sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
+#: Hand-written C bodies that replace casadi's for Functions of these names (register_c_body).
+_C_BODIES: dict[str, str] = {}
+
+
+def register_c_body(name: str, body: str) -> None:
+    """Generate ``body`` instead of casadi's statements for every Function named ``name``.
+
+    For a Function whose casadi graph is large as straight-line C but small as loops (the IGRF
+    series, :mod:`magstab.numeric.igrf_c`): the graph stays its definition (the VM, derivatives,
+    serialisation), and C generated for any Function that calls it gets ``body`` -- the
+    statements between the braces of casadi's ``static int casadi_fN(const casadi_real** arg,
+    casadi_real** res, casadi_int* iw, casadi_real* w, int mem)`` -- in place of casadi's.  The
+    body must compute the same outputs; its tests compare the two.
+
+    Parameters
+    ----------
+    name : str
+        The Function's name (casadi writes it in the comment above the generated function).
+    body : str
+        C statements; they may read ``arg[k]`` (NULL: all zero) and must write each non-NULL
+        ``res[k]``, and return 0.
+    """
+    _C_BODIES[name] = body
+
+
+def _substitute_bodies(source: str) -> str:
+    """``source`` with the registered bodies in place of casadi's (see :func:`register_c_body`)."""
+    for name, body in _C_BODIES.items():
+        head = re.search(rf"^/\* {re.escape(name)}:\(.*\*/\nstatic int (casadi_f\d+)\(.*\{{\n", source, re.M)
+        if head is None:
+            continue
+        end = source.index("\n}\n", head.end())
+        source = source[: head.end()] + body + source[end + 1 :]
+    return source
+
+
 def generate_c(func: ca.Function) -> str:
     """C source of ``func`` (and its dependencies) as a string.
+
+    Functions with a registered body (:func:`register_c_body`) get it instead of casadi's.
 
     Parameters
     ----------
@@ -151,7 +191,7 @@ def generate_c(func: ca.Function) -> str:
         gen.add(func)
         # generate() writes into the given prefix folder
         gen.generate(tmp + os.sep)
-        return (Path(tmp) / fname).read_text()
+        return _substitute_bodies((Path(tmp) / fname).read_text())
 
 
 @contextlib.contextmanager
@@ -243,13 +283,25 @@ _TIMES_FILE = "compile_times.json"
 _announced: set[str] = set()
 
 
-def _rate(folder: Path) -> float | None:
+def _estimate_s(folder: Path, n_bytes: int) -> tuple[float, int] | None:
+    """Seconds a compile of ``n_bytes`` of C should take here, from the compiles timed on this
+    machine (:data:`_TIMES_FILE`), and how many timings it rests on; None without timings.
+
+    The time per byte is not constant (a few hundred ms of start-up for any file; large
+    straight-line functions compile more slowly per byte than small ones), so the estimate
+    scales the timings of the (up to) three compiles closest in size, in log scale, and takes
+    their median.
+    """
     try:
         data = json.loads((folder / _TIMES_FILE).read_text())
-        rates = [b / s for b, s in data.get("runs", []) if s > 0]
+        runs = [(float(b), float(s)) for b, s in data.get("runs", []) if b > 0 and s > 0]
     except (OSError, ValueError, TypeError, AttributeError):
         return None
-    return sorted(rates)[len(rates) // 2] if rates else None
+    if not runs:
+        return None
+    near = sorted(runs, key=lambda bs: abs(math.log(bs[0] / n_bytes)))[:3]
+    scaled = sorted(s * n_bytes / b for b, s in near)
+    return scaled[len(scaled) // 2], len(near)
 
 
 def _record_compile_time(folder: Path, n_bytes: int, seconds: float) -> None:
@@ -273,8 +325,11 @@ def _announce(name: str, source: str, folder: Path) -> None:
     if model in _announced:  # one line per model and process, not one per compiled Function
         return
     _announced.add(model)
-    rate = _rate(folder)
-    usual = f"usually ~{max(1.0, len(source) / rate):.0f} s here" if rate else "usually 5-60 s"
+    est = _estimate_s(folder, len(source))
+    if est is None:
+        usual = "no compile timed on this machine yet"
+    else:
+        usual = f"~{max(1.0, est[0]):.0f} s, estimated from {est[1]} compiles of similar size timed here"
     note(f"compiling {model} to C (first run of this model; cached in {folder}; {usual})")
 
 

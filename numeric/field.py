@@ -20,9 +20,11 @@ and every model shares the orbit parameters ``r_orbit`` [m], ``incl``, ``raan``,
 One source of truth: the three dipole models are the sympy expressions of
 :mod:`magstab.symbolic.fields`, converted with :mod:`magstab.numeric.sympy_casadi`; their time
 derivatives are ``omega0 dB/du`` by ``sympy.diff`` of the same closed forms.  The IGRF is evaluated
-in casadi (see :mod:`magstab.numeric.igrf` for why not sympy) and its ``dB/dt`` is the directional
-derivative of ``B_Y(t) = R(t)^T B_ECEF(R(t) r_Y(t), epoch + t)`` along ``t`` by casadi's forward AD
-(``jtimes``): orbital motion, the Earth's rotation and the secular variation, all in one.
+in casadi (see :mod:`magstab.numeric.igrf` for why not sympy) and its ``dB/dt`` is the derivative
+of ``B_Y(t) = R(t)^T B_ECEF(R(t) r_Y(t), epoch + t)`` along ``t`` by casadi's forward AD: the
+field function returns ``B_ECEF`` and its derivative along the Earth-fixed velocity and the
+secular variation (:func:`~magstab.numeric.igrf.field_rate_function`, one call node in the model),
+the turning frame adds ``dR^T/dt B_ECEF``.
 
 Field strength: ``mu_e = mu0 mu_m / (4 pi)`` [T m^3], i.e. ``B = mu_e / r^3 (3 (k.r) r - k)``.  The
 default is the preprint's 7.7245e15 T m^3; the Munin paper's ``mu_m = 8.06e22 A m^2`` is
@@ -49,7 +51,7 @@ import numpy as np
 
 from magstab.errors import InputError
 from magstab.numeric import orbit as _orbit
-from magstab.numeric.igrf import field_ecef_function, igrf14, knot_range
+from magstab.numeric.igrf import field_rate_function, igrf14, knot_range
 from magstab.symbolic.constants import DIPOLE_TILT, MU0, MU_E_PREPRINT, OMEGA_EARTH
 
 __all__ = [
@@ -406,12 +408,17 @@ class Igrf(FieldModel):
     def expressions(self, orbit: OrbitExpr, fp: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         t_abs = fp["epoch"] + orbit.t
         R = _orbit.dcm_Y_to_ecef(t_abs, orbit.raan)
-        B_ecef = field_ecef_function(self.nmax, self.knots)(R @ orbit.r_Y, t_abs)
-        B_Y = R.T @ B_ecef
-        # total derivative in t at fixed parameters: position along the orbit, Earth rotation
-        # (in R and in the ECEF position), and the secular variation -- forward AD.
-        dB_Y = ca.jtimes(B_Y, orbit.t, ca.SX(1.0))
-        return B_Y, dB_Y
+        r_ecef = R @ orbit.r_Y
+        # Total derivative in t at fixed parameters, forward AD in two parts: the Earth-fixed
+        # velocity (orbital motion and the Earth's rotation) goes into the field function, which
+        # returns dB_ecef along it plus the secular variation; the turn of the frame is dR^T/dt.
+        # The field function is one never-inlined call node (see igrf.field_rate_function).
+        one = ca.SX(1.0)
+        v_ecef = ca.jtimes(r_ecef, orbit.t, one)
+        B_ecef, dB_ecef = field_rate_function(self.nmax, self.knots)(r_ecef, v_ecef, t_abs)
+        RT = R.T
+        dRT = ca.reshape(ca.jtimes(ca.vec(RT), orbit.t, one), 3, 3)
+        return RT @ B_ecef, dRT @ B_ecef + RT @ dB_ecef
 
 
 @dataclass(frozen=True)

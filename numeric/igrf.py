@@ -27,6 +27,13 @@ where ``Q_n^m`` obeys the usual Schmidt recursion in ``cos theta`` (``Q_0^0 = Q_
 ``Q_m^m = sqrt((2m-1)/(2m)) Q_{m-1}^{m-1}`` for ``m >= 2``, ``Q_n^m = ((2n-1) cos theta Q_{n-1}^m -
 sqrt((n-1)^2 - m^2) Q_{n-2}^m) / sqrt(n^2 - m^2)``).
 
+In the models the field enters through :func:`field_rate_function` (``B`` and its derivative
+along the Earth-fixed velocity and the secular variation): one never-inlined call node in the
+right-hand side, so the generated C holds the series once, and whenever C is generated that
+node's body is the loop form of :mod:`magstab.numeric.igrf_c` (the coefficients as static arrays)
+instead of casadi's ~7000 expanded operations: a first IGRF compile of a few seconds instead of
+~40 s, and the same numbers to ~1e-15 (tested against this graph and against ppigrf).
+
 Why casadi and not sympy here: the recursion is a fixed arithmetic graph of ~200 terms whose value
 matters, not its closed form; a sympy expansion to degree 13 would be large, slow to simplify and
 no more exact, and casadi's AD already gives the exact gradient and time derivative.  This module
@@ -48,6 +55,8 @@ import casadi as ca
 import numpy as np
 
 from magstab.errors import InputError
+from magstab.numeric.codegen import register_c_body
+from magstab.numeric.igrf_c import rate_c_body
 from magstab.numeric.orbit import j2000_seconds
 from magstab.symbolic.constants import R_EARTH
 
@@ -311,6 +320,42 @@ def field_ecef_function(nmax: int = 13, knots: tuple[int, int] | None = None) ->
     return ca.Function(
         f"igrf14_n{nmax}{tag}", [r, t], [field_ecef_expr(r, t, coeffs, knots)], ["r_ecef", "t_abs"], ["B_ecef"]
     )
+
+
+@lru_cache(maxsize=16)
+def field_rate_function(nmax: int = 13, knots: tuple[int, int] | None = None) -> ca.Function:
+    """casadi Function ``(r_ecef[3] m, v_ecef[3] m/s, t_abs s) -> (B_ecef[3] T, dB_ecef[3] T/s)``.
+
+    ``dB_ecef`` is the exact derivative of ``B`` along the path ``(r + tau v, t_abs + tau)`` at
+    ``tau = 0``: the Jacobian of ``B`` times ``v`` plus the secular variation (forward AD of the
+    same expression as :func:`field_ecef_function`).  The models call it with the Earth-fixed
+    velocity of the satellite, which gives ``dB_ecef/dt`` along the orbit.
+
+    The Function is marked ``never_inline``: a model calls it as *one* node of its expression
+    graph, so the generated C holds the degree-13 series once and the RK4 steps call it (instead
+    of pasting ~7000 operations into every stage of every inlined step: the IGRF model's C was
+    ~16 times larger and took ~40 s to compile).  casadi's common-subexpression elimination merges
+    calls with the same arguments, so the stages of a step at the same time share one call; AD
+    through it works as through any casadi Function.
+
+    Parameters
+    ----------
+    nmax : int
+        Maximum degree, 1 .. 13.
+    knots : (first, last), optional
+        Epochs used (:func:`coefficients_at`).
+    """
+    coeffs = igrf14(nmax)
+    r, v, t = ca.SX.sym("r_ecef", 3), ca.SX.sym("v_ecef", 3), ca.SX.sym("t_abs")
+    b = field_ecef_expr(r, t, coeffs, knots)
+    db = ca.jtimes(b, ca.vertcat(r, t), ca.vertcat(v, 1.0))
+    tag = "" if knots is None else f"_k{knots[0]}_{knots[1]}"
+    name = f"igrf14_n{nmax}{tag}_rate"
+    inner = ca.Function(f"{name}_sx", [r, v, t], [b, db], ["r_ecef", "v_ecef", "t_abs"], ["B_ecef", "dB_ecef"])
+    register_c_body(inner.name(), rate_c_body(coeffs, knots, IGRF_REFERENCE_RADIUS))
+    rm, vm, tm = ca.MX.sym("r_ecef", 3), ca.MX.sym("v_ecef", 3), ca.MX.sym("t_abs")
+    return ca.Function(name, [rm, vm, tm], inner.call([rm, vm, tm]), ["r_ecef", "v_ecef", "t_abs"],
+                       ["B_ecef", "dB_ecef"], {"never_inline": True})
 
 
 def _check_points(r_km: np.ndarray, theta_deg: np.ndarray, phi_deg: np.ndarray) -> None:

@@ -244,3 +244,28 @@ def test_unusable_cache_folder_is_named(tmp_path, monkeypatch):
     monkeypatch.setenv("MAGSTAB_CACHE_DIR", str(blocker / "cache"))
     with pytest.raises(InputError, match="MAGSTAB_CACHE_DIR.*a_file"):
         compile_function(_function("nocache"))
+
+
+def test_compile_estimate_comes_from_compiles_timed_here(cache, monkeypatch, capsys):
+    """The line before a compile gives an estimate only from timings on this machine."""
+    monkeypatch.setenv("MAGSTAB_PROGRESS", "1")
+    x = ca.SX.sym("x", 2)
+    compile_function(ca.Function("estimate_first", [x], [ca.sin(x) * 3.0]))
+    first = capsys.readouterr().err
+    assert "no compile timed on this machine yet" in first
+    compile_function(ca.Function("estimate_second", [x], [ca.cos(x) * 5.0]))
+    second = capsys.readouterr().err
+    assert "estimated from 1 compiles of similar size timed here" in second
+
+
+def test_registered_body_replaces_casadis(cache):
+    """A registered C body is generated in place of casadi's, for every caller."""
+    x = ca.SX.sym("x", 2)
+    inner = ca.Function("body_swap_inner", [x], [x * 2.0])
+    xm = ca.MX.sym("x", 2)
+    wrapped = ca.Function("body_swap", [xm], inner.call([xm]), {"never_inline": True})
+    codegen.register_c_body("body_swap_inner", "  if (res[0]) { res[0][0] = 7; res[0][1] = 8; }\n  return 0;\n")
+    y = ca.SX.sym("y", 2)
+    outer = ca.Function("body_swap_outer", [y], [wrapped(y) + y])
+    assert np.allclose(np.asarray(compile_function(outer)([1.0, 2.0])).ravel(), [8.0, 10.0])
+    assert np.allclose(np.asarray(outer([1.0, 2.0])).ravel(), [3.0, 6.0])  # the VM keeps the graph

@@ -172,3 +172,102 @@ def test_epoch_window_equals_the_full_file_inside_and_is_nan_outside() -> None:
     late = j2000_seconds(dt.datetime(2031, 6, 1))
     a, b = (np.asarray(f(pos, late)).ravel() for f in (full, igrf.field_ecef_function(13, last)))
     assert np.linalg.norm(a - b) < 1e-14 * np.linalg.norm(a)
+
+
+# --- the hand-written C of the field and its path derivative (magstab.numeric.igrf_c) -------------
+
+
+def _compiled_rate(nmax: int, knots, n: int):
+    """The rate Function mapped over ``n`` points: casadi's graph (VM) and compiled C."""
+    from magstab.numeric.codegen import compile_function
+
+    f = igrf.field_rate_function(nmax, knots)
+    r, v, t = ca.MX.sym("r", 3), ca.MX.sym("v", 3), ca.MX.sym("t")
+    tag = "all" if knots is None else f"{knots[0]}_{knots[1]}"
+    vm = ca.Function(f"igrf_rate_test_n{nmax}_{tag}", [r, v, t], f(r, v, t)).map(n)
+    return vm, compile_function(vm)
+
+
+def _path_points(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(size=(3, n))
+    pos *= rng.uniform(6.4e6, 9.4e6, n) / np.linalg.norm(pos, axis=0)
+    pos[:, 0], pos[:, 1] = [0.0, 0.0, 7.1e6], [0.0, 0.0, -6.9e6]  # both poles exactly
+    return pos, rng.normal(size=(3, n)) * 7.5e3
+
+
+@pytest.mark.parametrize("nmax, knots", [(13, (25, 26)), (13, (20, 23)), (13, None), (4, None)])
+def test_compiled_c_equals_the_casadi_graph(nmax: int, knots) -> None:
+    """The loops of igrf_c (dual numbers, hand-derived chain rule) against casadi's AD of the
+    potential: B and dB along (v, 1), at random points, the poles, across epochs, extrapolated."""
+    vm, c = _compiled_rate(nmax, knots, 400)
+    pos, vel = _path_points(400, seed=nmax)
+    ep = igrf.igrf14(nmax).epochs_s
+    lo, hi = (ep[0] - 3e8, ep[-1] + 3e8) if knots is None else (ep[knots[0]], ep[knots[1]])
+    for t in np.linspace(lo, hi, 6)[1:-1].tolist() + ([lo, hi] if knots else []):
+        for a, b in zip(c(pos, vel, t), vm(pos, vel, t)):
+            a, b = np.asarray(a), np.asarray(b)
+            err = np.linalg.norm(a - b, axis=0) / np.linalg.norm(b, axis=0)
+            assert err.max() < 1e-13, (t, err.max())
+
+
+def test_compiled_c_is_nan_outside_its_window() -> None:
+    vm, c = _compiled_rate(13, (20, 23), 4)
+    pos, vel = _path_points(4, seed=2)
+    ep = igrf.igrf14(13).epochs_s
+    for t in (ep[20] - 1.0, ep[23] + 1.0):
+        for a, b in zip(c(pos, vel, t), vm(pos, vel, t)):
+            assert np.all(np.isnan(np.asarray(a))) and np.all(np.isnan(np.asarray(b)))
+
+
+def test_compiled_c_matches_ppigrf_vector_by_vector() -> None:
+    """Compiled field against ppigrf; compiled dB along the path against a central difference of
+    ppigrf along the same straight path in space and time."""
+    when = dt.datetime(2026, 3, 9, 12)
+    t_abs = j2000_seconds(when)
+    n = 300
+    _, c = _compiled_rate(13, None, n)
+    r_km, theta, phi = _points(n, seed=5)
+    th, ph = np.radians(theta), np.radians(phi)
+    e_r = np.vstack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)])
+    e_t = np.vstack([np.cos(th) * np.cos(ph), np.cos(th) * np.sin(ph), -np.sin(th)])
+    e_p = np.vstack([-np.sin(ph), np.cos(ph), np.zeros(n)])
+    pos = r_km * 1e3 * e_r
+    vel = np.random.default_rng(6).normal(size=(3, n)) * 7.5e3
+
+    def ppigrf_ecef(p: np.ndarray, t: float) -> np.ndarray:
+        rr = np.linalg.norm(p, axis=0)
+        tt, pp = np.arccos(p[2] / rr), np.arctan2(p[1], p[0])
+        when_t = dt.datetime(2000, 1, 1, 12) + dt.timedelta(seconds=t)
+        out = np.empty_like(p)
+        for j in range(p.shape[1]):  # one point at a time: ppigrf pairs every date with every point
+            br, bt, bp = (float(np.ravel(x)[0]) for x in ppigrf.igrf_gc(rr[j] / 1e3, np.degrees(tt[j]), np.degrees(pp[j]), when_t))
+            er = np.array([np.sin(tt[j]) * np.cos(pp[j]), np.sin(tt[j]) * np.sin(pp[j]), np.cos(tt[j])])
+            et = np.array([np.cos(tt[j]) * np.cos(pp[j]), np.cos(tt[j]) * np.sin(pp[j]), -np.sin(tt[j])])
+            epv = np.array([-np.sin(pp[j]), np.cos(pp[j]), 0.0])
+            out[:, j] = (br * er + bt * et + bp * epv) * 1e-9
+        return out
+
+    b, db = (np.asarray(x) for x in c(pos, vel, t_abs))
+    br, bt, bp = (np.ravel(x) for x in ppigrf.igrf_gc(r_km, theta, phi, when))
+    ref = (br * e_r + bt * e_t + bp * e_p) * 1e-9
+    assert (np.linalg.norm(b - ref, axis=0) / np.linalg.norm(ref, axis=0)).max() < 1e-12
+    k = slice(0, 20)
+    # central difference of ppigrf along (r + tau v, t + tau); its truncation error is about
+    # (h |v| n / r)^2 / 6 relative, ~1e-5 at h = 0.5 s for degree 13, ~1e-7 at h = 0.05 s
+    h = 0.05
+    fd = (ppigrf_ecef(pos[:, k] + h * vel[:, k], t_abs + h) - ppigrf_ecef(pos[:, k] - h * vel[:, k], t_abs - h)) / (2 * h)
+    err = np.linalg.norm(db[:, k] - fd, axis=0) / np.linalg.norm(db[:, k], axis=0)
+    assert err.max() < 1e-6, err.max()
+
+
+def test_models_generate_the_loops_not_the_expanded_series() -> None:
+    """C generated for a Function calling the IGRF rate holds the hand-written body, once."""
+    from magstab.numeric.codegen import generate_c
+
+    f = igrf.field_rate_function(13, (25, 26))
+    r, t = ca.SX.sym("r", 3), ca.SX.sym("t")
+    twice = ca.Function("igrf_twice", [r, t], [ca.vertcat(*f(r, 2 * r, t), *f(r, 3 * r, t + 1))])
+    src = generate_c(twice)
+    assert src.count("hand-written loops, magstab.numeric.igrf_c") == 1
+    assert len(src) < 60_000  # casadi's own body of the series alone is ~190 kB
