@@ -54,6 +54,7 @@ from typing import Iterator, Sequence
 import casadi as ca
 
 from magstab.errors import InputError
+from magstab.numeric.igrf_c import body_for_function_name
 
 __all__ = [
     "CompilerUnavailableWarning",
@@ -166,10 +167,14 @@ def register_c_body(name: str, body: str) -> None:
 
 
 def _substitute_bodies(source: str) -> str:
-    """``source`` with the registered bodies in place of casadi's (see :func:`register_c_body`)."""
-    for name, body in _C_BODIES.items():
-        head = re.search(rf"^/\* {re.escape(name)}:\(.*\*/\nstatic int (casadi_f\d+)\(.*\{{\n", source, re.M)
-        if head is None:
+    """``source`` with hand-written bodies in place of casadi's: the registered ones
+    (:func:`register_c_body`) and those of :func:`magstab.numeric.igrf_c.body_for_function_name`
+    (looked up by name, so that a Function read back from a cache gets them too)."""
+    heads = list(re.finditer(r"^/\* ([A-Za-z_]\w*):\(.*\*/\nstatic int casadi_f\d+\(.*\{\n", source, re.M))
+    for head in reversed(heads):  # from the end, so that earlier offsets stay valid
+        name = head.group(1)
+        body = _C_BODIES.get(name) or body_for_function_name(name)
+        if body is None:
             continue
         end = source.index("\n}\n", head.end())
         source = source[: head.end()] + body + source[end + 1 :]

@@ -6,7 +6,8 @@ AD): about 7300 scalar operations, which casadi writes out as ~190 kB of straigh
 gcc -O3 needs 10-20 s to compile.  :func:`rate_c_body` writes the *same mathematics* as ~100
 lines of C with loops over ``n, m`` and the Gauss coefficients as static arrays (data, not code);
 :mod:`magstab.numeric.codegen` puts it in place of casadi's body of that Function whenever it
-generates C (:func:`~magstab.numeric.codegen.register_c_body`).  The casadi graph stays the
+generates C (:func:`body_for_function_name`: found by the Function's name, which carries the
+degree and the epoch window, so a model read back from the system cache gets it too).  The casadi graph stays the
 model's definition: the virtual machine, serialisation and every derivative use it, and
 ``tests/numeric/test_igrf.py`` checks the compiled C against it and against ppigrf.
 
@@ -33,12 +34,37 @@ rule, exactly as forward-mode AD.  So ``dB`` is the exact directional derivative
 from __future__ import annotations
 
 import math
-from typing import Any
+import re
+from functools import lru_cache
 
 import numpy as np
 
+from magstab.numeric.igrf_coefficients import IGRF_REFERENCE_RADIUS, GaussCoefficients, igrf14
 
-__all__ = ["rate_c_body"]
+__all__ = ["rate_c_body", "body_for_function_name", "RATE_NAME"]
+
+#: Name of the casadi Function whose body this module writes (``field_rate_function``'s graph):
+#: ``igrf14_n<nmax>[_k<first>_<last>]_rate_sx``.
+RATE_NAME = re.compile(r"igrf14_n(\d+)(?:_k(\d+)_(\d+))?_rate_sx")
+
+
+@lru_cache(maxsize=32)
+def body_for_function_name(name: str) -> str | None:
+    """The hand-written C body for the casadi Function called ``name``, or None.
+
+    The name carries everything the body depends on (degree and epoch window), so a model
+    read back from the system cache, whose graph was built in another process, gets the same
+    C as when it was built.
+
+    Parameters
+    ----------
+    name : str
+    """
+    m = RATE_NAME.fullmatch(name)
+    if m is None:
+        return None
+    knots = None if m.group(2) is None else (int(m.group(2)), int(m.group(3)))
+    return rate_c_body(igrf14(int(m.group(1))), knots, IGRF_REFERENCE_RADIUS)
 
 
 def _array(name: str, values) -> str:
@@ -61,7 +87,7 @@ def _recursion_constants(nmax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return A, B, D
 
 
-def rate_c_body(coeffs: Any, knots: tuple[int, int] | None, radius: float) -> str:
+def rate_c_body(coeffs: GaussCoefficients, knots: tuple[int, int] | None, radius: float) -> str:
     """C body (casadi's calling convention) of ``(r_ecef, v_ecef, t_abs) -> (B_ecef, dB_ecef)``.
 
     The same function as :func:`magstab.numeric.igrf.field_rate_function`: coefficients linear in
@@ -70,8 +96,7 @@ def rate_c_body(coeffs: Any, knots: tuple[int, int] | None, radius: float) -> st
 
     Parameters
     ----------
-    coeffs : magstab.numeric.igrf.GaussCoefficients
-        (Not imported here: :mod:`magstab.numeric.igrf` imports this module.)
+    coeffs : magstab.numeric.igrf_coefficients.GaussCoefficients
     knots : (first, last) or None
     radius : float
         The reference radius ``a`` [m].
@@ -125,6 +150,7 @@ _C_BODY = r"""
     ramp[kk] = lo; dramp[kk] = dlo;
   }
   for (i = 0; i < N1 * N1; ++i) {
+    if (i % N1 > i / N1) continue;  /* m > n: no such coefficient */
     casadi_real gv = G0[i], gd = 0, hv = H0[i], hd = 0;
     for (kk = 0; kk < NK; ++kk) {
       gv += RG[kk * N1 * N1 + i] * ramp[kk]; gd += RG[kk * N1 * N1 + i] * dramp[kk];

@@ -2,7 +2,7 @@
 
 Building a model converts sympy expressions to casadi (~1 s with sympy's import, every
 ``simulate``); the result is a handful of casadi Functions and names.  They are serialized with
-casadi's own ``Function.serialize`` into ``<cache>/systems/<key>.json`` and read back in
+casadi's own serializer (one for all of them, so shared dependencies stay shared) into ``<cache>/systems/<key>.json`` and read back in
 milliseconds.  The key is a hash of what the caller says defines the model (its description)
 *and* of the source of the numeric and symbolic layers and casadi's version, so an edit of a
 model's code never reads a stale model.  Writes are atomic (temporary file + rename); an entry
@@ -47,14 +47,21 @@ def _dump(system: OdeSystem) -> dict[str, Any]:
                          "param_names": list(system.param_names), "output_names": list(system.output_names),
                          "smooth": bool(system.smooth),
                          "default_params": None if system.default_params is None else np.asarray(system.default_params).tolist()}
-    for f in _FUNCS:
-        fn = getattr(system, f)
-        d[f] = None if fn is None else fn.serialize()
+    # One serializer for all the Functions: a Function they share (the IGRF field, a never-inlined
+    # call node of both rhs and post_step) is stored once and read back as one object, so the C
+    # generated from a cached system is the C of the built one (same compile-cache key).
+    present = [f for f in _FUNCS if getattr(system, f) is not None]
+    ser = ca.StringSerializer()
+    ser.pack([getattr(system, f) for f in present])
+    d["functions"] = present
+    d["serialized"] = ser.encode()
     return d
 
 
 def _load(d: dict[str, Any]) -> OdeSystem:
-    kw: dict[str, Any] = {f: (None if d[f] is None else ca.Function.deserialize(d[f])) for f in _FUNCS}
+    funcs = ca.StringDeserializer(d["serialized"]).unpack()
+    kw: dict[str, Any] = dict.fromkeys(_FUNCS)
+    kw.update(zip(d["functions"], funcs))
     return OdeSystem(name=d["name"], state_names=tuple(d["state_names"]), param_names=tuple(d["param_names"]),
                      output_names=tuple(d["output_names"]), smooth=d["smooth"],
                      default_params=None if d["default_params"] is None else np.asarray(d["default_params"], dtype=float),

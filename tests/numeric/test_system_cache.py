@@ -78,3 +78,25 @@ def test_warm_averaged_command_imports_neither_sympy_nor_scipy_optimize(tmp_path
     subprocess.run([sys.executable, "-c", code], check=True, env=env, capture_output=True)  # cold: fills the cache
     out = subprocess.run([sys.executable, "-c", code], check=True, env=env, capture_output=True, text=True).stdout
     assert "RC 0 False False" in out, out
+
+
+def test_cached_igrf_system_generates_the_c_of_the_built_one(tmp_path, monkeypatch) -> None:
+    """The IGRF field is one Function shared by rhs and post_step: read back, it is still one, so
+    the C (and the compile-cache key) of a cached system is that of the built system."""
+    import datetime as dt
+
+    from magstab.numeric.codegen import cache_key
+    from magstab.numeric.integrators import rk4_chunk_function
+    from magstab.numeric.models import igrf_model
+
+    monkeypatch.setenv("MAGSTAB_CACHE_DIR", str(tmp_path))
+    orbit = CircularOrbit.from_altitude(750e3, 75.0, 0.0, 0.0)
+
+    def build():
+        return igrf_model([1.4, 1.6, 2.0], orbit, epoch=dt.datetime(2025, 6, 1), bdot_gain=5e5)
+
+    a = system_cache.cached_system({"case": "igrf"}, build)
+    b = system_cache.cached_system({"case": "igrf"}, build)
+    assert a is not b
+    ka, kb = (cache_key(rk4_chunk_function(s, 4, compiled=False)) for s in (a, b))
+    assert ka == kb
