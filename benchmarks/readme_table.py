@@ -1,8 +1,9 @@
-"""The README's speed table, generated from ``benchmarks/results.json`` (never typed).
+"""The speed table, generated from ``benchmarks/results.json`` (never typed).
 
 ``python benchmarks/readme_table.py`` rewrites the block between the markers
-``<!-- speed-table -->`` and ``<!-- /speed-table -->`` in README.md; ``benchmarks/run.py`` calls
-it after writing ``results.json``.
+``<!-- speed-table -->`` and ``<!-- /speed-table -->`` in the first of ``docs/performance.md`` and
+``README.md`` that holds them (:data:`TARGETS`); ``benchmarks/run.py`` calls it after writing
+``results.json``, and ``benchmarks/igrf_bench.py`` after updating its row.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 START, END = "<!-- speed-table -->", "<!-- /speed-table -->"
+#: Files that may hold the table, in this order (the speed page first).
+TARGETS = (HERE.parent / "docs" / "performance.md", HERE.parent / "README.md")
 
 
 def _f(v, spec: str = ".3g") -> str:
@@ -77,6 +80,28 @@ def _reasons(res: dict) -> list[str]:
     return out
 
 
+def _igrf_lines(g: dict | None) -> list[str]:
+    """The IGRF rows (``igrf`` of results.json, :mod:`igrf_bench`)."""
+    if not g:
+        return []
+    fc = g["first_compile"]["bdot"]
+    st, wc = g["step"], g["whole_command"]
+    lines = ["", "IGRF-14, degree 13, field and exact dB/dt (`benchmarks/igrf_bench.py`):", "",
+             "| target | measured | met |", "|---|---:|---|"]
+    for name, t in g["targets"].items():
+        lines.append(f"| {name}: {t['target']} | {_f(t['value'])} | {'yes' if t['met'] else 'no'} |")
+    e, o = st["end_state"]["cpu_ns_per_step"], st["every_step_outputs"]["cpu_ns_per_step"]
+    lines += ["", f"First compile (-Bdot, new process, empty cache): model build {fc['build_s']:.2f} s, first `simulate` "
+              f"{fc['first_simulate_s']:.2f} s, of which gcc {fc['gcc_s']:.2f} s for {fc['c_bytes'] / 1e3:.0f} kB of C "
+              f"({fc['compiles']} compiles). CPU per RK4 step (1 s, {st['n_steps']:,} steps, best of {st['rounds']}): "
+              f"integration alone dipole {e['dipole']:.0f} ns, IGRF {e['igrf']:.0f} ns; with every step's outputs "
+              f"dipole {o['dipole']:.0f} ns, IGRF {o['igrf']:.0f} ns. Whole `magstab simulate`, {wc['orbits']:g} orbits, "
+              f"warm: dipole {wc['wall_s']['dipole']:.3g} s ({wc['cpu_s']['dipole']:.3g} s CPU), IGRF "
+              f"{wc['wall_s']['igrf']:.3g} s ({wc['cpu_s']['igrf']:.3g} s CPU); IGRF into an empty cache "
+              f"{wc['igrf_first_run_empty_cache']['wall_s']:.3g} s."]
+    return lines
+
+
 def render(res: dict) -> str:
     """Markdown for one ``results.json``."""
     r, cr, s = res["ratios"], res.get("cpu_ratios", {}), res["seconds"]
@@ -116,6 +141,7 @@ def render(res: dict) -> str:
     lines += ["", f"Kernel and batch (in-process): `magstab-rk4` {_f(s.get('magstab-rk4'))} s, `numba` {_f(s.get('numba'))} s; "
               f"batch {b['n_traj']} × {b['orbits']:g} orbits on {b['threads']} threads: "
               + ", ".join(f"`{k}` {v:.3g} s" for k, v in b["seconds"].items()) + "."]
+    lines += _igrf_lines(res.get("igrf"))
     reasons = _reasons(res)
     if reasons:
         lines += ["", "Targets not met, and what this run measured about why:", "", *reasons]
@@ -123,17 +149,30 @@ def render(res: dict) -> str:
     return "\n".join(lines)
 
 
-def update_readme(results: Path, readme: Path) -> None:
-    """Replace the marked block of ``readme`` with the table of ``results`` (the block must exist)."""
+def target_file() -> Path:
+    """The first of :data:`TARGETS` that holds the markers."""
+    for path in TARGETS:
+        if path.is_file() and START in (text := path.read_text()) and END in text:
+            return path
+    raise SystemExit(f"none of {', '.join(str(p) for p in TARGETS)} has a {START} ... {END} block to replace")
+
+
+def update_readme(results: Path, readme: Path | None = None) -> Path:
+    """Replace the marked block of ``readme`` (default :func:`target_file`) with the table of ``results``.
+
+    Returns the file written.
+    """
     res = json.loads(Path(results).read_text())
+    readme = target_file() if readme is None else Path(readme)
     text = Path(readme).read_text()
     if START not in text or END not in text:
         raise SystemExit(f"{readme}: no {START} ... {END} block to replace")
     a = text.index(START)
     z = text.index(END) + len(END)
     Path(readme).write_text(text[:a] + render(res) + text[z:])
+    return readme
 
 
 if __name__ == "__main__":
-    update_readme(HERE / "results.json", HERE.parent / "README.md")
+    print(f"wrote the speed table into {update_readme(HERE / 'results.json')}")
     sys.exit(0)

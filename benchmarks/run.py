@@ -708,6 +708,10 @@ def main(argv: list[str] | None = None) -> int:
     import averaged_passive  # noqa: E402  (this folder is on sys.path, as for alternatives)
 
     results["averaged_passive"] = averaged_passive.run(quick=quick, log=log)
+    # issue 25: IGRF first compile and step cost (benchmarks/igrf_bench.py)
+    import igrf_bench  # noqa: E402
+
+    results["igrf"] = igrf_bench.run(quick=quick, log=log)
     print_tables(results)
     log("")
     log("final states agree: " + ("yes" if not failed else "NO -- " + "; ".join(failed))
@@ -718,8 +722,7 @@ def main(argv: list[str] | None = None) -> int:
         if output == HERE / "results.json":
             from readme_table import update_readme
 
-            update_readme(output, HERE.parent / "README.md")
-            log("updated the speed table in README.md")
+            log(f"updated the speed table in {update_readme(output)}")
     shutil.rmtree(cache, ignore_errors=True)
     return 0 if not failed else 1
 

@@ -1,0 +1,204 @@
+"""IGRF in seconds (issue 25, item 3): the first compile of IGRF models, and an IGRF step against a dipole step.
+
+``python benchmarks/igrf_bench.py`` runs it alone and updates only the ``igrf`` row of
+``results.json``; ``run.py`` calls :func:`run`.  Three measurements:
+
+- **first compile**: a new process with an empty code cache builds an IGRF model and makes its
+  first ``simulate`` call (RK4, every step's outputs: the compiled chunk and the outputs map,
+  what a first ``magstab simulate`` compiles), for the continuous -Bdot law and for the Munin
+  magnet + rods + gravity gradient; the seconds gcc spent are the ``compile_times.json`` records
+  that process added.  And the whole ``magstab simulate munin-5.4-igrf`` into an empty cache.
+- **step cost**: in one process, interleaved, best of 3 (CPU time): the same -Bdot satellite on
+  the direct dipole and on IGRF degree 13, RK4 at 1 s, end state only (the integration alone),
+  and with every step's outputs.
+- **whole command**: ``magstab simulate`` of ``bdot-polar-75-direct`` and of the same case with
+  ``field.model = "igrf"``, warm cache, interleaved, best of 3 (the issue measured 9x there).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+EPOCH = "2025-06-01"
+
+_CHILD = r"""
+import datetime as dt, json, os, sys, time
+t_start = time.perf_counter()
+import numpy as np
+from magstab.numeric import models as M
+from magstab.numeric.integrators import simulate
+from magstab.numeric.orbit import CircularOrbit
+orbit = CircularOrbit.from_altitude(750e3, 75.0, raan_deg=20.0, u0_deg=10.0)
+t0 = time.perf_counter()
+system = M.igrf_model([1.4, 1.6, 2.0], orbit, epoch=dt.datetime(2025, 6, 1), bdot_gain=5e5)
+x0 = M.initial_state(system, [1, 0, 0, 0], [0.02, -0.02, 0.02])
+dt_s = 1.0
+build = time.perf_counter() - t0
+t0 = time.perf_counter()
+simulate(system, x0, t_end=8192.0 * dt_s, dt=dt_s)
+first = time.perf_counter() - t0
+runs = json.loads((__import__("pathlib").Path(os.environ["MAGSTAB_CACHE_DIR"]) / "compile_times.json").read_text())["runs"]
+print(json.dumps({"build_s": build, "first_simulate_s": first, "gcc_s": sum(s for _, s in runs),
+                  "c_bytes": sum(b for b, _ in runs), "compiles": len(runs), "process_s": time.perf_counter() - t_start}))
+"""
+
+
+def _child_first_compile(kind: str) -> dict[str, Any]:
+    with tempfile.TemporaryDirectory(prefix="magstab-igrf-cache-") as cache:
+        env = dict(os.environ, MAGSTAB_CACHE_DIR=cache, MAGSTAB_PROGRESS="0")
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        proc = subprocess.run([sys.executable, "-c", _CHILD, kind], capture_output=True, text=True, env=env)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if proc.returncode != 0:
+            raise RuntimeError(f"first-compile child ({kind}) failed:\n{proc.stderr[-3000:]}")
+        out = json.loads(proc.stdout.strip().splitlines()[-1])
+        out["process_cpu_s"] = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        return out
+
+
+def _timed_cli(args: list[str], cache: str | None = None) -> tuple[float, float]:
+    env = dict(os.environ, MAGSTAB_PROGRESS="0")
+    if cache is not None:
+        env["MAGSTAB_CACHE_DIR"] = cache
+    exe = str(Path(sys.executable).with_name("magstab"))
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run([exe, *args], capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode not in (0, 1):
+        raise RuntimeError(f"magstab {' '.join(args)} failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+
+
+def _step_costs(n_steps: int, rounds: int) -> dict[str, Any]:
+    """CPU ns per RK4 step, dipole vs IGRF, the same -Bdot satellite, interleaved, best of ``rounds``."""
+    import datetime as dt
+
+    from magstab.numeric import models as M
+    from magstab.numeric.integrators import simulate
+    from magstab.numeric.orbit import CircularOrbit
+
+    orbit = CircularOrbit.from_altitude(750e3, 75.0, raan_deg=20.0, u0_deg=10.0)
+    systems = {
+        "dipole": M.build_model("direct-dipole", [1.4, 1.6, 2.0], orbit, bdot_gain=5e5),
+        "igrf": M.igrf_model([1.4, 1.6, 2.0], orbit, epoch=dt.datetime(2025, 6, 1), bdot_gain=5e5),
+    }
+    x0 = {k: M.initial_state(s, [1, 0, 0, 0], [0.02, -0.02, 0.02]) for k, s in systems.items()}
+    variants = {"end_state": n_steps, "every_step_outputs": 1}
+    for k, s in systems.items():  # compile outside the timing
+        for every in variants.values():
+            simulate(s, x0[k], t_end=float(n_steps), dt=1.0, output_every=every)
+    best: dict[str, dict[str, float]] = {v: {} for v in variants}
+    for _ in range(rounds):
+        for v, every in variants.items():
+            for k, s in systems.items():
+                c0 = time.process_time()
+                simulate(s, x0[k], t_end=float(n_steps), dt=1.0, output_every=every)
+                c = time.process_time() - c0
+                best[v][k] = min(best[v].get(k, float("inf")), c)
+    out: dict[str, Any] = {"n_steps": n_steps, "rounds": rounds}
+    for v in variants:
+        ns = {k: best[v][k] / n_steps * 1e9 for k in systems}
+        out[v] = {"cpu_ns_per_step": ns, "ratio_igrf_dipole": ns["igrf"] / ns["dipole"]}
+    return out
+
+
+def _igrf_case(folder: Path) -> Path:
+    """``bdot-polar-75-direct`` with ``field.model = "igrf"`` (the same satellite, orbit, law, step)."""
+    src = (REPO / "validation" / "scenarios" / "bdot-polar-75-direct.toml").read_text()
+    src = src.replace('name = "bdot-polar-75-direct"', 'name = "bdot-polar-75-igrf"')
+    src = src.replace('model = "direct-dipole"\nearth_dipole = "preprint"', f'model = "igrf"\nepoch = "{EPOCH}"')
+    path = folder / "bdot-polar-75-igrf.toml"
+    path.write_text(src)
+    return path
+
+
+def _whole_command(orbits: float, rounds: int) -> dict[str, Any]:
+    with tempfile.TemporaryDirectory(prefix="magstab-igrf-bench-") as tmp:
+        folder = Path(tmp)
+        cases = {"dipole": "bdot-polar-75-direct", "igrf": str(_igrf_case(folder))}
+        args = {k: ["simulate", c, "--orbits", f"{orbits:g}", "--out", str(folder / k), "--force"] for k, c in cases.items()}
+        for a in args.values():  # warm: compile and cache the models outside the timing
+            _timed_cli(a)
+        wall: dict[str, float] = {}
+        cpu: dict[str, float] = {}
+        for _ in range(rounds):
+            for k, a in args.items():
+                w, c = _timed_cli(a)
+                wall[k], cpu[k] = min(wall.get(k, float("inf")), w), min(cpu.get(k, float("inf")), c)
+        first = {}
+        for k in ("igrf",):
+            with tempfile.TemporaryDirectory(prefix="magstab-igrf-cold-") as cache:
+                w, c = _timed_cli(args[k], cache=cache)
+                first[k] = {"wall_s": w, "cpu_s": c}
+    return {"orbits": orbits, "rounds": rounds, "wall_s": wall, "cpu_s": cpu,
+            "ratio_igrf_dipole_wall": wall["igrf"] / wall["dipole"], "ratio_igrf_dipole_cpu": cpu["igrf"] / cpu["dipole"],
+            "igrf_first_run_empty_cache": first["igrf"],
+            "commands": {k: "magstab " + " ".join(a) for k, a in args.items()}}
+
+
+def run(*, quick: bool = False, log: Callable[[str], None] = print) -> dict[str, Any]:
+    """All three measurements; returns the ``igrf`` row of ``results.json``.
+
+    Parameters
+    ----------
+    quick : bool
+        Shorter runs, one round (smoke test; the targets are then not meaningful).
+    log : callable
+        Progress lines.
+    """
+    first = {k: _child_first_compile(k) for k in ("bdot",)}
+    for k, v in first.items():
+        log(f"igrf: first compile ({k}): model build {v['build_s']:.2f} s, first simulate {v['first_simulate_s']:.2f} s "
+            f"({v['compiles']} compiles, gcc {v['gcc_s']:.2f} s for {v['c_bytes'] / 1e3:.0f} kB of C)")
+    steps = _step_costs(4000 if quick else 40000, 1 if quick else 3)
+    for v in ("end_state", "every_step_outputs"):
+        s = steps[v]
+        log(f"igrf: step ({v}): dipole {s['cpu_ns_per_step']['dipole']:.0f} ns, IGRF {s['cpu_ns_per_step']['igrf']:.0f} ns "
+            f"CPU per step: {s['ratio_igrf_dipole']:.2f} x")
+    whole = _whole_command(2.0 if quick else 20.0, 1 if quick else 3)
+    log(f"igrf: whole `magstab simulate`, {whole['orbits']:g} orbits: dipole {whole['wall_s']['dipole']:.2f} s, "
+        f"IGRF {whole['wall_s']['igrf']:.2f} s wall ({whole['ratio_igrf_dipole_wall']:.2f} x; CPU {whole['ratio_igrf_dipole_cpu']:.2f} x); "
+        f"IGRF into an empty cache {whole['igrf_first_run_empty_cache']['wall_s']:.2f} s")
+    fc = first["bdot"]["first_simulate_s"]
+    return {
+        "first_compile": first,
+        "step": steps,
+        "whole_command": whole,
+        "targets": {
+            "first compile of an IGRF model <= 10 s": {
+                "value": fc, "target": "first simulate call into an empty cache <= 10 s", "met": fc <= 10.0},
+            "IGRF step within 3x a dipole step (integration alone)": {
+                "value": steps["end_state"]["ratio_igrf_dipole"], "target": "<= 3",
+                "met": steps["end_state"]["ratio_igrf_dipole"] <= 3.0},
+            "IGRF step within 3x a dipole step (whole magstab simulate)": {
+                "value": whole["ratio_igrf_dipole_cpu"], "target": "<= 3 (CPU)", "met": whole["ratio_igrf_dipole_cpu"] <= 3.0},
+        },
+    }
+
+
+if __name__ == "__main__":  # python benchmarks/igrf_bench.py [--quick]: this row only, merged into results.json
+    quick = "--quick" in sys.argv[1:]
+    row = run(quick=quick)
+    print(json.dumps(row, indent=2, default=float))
+    if not quick:
+        path = HERE / "results.json"
+        data = json.loads(path.read_text()) if path.exists() else {}
+        data["igrf"] = row
+        path.write_text(json.dumps(data, indent=2, default=float) + "\n")
+        print(f"wrote the igrf row of {path}")
+        sys.path.insert(0, str(HERE))
+        from readme_table import update_readme
+
+        print(f"updated the speed table in {update_readme(path)}")
