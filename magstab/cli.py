@@ -76,8 +76,24 @@ def _reexec_with_hashseed(argv: Sequence[str]) -> None:
     os.execve(sys.executable, [sys.executable, "-m", "magstab.cli", *argv], env)
 
 
+def _skip_pandas_probe() -> None:
+    """Make ``import pandas`` fail fast in this process, unless pandas is already imported.
+
+    pyarrow (rerun's log encoder, the sweeps' Parquet) imports pandas the first time it converts
+    anything -- only to ask whether the input is a pandas object -- which costs 0.5-1.5 s of a
+    ``magstab simulate`` whose integration takes about 1 s.  magstab never passes pandas objects
+    and never imports pandas, so a process that is the ``magstab`` command skips that probe
+    (pyarrow then treats pandas as not installed, which it handles).  Only for the console
+    script's own process (``main()`` without ``argv``), never for a caller of :func:`main` that
+    may use pandas itself.
+    """
+    sys.modules.setdefault("pandas", None)  # type: ignore[arg-type]  # None: "import pandas" raises ImportError
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``magstab`` console script."""
+    if argv is None:
+        _skip_pandas_probe()
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     args = parser.parse_args(argv)

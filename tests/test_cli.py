@@ -72,3 +72,20 @@ def test_help_imports_no_sympy_casadi_or_rerun() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_the_command_process_imports_no_pandas(tmp_path) -> None:
+    """pyarrow would import pandas (0.5-1.5 s) only to probe its inputs; the magstab process skips it
+    and still writes its logs."""
+    import re
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "magstab.cli", "simulate", "bdot-polar-75-direct",
+                           "--orbits", "0.05", "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode in (0, 1), proc.stderr[-2000:]
+    assert (out / "run.rrd").stat().st_size > 0 and (out / "run.mcap").stat().st_size > 0
+    assert "pyarrow" in proc.stderr  # the logs went through pyarrow ...
+    # ... without importing pandas (pyarrow's probe shows as one failed "pandas" line of a few us)
+    assert not re.search(r"\|\s+pandas\.", proc.stderr, re.M)
