@@ -43,6 +43,15 @@ def _folder_mb(p: Path) -> float:
     return sum(f.stat().st_size for f in p.rglob("*") if f.is_file()) / 1e6
 
 
+def _budget(phases: dict[str, float] | None, total: float) -> dict[str, float] | None:
+    """``phases`` (summary.json ``cpu_s``) plus ``logs_and_exit`` = ``total`` minus their sum."""
+    if not phases:
+        return None
+    out = dict(phases)
+    out["logs_and_exit"] = total - sum(phases.values())
+    return out
+
+
 def basilisk_available() -> bool:
     """True when ``bsk`` imports (it is in the ``bench`` extra)."""
     try:
@@ -99,6 +108,9 @@ def run_end_to_end(orbits: float, repeat: int, log=print) -> dict[str, Any]:
         "files_mb": {f.name: f.stat().st_size / 1e6 for f in (work / "run").iterdir() if f.is_file()},
         "samples": summary.get("samples"),
         "timing_s": summary.get("timing_s"),
+        # CPU budget by phase of the best magstab round: summary.json's phases, the rest (writing
+        # the logs, interpreter exit) is the child's CPU time minus their sum
+        "cpu_budget_s": _budget(summary.get("cpu_s"), out["cpu_seconds"]["magstab-simulate"]),
         "spin_rate_orbital_mean": st["spin_rate_orbital"]["mean"],
         "max_axis_to_orbit_normal_deg_mean": st["max_axis_to_orbit_normal_deg"]["mean"],
         "window_s": summary["analysis_window_s"],

@@ -130,6 +130,12 @@ def render(res: dict) -> str:
         lines += ["", f"magstab's logs: {mg['log_mb']:.1f} MB in all ({', '.join(f'{k} {v:.1f} MB' for k, v in mg['files_mb'].items() if v >= 0.05)}), "
                   f"{mg['samples']['logged']:,} of {mg['samples']['integrated']:,} steps logged; statistics over every step. "
                   f"First run into an empty code cache (the model's one compile): {e['magstab_simulate_first_run_s']:.3g} s."]
+        budget = mg.get("cpu_budget_s")
+        if budget:
+            lines += ["", "CPU-time budget of `magstab simulate` by phase (its best round; `summary.json` `cpu_s`, the rest by difference):", "",
+                      "| phase | CPU [s] | share |", "|---|---:|---:|"]
+            total = sum(budget.values())
+            lines += [f"| {k.replace('_', ' ')} | {v:.3g} | {100 * v / total:.0f} % |" for k, v in budget.items()]
         if "agreement" in e:
             a = e["agreement"]
             sp, ax = a["spin_rate_orbital_mean"], a["max_axis_to_orbit_normal_deg_mean"]

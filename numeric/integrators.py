@@ -375,9 +375,34 @@ def _chunk_graph(system: OdeSystem, n_steps: int, n_samples: int) -> tuple[list,
     p = ca.MX.sym("p", system.np)
     h = ca.MX.sym("h")
     pd = system.prepare(p) if prepared else p
+    if n_steps == 1 and n_samples > 1 and n_samples % UNROLL == 0 and step.is_a("SXFunction"):
+        # every step is a sample: UNROLL steps per mapaccum iteration, each one's state an output
+        _, out = _sampled_steps(step, UNROLL).mapaccum(n_samples // UNROLL)(z, pd, h)
+        return [z, p, h], [out]
     chunk = rolled_steps(step, n_steps, max_fold=MAX_FOLD, unroll=UNROLL, name=f"{system.name}_rk4")
     out = chunk(z, pd, h) if n_samples == 1 else chunk.mapaccum(n_samples)(z, pd, h)
     return [z, p, h], [out]
+
+
+def _sampled_steps(step: ca.Function, k: int) -> ca.Function:
+    """``k`` steps inlined (as :func:`_unrolled`), returning the last state and all ``k`` states:
+    ``(z, p, h) -> (z_k, [z_1 .. z_k])``.
+
+    For blocks that keep every step (``output_every = 1``): a ``mapaccum`` iteration per step
+    costs a call through casadi's function-pointer interface and the copy of its inputs, which
+    is several times the step itself for a small model; ``k`` steps per iteration pay it once per
+    ``k`` steps.  The operations are those of the single steps in the same order (bitwise the
+    same states).
+    """
+    z = ca.SX.sym("z", step.sparsity_in(0))
+    p = ca.SX.sym("p", step.sparsity_in(1))
+    h = ca.SX.sym("h", step.sparsity_in(2))
+    zz, states = z, []
+    for _ in range(k):
+        zz = step(zz, p, h)
+        states.append(zz)
+    last, every = ca.cse([zz, ca.horzcat(*states)])
+    return ca.Function(f"{step.name()}_s{k}", [z, p, h], [last, every], ["z", "p", "h"], ["z_next", "Z"])
 
 
 def _rk4_block_function(system: OdeSystem, n_steps: int, n_samples: int, compiled: bool) -> ca.Function:

@@ -233,3 +233,19 @@ def test_batch_lanes_isolate_a_diverging_member():
     one = I.simulate(s, X0[0], t_end=500.0, dt=1.0, output_every=50)
     for b in (0, 1, 3, 4):
         assert np.array_equal(bt.x[b], one.x)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_every_step_blocks_equal_one_step_per_sample_bitwise(compiled):
+    """simulate(output_every=1) runs UNROLL steps per mapaccum iteration; its states are bitwise
+    those of one step per iteration (the plain step's mapaccum, casadi's VM)."""
+    system = _bdot()
+    p = system.default_params
+    n = 4096  # one block of every-step samples
+    step = I.rk4_step_function(system, prepared=True)
+    zs, ps, hs = ca.MX.sym("z", system.nx + 1), ca.MX.sym("p", system.np), ca.MX.sym("h")
+    plain = ca.Function("plain_every_step", [zs, ps, hs], [step.mapaccum(n)(zs, system.prepare(ps), hs)])
+    ref = np.asarray(plain(np.r_[0.0, _x0()], p, 0.5))
+    tr = I.simulate(system, _x0(), t_end=0.5 * n, dt=0.5, output_every=1, compiled=compiled)
+    np.testing.assert_array_equal(tr.x[1:], ref[1:].T)
+    np.testing.assert_array_equal(tr.t[1:], ref[0])

@@ -539,7 +539,7 @@ def simulate_case(
     from magstab.numeric.integrators import SimulationDiverged, SimulationInterrupted, simulate_blocks
     from magstab.progress import Progress
 
-    t_build = time.perf_counter()
+    t_build, c_build = time.perf_counter(), time.process_time()
     system, orbit, torques = build_system(cfg)
     x0 = initial_state_for(cfg, system, torques)
     periodic_start = None
@@ -549,7 +549,7 @@ def simulate_case(
         # the given state is the guess; the forcing period of the dipole fields is one orbit
         periodic_start = find_periodic_start(system, x0, orbit_period(orbit), orbit.omega0)
         x0 = periodic_start.x0
-    t_sim = time.perf_counter()
+    t_sim, c_sim = time.perf_counter(), time.process_time()
     w0 = orbit.omega0
     # Every step is integrated, judged and summarised (statistics, predictions, verdicts, the
     # spin-down time); only the logs are decimated, to every ``log_every``-th step (the compiled
@@ -572,7 +572,7 @@ def simulate_case(
         stream.add(exc.trajectory)
         interrupted = exc
     progress.done(f"{stream.n_steps:,} samples, {stream.n_logged:,} logged")
-    t_done = time.perf_counter()
+    t_done, c_done = time.perf_counter(), time.process_time()
 
     t, q, w, b_body, u_log, series, axis, axis_name = stream.logged()
     t_win, series_win = stream.window_series()
@@ -659,6 +659,11 @@ def simulate_case(
                     "largest_multiplicity": pa.largest_multiplicity, "meaning": pa.describe()},
         "statistics": _json_safe(stats),
         "timing_s": {"build": t_sim - t_build, "integrate": t_done - t_sim},
+        # CPU seconds of this process by phase (the budget of `make bench`): everything before the
+        # model (interpreter, imports, the case file), the model, integrating and judging every
+        # step, and the answers and predictions up to writing the logs (the logs come after)
+        "cpu_s": {"before_model": c_build, "build": c_sim - c_build, "integrate_and_judge": c_done - c_sim,
+                  "answers": time.process_time() - c_done},
         "samples": {"integrated": stream.n_steps, "logged": int(t.shape[0]), "log_every_steps": log_every,
                     "answers_every_steps": stream.answer_every,
                     "log_every_s": log_every * cfg.run.step_s,
