@@ -35,8 +35,11 @@ demo: $(STAMP) sysdeps
 	$(VENV)/bin/magstab compile  # every shipped model, up front (cached: instant on the second run)
 	$(VENV)/bin/magstab validate --quick --out out/validate --force
 
+# PYTEST_ARGS: e.g. `make test PYTEST_ARGS="-n 2"` (pytest-xdist, in the test extra: two workers
+# sharing the compile cache, which is safe across processes)
+PYTEST_ARGS ?=
 test: $(TSTAMP) sysdeps
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q $(PYTEST_ARGS)
 
 test-slow: $(TSTAMP)
 	$(PY) -m pytest -q -m slow

@@ -114,6 +114,28 @@ def _step_costs(n_steps: int, rounds: int) -> dict[str, Any]:
     return out
 
 
+def _series_size() -> dict[str, Any]:
+    """The field Function of the benchmark's model: casadi's instruction count, and the C of its
+    body as casadi writes it (expanded) and as magstab generates it (loops)."""
+    import datetime as dt
+
+    import casadi as ca
+
+    from magstab.numeric import field as F
+    from magstab.numeric import igrf
+    from magstab.numeric.codegen import generate_c
+
+    knots = F.Igrf(epoch=dt.datetime(2025, 6, 1)).knots
+    f = igrf.field_rate_function(13, knots)
+    g = f.find_function(f.name() + "_sx")
+    with tempfile.TemporaryDirectory(prefix="magstab-igrf-c-") as tmp:
+        gen = ca.CodeGenerator("series.c", {"with_header": False, "casadi_real": "double"})
+        gen.add(g)
+        gen.generate(tmp + os.sep)
+        casadi_c = len((Path(tmp) / "series.c").read_text())
+    return {"casadi_instructions": g.n_instructions(), "casadi_c_bytes": casadi_c, "loop_c_bytes": len(generate_c(g))}
+
+
 def _igrf_case(folder: Path) -> Path:
     """``bdot-polar-75-direct`` with ``field.model = "igrf"`` (the same satellite, orbit, law, step)."""
     src = (REPO / "validation" / "scenarios" / "bdot-polar-75-direct.toml").read_text()
@@ -158,6 +180,9 @@ def run(*, quick: bool = False, log: Callable[[str], None] = print) -> dict[str,
     log : callable
         Progress lines.
     """
+    size = _series_size()
+    log(f"igrf: the series: {size['casadi_instructions']} casadi instructions; C {size['casadi_c_bytes'] / 1e3:.0f} kB "
+        f"expanded, {size['loop_c_bytes'] / 1e3:.0f} kB as loops")
     first = {k: _child_first_compile(k) for k in ("bdot",)}
     for k, v in first.items():
         log(f"igrf: first compile ({k}): model build {v['build_s']:.2f} s, first simulate {v['first_simulate_s']:.2f} s "
@@ -173,6 +198,7 @@ def run(*, quick: bool = False, log: Callable[[str], None] = print) -> dict[str,
         f"IGRF into an empty cache {whole['igrf_first_run_empty_cache']['wall_s']:.2f} s")
     fc = first["bdot"]["first_simulate_s"]
     return {
+        "series": size,
         "first_compile": first,
         "step": steps,
         "whole_command": whole,

@@ -91,6 +91,11 @@ def _igrf_lines(g: dict | None) -> list[str]:
     for name, t in g["targets"].items():
         lines.append(f"| {name}: {t['target']} | {_f(t['value'])} | {'yes' if t['met'] else 'no'} |")
     e, o = st["end_state"]["cpu_ns_per_step"], st["every_step_outputs"]["cpu_ns_per_step"]
+    sz = g.get("series")
+    if sz:
+        lines += ["", f"The field Function (degree 13, B and dB): {sz['casadi_instructions']:,} casadi operations; its C "
+                  f"{sz['casadi_c_bytes'] / 1e3:.0f} kB as casadi expands it, {sz['loop_c_bytes'] / 1e3:.0f} kB as "
+                  "magstab generates it (loops over the coefficients)."]
     lines += ["", f"First compile (-Bdot, new process, empty cache): model build {fc['build_s']:.2f} s, first `simulate` "
               f"{fc['first_simulate_s']:.2f} s, of which gcc {fc['gcc_s']:.2f} s for {fc['c_bytes'] / 1e3:.0f} kB of C "
               f"({fc['compiles']} compiles). CPU per RK4 step (1 s, {st['n_steps']:,} steps, best of {st['rounds']}): "
@@ -99,6 +104,12 @@ def _igrf_lines(g: dict | None) -> list[str]:
               f"warm: dipole {wc['wall_s']['dipole']:.3g} s ({wc['cpu_s']['dipole']:.3g} s CPU), IGRF "
               f"{wc['wall_s']['igrf']:.3g} s ({wc['cpu_s']['igrf']:.3g} s CPU); IGRF into an empty cache "
               f"{wc['igrf_first_run_empty_cache']['wall_s']:.3g} s."]
+    if not g["targets"]["IGRF step within 3x a dipole step (integration alone)"]["met"]:
+        lines += ["", f"*IGRF step against the dipole's integration alone (not met)*: the IGRF step costs "
+                  f"{e['igrf'] - e['dipole']:.0f} CPU ns more than the dipole's whole {e['dipole']:.0f} ns step: the "
+                  "degree-13 series and its derivative (the operations above, evaluated about twice a step) against "
+                  "the dipole's closed form; 3x would need the series in under "
+                  f"{max(0.0, 3 * e['dipole'] - e['dipole']):.0f} ns a step."]
     return lines
 
 
