@@ -153,7 +153,10 @@ def register_c_body(name: str, body: str) -> None:
     serialisation), and C generated for any Function that calls it gets ``body`` -- the
     statements between the braces of casadi's ``static int casadi_fN(const casadi_real** arg,
     casadi_real** res, casadi_int* iw, casadi_real* w, int mem)`` -- in place of casadi's.  The
-    body must compute the same outputs; its tests compare the two.
+    body must compute the same outputs; its tests compare the two.  A registration holds in this
+    process only (the cache key follows the generated C, so it stays consistent); bodies that
+    every process must get, also for Functions read back from a cache, are looked up by name
+    (:func:`magstab.numeric.igrf_c.body_for_function_name`).
 
     Parameters
     ----------
