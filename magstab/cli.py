@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.abc
 import os
 import sys
 from typing import Callable, Sequence
@@ -76,18 +77,29 @@ def _reexec_with_hashseed(argv: Sequence[str]) -> None:
     os.execve(sys.executable, [sys.executable, "-m", "magstab.cli", *argv], env)
 
 
+class _NoPandas(importlib.abc.MetaPathFinder):
+    """Import finder that answers ``import pandas`` with ModuleNotFoundError (see below)."""
+
+    def find_spec(self, fullname: str, path=None, target=None):  # noqa: D102  (importlib protocol)
+        if fullname == "pandas" or fullname.startswith("pandas."):
+            raise ModuleNotFoundError("the magstab command does not import pandas", name=fullname)
+        return None
+
+
 def _skip_pandas_probe() -> None:
     """Make ``import pandas`` fail fast in this process, unless pandas is already imported.
 
     pyarrow (rerun's log encoder, the sweeps' Parquet) imports pandas the first time it converts
     anything -- only to ask whether the input is a pandas object -- which costs 0.5-1.5 s of a
     ``magstab simulate`` whose integration takes about 1 s.  magstab never passes pandas objects
-    and never imports pandas, so a process that is the ``magstab`` command skips that probe
-    (pyarrow then treats pandas as not installed, which it handles).  Only for the console
-    script's own process (``main()`` without ``argv``), never for a caller of :func:`main` that
-    may use pandas itself.
+    and never imports pandas, so a process that is the ``magstab`` command skips that probe: an
+    import finder raises ModuleNotFoundError for pandas, which pyarrow takes as "not installed"
+    (a ``None`` in ``sys.modules`` is not enough: pyarrow's compiled import reads it back as a
+    module).  Only for the console script's own process (``main()`` without ``argv``), never for
+    a caller of :func:`main` that may use pandas itself.
     """
-    sys.modules.setdefault("pandas", None)  # type: ignore[arg-type]  # None: "import pandas" raises ImportError
+    if "pandas" not in sys.modules and not any(isinstance(f, _NoPandas) for f in sys.meta_path):
+        sys.meta_path.insert(0, _NoPandas())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
