@@ -66,6 +66,16 @@ def _child_first_compile(kind: str) -> dict[str, Any]:
         return out
 
 
+def _cli_first_compile(scenario: str, orbits: float) -> dict[str, Any]:
+    """``magstab simulate SCENARIO`` into an empty cache: the whole process and the gcc seconds in it."""
+    with tempfile.TemporaryDirectory(prefix="magstab-igrf-cli-") as tmp:
+        cache = Path(tmp) / "cache"
+        wall, cpu = _timed_cli(["simulate", scenario, "--orbits", f"{orbits:g}", "--out", str(Path(tmp) / "run")], cache=str(cache))
+        runs = json.loads((cache / "compile_times.json").read_text())["runs"]
+    return {"scenario": scenario, "orbits": orbits, "wall_s": wall, "cpu_s": cpu, "gcc_s": sum(s for _, s in runs),
+            "c_bytes": sum(b for b, _ in runs), "compiles": len(runs)}
+
+
 def _timed_cli(args: list[str], cache: str | None = None) -> tuple[float, float]:
     env = dict(os.environ, MAGSTAB_PROGRESS="0")
     if cache is not None:
@@ -183,8 +193,14 @@ def run(*, quick: bool = False, log: Callable[[str], None] = print) -> dict[str,
     size = _series_size()
     log(f"igrf: the series: {size['casadi_instructions']} casadi instructions; C {size['casadi_c_bytes'] / 1e3:.0f} kB "
         f"expanded, {size['loop_c_bytes'] / 1e3:.0f} kB as loops")
-    first = {k: _child_first_compile(k) for k in ("bdot",)}
+    first: dict[str, Any] = {k: _child_first_compile(k) for k in ("bdot",)}
+    first["munin_cli"] = _cli_first_compile("munin-5.4-igrf", 0.2 if quick else 1.0)
+    m = first["munin_cli"]
+    log(f"igrf: first `magstab simulate munin-5.4-igrf` (magnet, rods, gravity gradient) into an empty cache: "
+        f"{m['wall_s']:.2f} s wall, gcc {m['gcc_s']:.2f} s for {m['c_bytes'] / 1e3:.0f} kB ({m['compiles']} compiles)")
     for k, v in first.items():
+        if k == "munin_cli":
+            continue
         log(f"igrf: first compile ({k}): model build {v['build_s']:.2f} s, first simulate {v['first_simulate_s']:.2f} s "
             f"({v['compiles']} compiles, gcc {v['gcc_s']:.2f} s for {v['c_bytes'] / 1e3:.0f} kB of C)")
     steps = _step_costs(4000 if quick else 40000, 1 if quick else 3)
@@ -205,6 +221,8 @@ def run(*, quick: bool = False, log: Callable[[str], None] = print) -> dict[str,
         "targets": {
             "first compile of an IGRF model <= 10 s": {
                 "value": fc, "target": "first simulate call into an empty cache <= 10 s", "met": fc <= 10.0},
+            "first compile of the Munin IGRF model (magnet, rods) <= 10 s": {
+                "value": m["gcc_s"], "target": "gcc seconds of its first magstab simulate <= 10 s", "met": m["gcc_s"] <= 10.0},
             "IGRF step within 3x a dipole step (integration alone)": {
                 "value": steps["end_state"]["ratio_igrf_dipole"], "target": "<= 3",
                 "met": steps["end_state"]["ratio_igrf_dipole"] <= 3.0},

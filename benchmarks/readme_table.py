@@ -98,7 +98,12 @@ def _igrf_lines(g: dict | None) -> list[str]:
                   "magstab generates it (loops over the coefficients)."]
     lines += ["", f"First compile (-Bdot, new process, empty cache): model build {fc['build_s']:.2f} s, first `simulate` "
               f"{fc['first_simulate_s']:.2f} s, of which gcc {fc['gcc_s']:.2f} s for {fc['c_bytes'] / 1e3:.0f} kB of C "
-              f"({fc['compiles']} compiles). CPU per RK4 step (1 s, {st['n_steps']:,} steps, best of {st['rounds']}): "
+              f"({fc['compiles']} compiles)."
+              + (f" First `magstab simulate {g['first_compile']['munin_cli']['scenario']}` (magnet, rods, gravity "
+                 f"gradient) into an empty cache: {g['first_compile']['munin_cli']['wall_s']:.3g} s wall, of which gcc "
+                 f"{g['first_compile']['munin_cli']['gcc_s']:.2f} s ({g['first_compile']['munin_cli']['compiles']} compiles)."
+                 if "munin_cli" in g["first_compile"] else "")
+              + f" CPU per RK4 step (1 s, {st['n_steps']:,} steps, best of {st['rounds']}): "
               f"integration alone dipole {e['dipole']:.0f} ns, IGRF {e['igrf']:.0f} ns; with every step's outputs "
               f"dipole {o['dipole']:.0f} ns, IGRF {o['igrf']:.0f} ns. Whole `magstab simulate`, {wc['orbits']:g} orbits, "
               f"warm: dipole {wc['wall_s']['dipole']:.3g} s ({wc['cpu_s']['dipole']:.3g} s CPU), IGRF "
