@@ -70,8 +70,9 @@ def _reasons(res: dict) -> list[str]:
                 f"- *Whole process*: magstab takes {cpu:.3g} s of CPU; inside it, the {mg['samples']['integrated']:,} steps integrated "
                 f"and judged at every step take {mg['timing_s']['integrate']:.2f} s (wall, `summary.json`) and the model (from "
                 f"the cache) {mg['timing_s']['build']:.2f} s; "
-                f"the rest is a fixed cost of the process (Python, numpy, casadi and rerun imports, rerun's blueprint, which "
-                f"imports pandas through pyarrow, writing {mg['log_mb']:.1f} MB of logs). Basilisk's all-C++ chain takes "
+                f"the rest is a fixed cost of the process (Python, numpy, casadi and rerun imports, writing "
+                f"{mg['log_mb']:.1f} MB of logs; the CPU budget by phase is above when this run recorded it). "
+                f"Basilisk's all-C++ chain takes "
                 f"{e['cpu_seconds']['basilisk-bcross-cpp']:.3g} s of CPU for the same 100 orbits: 10x would need magstab's "
                 f"whole process under {e['cpu_seconds']['basilisk-bcross-cpp'] / 10:.2g} s.")
         else:  # a target of an earlier issue: the measurement, its analysis is in benchmarks/README.md
