@@ -1,8 +1,9 @@
-"""The speed table of docs/performance.md, generated from ``benchmarks/results.json`` (never typed).
+"""The speed table, generated from ``benchmarks/results.json`` (never typed).
 
 ``python benchmarks/readme_table.py`` rewrites the block between the markers
-``<!-- speed-table -->`` and ``<!-- /speed-table -->`` in docs/performance.md; ``benchmarks/run.py`` calls
-it after writing ``results.json``.
+``<!-- speed-table -->`` and ``<!-- /speed-table -->`` in the first of ``docs/performance.md`` and
+``README.md`` that holds them (:data:`TARGETS`); ``benchmarks/run.py`` calls it after writing
+``results.json``, and ``benchmarks/igrf_bench.py`` after updating its row.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 START, END = "<!-- speed-table -->", "<!-- /speed-table -->"
+#: Files that may hold the table, in this order (the speed page first).
+TARGETS = (HERE.parent / "docs" / "performance.md", HERE.parent / "README.md")
 
 
 def _f(v, spec: str = ".3g") -> str:
@@ -67,14 +70,53 @@ def _reasons(res: dict) -> list[str]:
                 f"- *Whole process*: magstab takes {cpu:.3g} s of CPU; inside it, the {mg['samples']['integrated']:,} steps integrated "
                 f"and judged at every step take {mg['timing_s']['integrate']:.2f} s (wall, `summary.json`) and the model (from "
                 f"the cache) {mg['timing_s']['build']:.2f} s; "
-                f"the rest is a fixed cost of the process (Python, numpy, casadi and rerun imports, rerun's blueprint, which "
-                f"imports pandas through pyarrow, writing {mg['log_mb']:.1f} MB of logs). Basilisk's all-C++ chain takes "
+                f"the rest is a fixed cost of the process (Python, numpy, casadi and rerun imports, writing "
+                f"{mg['log_mb']:.1f} MB of logs; the CPU budget by phase is above when this run recorded it). "
+                f"Basilisk's all-C++ chain takes "
                 f"{e['cpu_seconds']['basilisk-bcross-cpp']:.3g} s of CPU for the same 100 orbits: 10x would need magstab's "
                 f"whole process under {e['cpu_seconds']['basilisk-bcross-cpp'] / 10:.2g} s.")
         else:  # a target of an earlier issue: the measurement, its analysis is in benchmarks/README.md
             out.append(f"- *{name}*: {_f(v['value'])} in wall time, {_f(v.get('cpu_value'))} in CPU time "
                        "(see `benchmarks/README.md`).")
     return out
+
+
+def _igrf_lines(g: dict | None) -> list[str]:
+    """The IGRF rows (``igrf`` of results.json, :mod:`igrf_bench`)."""
+    if not g:
+        return []
+    fc = g["first_compile"]["bdot"]
+    st, wc = g["step"], g["whole_command"]
+    lines = ["", "IGRF-14, degree 13, field and exact dB/dt (`benchmarks/igrf_bench.py`):", "",
+             "| target | measured | met |", "|---|---:|---|"]
+    for name, t in g["targets"].items():
+        lines.append(f"| {name}: {t['target']} | {_f(t['value'])} | {'yes' if t['met'] else 'no'} |")
+    e, o = st["end_state"]["cpu_ns_per_step"], st["every_step_outputs"]["cpu_ns_per_step"]
+    sz = g.get("series")
+    if sz:
+        lines += ["", f"The field Function (degree 13, B and dB): {sz['casadi_instructions']:,} casadi operations; its C "
+                  f"{sz['casadi_c_bytes'] / 1e3:.0f} kB as casadi expands it, {sz['loop_c_bytes'] / 1e3:.0f} kB as "
+                  "magstab generates it (loops over the coefficients)."]
+    lines += ["", f"First compile (-Bdot, new process, empty cache): model build {fc['build_s']:.2f} s, first `simulate` "
+              f"{fc['first_simulate_s']:.2f} s, of which gcc {fc['gcc_s']:.2f} s for {fc['c_bytes'] / 1e3:.0f} kB of C "
+              f"({fc['compiles']} compiles)."
+              + (f" First `magstab simulate {g['first_compile']['munin_cli']['scenario']}` (magnet, rods, gravity "
+                 f"gradient) into an empty cache: {g['first_compile']['munin_cli']['wall_s']:.3g} s wall, of which gcc "
+                 f"{g['first_compile']['munin_cli']['gcc_s']:.2f} s ({g['first_compile']['munin_cli']['compiles']} compiles)."
+                 if "munin_cli" in g["first_compile"] else "")
+              + f" CPU per RK4 step (1 s, {st['n_steps']:,} steps, best of {st['rounds']}): "
+              f"integration alone dipole {e['dipole']:.0f} ns, IGRF {e['igrf']:.0f} ns; with every step's outputs "
+              f"dipole {o['dipole']:.0f} ns, IGRF {o['igrf']:.0f} ns. Whole `magstab simulate`, {wc['orbits']:g} orbits, "
+              f"warm: dipole {wc['wall_s']['dipole']:.3g} s ({wc['cpu_s']['dipole']:.3g} s CPU), IGRF "
+              f"{wc['wall_s']['igrf']:.3g} s ({wc['cpu_s']['igrf']:.3g} s CPU); IGRF into an empty cache "
+              f"{wc['igrf_first_run_empty_cache']['wall_s']:.3g} s."]
+    if not g["targets"]["IGRF step within 3x a dipole step (integration alone)"]["met"]:
+        lines += ["", f"*IGRF step against the dipole's integration alone (not met)*: the IGRF step costs "
+                  f"{e['igrf'] - e['dipole']:.0f} CPU ns more than the dipole's whole {e['dipole']:.0f} ns step: the "
+                  "degree-13 series and its derivative (the operations above, evaluated about twice a step) against "
+                  "the dipole's closed form; 3x would need the series in under "
+                  f"{max(0.0, 3 * e['dipole'] - e['dipole']):.0f} ns a step."]
+    return lines
 
 
 def render(res: dict) -> str:
@@ -105,6 +147,12 @@ def render(res: dict) -> str:
         lines += ["", f"magstab's logs: {mg['log_mb']:.1f} MB in all ({', '.join(f'{k} {v:.1f} MB' for k, v in mg['files_mb'].items() if v >= 0.05)}), "
                   f"{mg['samples']['logged']:,} of {mg['samples']['integrated']:,} steps logged; statistics over every step. "
                   f"First run into an empty code cache (the model's one compile): {e['magstab_simulate_first_run_s']:.3g} s."]
+        budget = mg.get("cpu_budget_s")
+        if budget:
+            lines += ["", "CPU-time budget of `magstab simulate` by phase (its best round; `summary.json` `cpu_s`, the rest by difference):", "",
+                      "| phase | CPU [s] | share |", "|---|---:|---:|"]
+            total = sum(budget.values())
+            lines += [f"| {k.replace('_', ' ')} | {v:.3g} | {100 * v / total:.0f} % |" for k, v in budget.items()]
         if "agreement" in e:
             a = e["agreement"]
             sp, ax = a["spin_rate_orbital_mean"], a["max_axis_to_orbit_normal_deg_mean"]
@@ -116,6 +164,7 @@ def render(res: dict) -> str:
     lines += ["", f"Kernel and batch (in-process): `magstab-rk4` {_f(s.get('magstab-rk4'))} s, `numba` {_f(s.get('numba'))} s; "
               f"batch {b['n_traj']} × {b['orbits']:g} orbits on {b['threads']} threads: "
               + ", ".join(f"`{k}` {v:.3g} s" for k, v in b["seconds"].items()) + "."]
+    lines += _igrf_lines(res.get("igrf"))
     reasons = _reasons(res)
     if reasons:
         lines += ["", "Targets not met, and what this run measured about why:", "", *reasons]
@@ -123,17 +172,30 @@ def render(res: dict) -> str:
     return "\n".join(lines)
 
 
-def update_readme(results: Path, readme: Path) -> None:
-    """Replace the marked block of ``readme`` with the table of ``results`` (the block must exist)."""
+def target_file() -> Path:
+    """The first of :data:`TARGETS` that holds the markers."""
+    for path in TARGETS:
+        if path.is_file() and START in (text := path.read_text()) and END in text:
+            return path
+    raise SystemExit(f"none of {', '.join(str(p) for p in TARGETS)} has a {START} ... {END} block to replace")
+
+
+def update_readme(results: Path, readme: Path | None = None) -> Path:
+    """Replace the marked block of ``readme`` (default :func:`target_file`) with the table of ``results``.
+
+    Returns the file written.
+    """
     res = json.loads(Path(results).read_text())
+    readme = target_file() if readme is None else Path(readme)
     text = Path(readme).read_text()
     if START not in text or END not in text:
         raise SystemExit(f"{readme}: no {START} ... {END} block to replace")
     a = text.index(START)
     z = text.index(END) + len(END)
     Path(readme).write_text(text[:a] + render(res) + text[z:])
+    return readme
 
 
 if __name__ == "__main__":
-    update_readme(HERE / "results.json", HERE.parent / "docs" / "performance.md")
+    print(f"wrote the speed table into {update_readme(HERE / 'results.json')}")
     sys.exit(0)

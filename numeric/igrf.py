@@ -27,6 +27,13 @@ where ``Q_n^m`` obeys the usual Schmidt recursion in ``cos theta`` (``Q_0^0 = Q_
 ``Q_m^m = sqrt((2m-1)/(2m)) Q_{m-1}^{m-1}`` for ``m >= 2``, ``Q_n^m = ((2n-1) cos theta Q_{n-1}^m -
 sqrt((n-1)^2 - m^2) Q_{n-2}^m) / sqrt(n^2 - m^2)``).
 
+In the models the field enters through :func:`field_rate_function` (``B`` and its derivative
+along the Earth-fixed velocity and the secular variation): one never-inlined call node in the
+right-hand side, so the generated C holds the series once, and whenever C is generated that
+node's body is the loop form of :mod:`magstab.numeric.igrf_c` (the coefficients as static arrays)
+instead of casadi's ~7000 expanded operations: a first IGRF compile of a few seconds instead of
+~40 s, and the same numbers to ~1e-15 (tested against this graph and against ppigrf).
+
 Why casadi and not sympy here: the recursion is a fixed arithmetic graph of ~200 terms whose value
 matters, not its closed form; a sympy expansion to degree 13 would be large, slow to simplify and
 no more exact, and casadi's AD already gives the exact gradient and time derivative.  This module
@@ -40,126 +47,22 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-from dataclasses import dataclass
 from functools import lru_cache
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from magstab.errors import InputError
+from magstab.numeric.igrf_coefficients import (  # noqa: F401  (re-exported: the module's API)
+    IGRF14_PATH,
+    IGRF_REFERENCE_RADIUS,
+    GaussCoefficients,
+    igrf14,
+    load_shc,
+)
 from magstab.numeric.orbit import j2000_seconds
-from magstab.symbolic.constants import R_EARTH
-
-#: The shipped coefficient file.
-IGRF14_PATH: Path = Path(__file__).resolve().parent / "data" / "IGRF14.shc"
-
-#: IGRF reference radius a [m] (6371.2 km, the same value as ``constants.R_EARTH``).
-IGRF_REFERENCE_RADIUS: float = R_EARTH
 
 _NT = 1e-9  # tesla per nanotesla
-
-
-@dataclass(frozen=True)
-class GaussCoefficients:
-    """Gauss coefficients of a spherical-harmonic model at its epochs.
-
-    Parameters
-    ----------
-    nmax : int
-        Maximum degree.
-    years : numpy.ndarray, shape (K,)
-        Epochs as written in the file (decimal years).
-    epochs_s : numpy.ndarray, shape (K,)
-        The same epochs in seconds after J2000.0.
-    g, h : numpy.ndarray, shape (nmax + 1, nmax + 1, K)
-        ``g[n, m, k]``, ``h[n, m, k]`` in nT (zero where not defined, ``h[n, 0] = 0``).
-    source : str
-        Where they were read from.
-    """
-
-    nmax: int
-    years: np.ndarray
-    epochs_s: np.ndarray
-    g: np.ndarray
-    h: np.ndarray
-    source: str
-
-    @property
-    def valid_range_s(self) -> tuple[float, float]:
-        """First and last epoch [s after J2000]; outside, the coefficients are extrapolated."""
-        return float(self.epochs_s[0]), float(self.epochs_s[-1])
-
-
-def _year_to_j2000_seconds(year: float) -> float:
-    """Decimal year -> s after J2000 (fraction of the calendar year, as the SHC convention)."""
-    whole = int(math.floor(year))
-    start = _dt.datetime(whole, 1, 1)
-    length = (_dt.datetime(whole + 1, 1, 1) - start).total_seconds()
-    return j2000_seconds(start) + (year - whole) * length
-
-
-def load_shc(path: str | Path = IGRF14_PATH, nmax: int | None = None) -> GaussCoefficients:
-    """Read an SHC coefficient file (the IGRF distribution format).
-
-    Parameters
-    ----------
-    path : str or Path
-        The file; default the shipped IGRF-14.
-    nmax : int, optional
-        Truncate at this degree (default: the file's maximum degree).
-
-    Returns
-    -------
-    GaussCoefficients
-
-    Raises
-    ------
-    InputError
-        If the file is missing or malformed, or ``nmax`` is outside ``1 .. file maximum``.
-    """
-    path = Path(path)
-    try:
-        lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    except OSError as exc:
-        raise InputError(f"shc file: cannot read {str(path)!r} ({exc})") from None
-    try:
-        head = lines[0].split()
-        n_min, n_max_file, n_times = int(head[0]), int(head[1]), int(head[2])
-        years = np.array([float(v) for v in lines[1].split()])
-    except (IndexError, ValueError):
-        raise InputError(f"shc file: {str(path)!r} has no valid SHC header") from None
-    if years.size != n_times or n_min < 1:
-        raise InputError(f"shc file: {str(path)!r} header announces {n_times} epochs, found {years.size}")
-    if nmax is None:
-        nmax = n_max_file
-    if not 1 <= nmax <= n_max_file:
-        raise InputError(f"nmax: {nmax!r} is not allowed; use 1 .. {n_max_file} for {path.name}")
-    g = np.zeros((nmax + 1, nmax + 1, n_times))
-    h = np.zeros((nmax + 1, nmax + 1, n_times))
-    for ln in lines[2:]:
-        parts = ln.split()
-        try:
-            n, m = int(parts[0]), int(parts[1])
-            vals = np.array([float(v) for v in parts[2:]])
-        except (IndexError, ValueError):
-            raise InputError(f"shc file: {str(path)!r} has a malformed line {ln!r}") from None
-        if vals.size != n_times or abs(m) > n:
-            raise InputError(f"shc file: {str(path)!r} line {ln!r} does not match the header")
-        if n > nmax:
-            continue
-        if m >= 0:
-            g[n, m] = vals
-        else:
-            h[n, -m] = vals
-    epochs = np.array([_year_to_j2000_seconds(y) for y in years])
-    return GaussCoefficients(nmax=nmax, years=years, epochs_s=epochs, g=g, h=h, source=str(path))
-
-
-@lru_cache(maxsize=4)
-def igrf14(nmax: int = 13) -> GaussCoefficients:
-    """The shipped IGRF-14 coefficients (cached), truncated at degree ``nmax``."""
-    return load_shc(IGRF14_PATH, nmax)
 
 
 def knot_range(coeffs: GaussCoefficients, t_from: float, t_to: float) -> tuple[int, int]:
@@ -311,6 +214,41 @@ def field_ecef_function(nmax: int = 13, knots: tuple[int, int] | None = None) ->
     return ca.Function(
         f"igrf14_n{nmax}{tag}", [r, t], [field_ecef_expr(r, t, coeffs, knots)], ["r_ecef", "t_abs"], ["B_ecef"]
     )
+
+
+@lru_cache(maxsize=16)
+def field_rate_function(nmax: int = 13, knots: tuple[int, int] | None = None) -> ca.Function:
+    """casadi Function ``(r_ecef[3] m, v_ecef[3] m/s, t_abs s) -> (B_ecef[3] T, dB_ecef[3] T/s)``.
+
+    ``dB_ecef`` is the exact derivative of ``B`` along the path ``(r + tau v, t_abs + tau)`` at
+    ``tau = 0``: the Jacobian of ``B`` times ``v`` plus the secular variation (forward AD of the
+    same expression as :func:`field_ecef_function`).  The models call it with the Earth-fixed
+    velocity of the satellite, which gives ``dB_ecef/dt`` along the orbit.
+
+    The Function is marked ``never_inline``: a model calls it as *one* node of its expression
+    graph, so the generated C holds the degree-13 series once and the RK4 steps call it (instead
+    of pasting ~7000 operations into every stage of every inlined step: the IGRF model's C was
+    ~16 times larger and took ~40 s to compile).  casadi's common-subexpression elimination merges
+    calls with the same arguments, so the stages of a step at the same time share one call; AD
+    through it works as through any casadi Function.
+
+    Parameters
+    ----------
+    nmax : int
+        Maximum degree, 1 .. 13.
+    knots : (first, last), optional
+        Epochs used (:func:`coefficients_at`).
+    """
+    coeffs = igrf14(nmax)
+    r, v, t = ca.SX.sym("r_ecef", 3), ca.SX.sym("v_ecef", 3), ca.SX.sym("t_abs")
+    b = field_ecef_expr(r, t, coeffs, knots)
+    db = ca.jtimes(b, ca.vertcat(r, t), ca.vertcat(v, 1.0))
+    tag = "" if knots is None else f"_k{knots[0]}_{knots[1]}"
+    name = f"igrf14_n{nmax}{tag}_rate"
+    inner = ca.Function(f"{name}_sx", [r, v, t], [b, db], ["r_ecef", "v_ecef", "t_abs"], ["B_ecef", "dB_ecef"])
+    rm, vm, tm = ca.MX.sym("r_ecef", 3), ca.MX.sym("v_ecef", 3), ca.MX.sym("t_abs")
+    return ca.Function(name, [rm, vm, tm], inner.call([rm, vm, tm]), ["r_ecef", "v_ecef", "t_abs"],
+                       ["B_ecef", "dB_ecef"], {"never_inline": True})
 
 
 def _check_points(r_km: np.ndarray, theta_deg: np.ndarray, phi_deg: np.ndarray) -> None:
