@@ -427,8 +427,8 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
     print(f"  model: {res.model} ({res.why})")
     if math.isfinite(st):
         print(f"  magnet within {args.target_deg:g} deg of the field after {st / 3600.0:.1f} h = {st / 86400.0:.2f} days "
-              "(a lower bound: against full runs the averaged settling time has come out early, README; a full run "
-              "confirms it)")
+              "(a case of its regime was measured within 25 % of the full model's ensemble median: docs/passive.md, "
+              "'The averaged path against the full ensemble')")
     else:
         last = res.theta_deg[-1]
         print(f"  not within {args.target_deg:g} deg after {days:.3g} days (largest magnet-to-field angle over the last orbit "
@@ -436,7 +436,7 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
     print(f"  transverse energy {res.E0:.3g} J -> {res.E_J[-1]:.3g} J; small parameters: "
           + ", ".join(f"{k} {v:.2g}" for k, v in res.small_parameter.items()))
     print("  not in the averaged model: the field direction's turning along the orbit (forced oscillations), gravity "
-          "gradient; measured error against full simulations: README, 'Passive transients and the averaged fast path'")
+          "gradient; measured error against the full ensemble: docs/passive.md")
     if args.out:
         from magstab.validation.runs.output_folder import OutputFolder
 
@@ -444,7 +444,7 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
         record = {
             "case": cfg.name, "days": days, "target_deg": args.target_deg, "model": res.model, "why": res.why,
             "settling_time_h": st / 3600.0 if math.isfinite(st) else None,
-            "settling_time_is": "a lower bound (the averaged path has come out early against full runs)",
+            "settling_time_is": "within 25 % of the full ensemble median on the validated cases of its regime (docs/passive.md)",
             "t_h": (res.t_s / 3600.0).tolist(), "energy_J": res.E_J.tolist(),
             "theta_deg": [None if not math.isfinite(v) else float(v) for v in res.theta_deg],
             "small_parameter": res.small_parameter}

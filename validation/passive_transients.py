@@ -39,7 +39,7 @@ from magstab.validation.claims import Claim
 from magstab.validation.cases.config import CaseConfig, config_from_dict, scenario_paths
 
 __all__ = ["CUBESAT_1U", "AVERAGED_CASES", "case_from", "full_transient", "averaged_case", "compare_averaged",
-           "top_case", "averaged_answer", "averaged_model_for", "AveragedAnswer",
+           "top_case", "averaged_answer", "averaged_model_for", "averaged_refusal", "regime_of", "AveragedAnswer",
            "settling_time", "section5_claims", "SECTION5", "dissipation_budget"]
 
 #: The issue's 1U CubeSat: 0.3 A m^2 magnet on x, two HyMu-80 rods 95 mm x 1 mm on y and z,
@@ -305,13 +305,16 @@ def averaged_model_for(cfg: CaseConfig) -> tuple[str, str]:
                       "heavy-top model's momentum about the field is not an invariant of a tumble")
 
 
-def averaged_refusal(cfg: CaseConfig) -> str | None:
+def averaged_refusal(cfg: CaseConfig, *, measured: bool = True) -> str | None:
     """Why the averaged fast path does not apply to the case (None: it does).
 
     It does not carry a rod's bias field (``rods[].bias_A_m``: the loops of a biased rod are shifted
     off zero, and the averaged loop work is taken about zero), and it has not been validated with
     ``limiting-loop`` rods (whose branch is the sign of the instantaneous ``dH/dt``, which the
-    averaged loop tracing does not see).  A number there would be a guess, so it refuses.
+    averaged loop tracing does not see).  With ``measured`` (the default) the case's regime must
+    also be one where the validation against the full ensemble
+    (:mod:`magstab.validation.averaged_validation`) measured the path within its tolerance
+    (:func:`magstab.validation.averaged_rule.averaged_refusal_from`).  A number there would be a guess, so it refuses.
     """
     from magstab.numeric.hysteresis_kinds import model_class
 
@@ -325,10 +328,26 @@ def averaged_refusal(cfg: CaseConfig) -> str | None:
     if limiting:
         return (f"rods{limiting} use hysteresis = 'limiting-loop', for which the averaged path is not validated "
                 "against full runs; run the full model")
-    return None
+    if not measured:
+        return None
+    from magstab.validation.averaged_rule import averaged_refusal_from, measured_rows
+
+    return averaged_refusal_from(regime_of(cfg), measured_rows())
 
 
-def averaged_answer(cfg: CaseConfig, t_end_s: float, *, target_deg: float = 10.0, model: str | None = None) -> AveragedAnswer:
+def regime_of(cfg: CaseConfig) -> dict[str, Any]:
+    """The regime of a case as the averaged path's refusal rule sees it: fast to compute, no run.
+
+    ``start`` is the averaged model covering the start (``heavy-top``: librating below the
+    separatrix; ``energy``: tumbling above it); ``rods`` the sorted rod models; ``biased`` whether
+    any rod has ``bias_A_m``.
+    """
+    return {"start": averaged_model_for(cfg)[0], "rods": sorted({r.hysteresis for r in cfg.rods}),
+            "biased": any(r.bias_A_m != 0.0 for r in cfg.rods)}
+
+
+def averaged_answer(cfg: CaseConfig, t_end_s: float, *, target_deg: float = 10.0, model: str | None = None,
+                    check_applies: bool = True) -> AveragedAnswer:
     """The averaged fast path for a case (:func:`averaged_model_for` picks the model unless given).
 
     Parameters
@@ -339,10 +358,13 @@ def averaged_answer(cfg: CaseConfig, t_end_s: float, *, target_deg: float = 10.0
     target_deg : float
         Pointing target of the settling time [deg].
     model : {"heavy-top", "energy"}, optional
+    check_applies : bool
+        Refuse (InputError) where :func:`averaged_refusal` says it does not apply; False only for
+        measuring the raw model against full runs (:mod:`magstab.validation.averaged_validation`).
     """
     from magstab.errors import InputError
 
-    refusal = averaged_refusal(cfg)
+    refusal = averaged_refusal(cfg) if check_applies else None
     if refusal:
         raise InputError(f"{cfg.name}: the averaged fast path does not apply: {refusal}")
     if model is None:
@@ -599,8 +621,8 @@ def compare_averaged(name: str, *, target_deg: float = 10.0, full: dict | None =
     for key, model in (("top", "heavy-top"), ("energy", "energy")):
         if model == "energy":
             # its timing includes loading the compiled block; the heavy-top's starts after its tables
-            averaged_answer(cfg, T, model=model)
-        a = averaged_answer(cfg, t_end, target_deg=target_deg, model=model)
+            averaged_answer(cfg, T, model=model, check_applies=False)
+        a = averaged_answer(cfg, t_end, target_deg=target_deg, model=model, check_applies=False)
         # the averaged orbit means are at whole orbits: taken at the full run's orbit middles
         Ea = np.exp(np.interp(tf, a.t_s, np.log(np.maximum(a.E_J, 1e-300))))
         td = _first_below(tf, Ea, ENERGY_FRACTION * E_ref)
@@ -670,9 +692,9 @@ def dissipation_budget(name: str, *, orbits: float = 8.0) -> dict[str, Any]:
     duration = float(t[-1] - t[0])
     full = full_transient(cfg)
     tf, Ef = _orbit_means(full["t_s"], full["E_J"], T)
-    a = averaged_answer(cfg, float(full["t_s"][-1]), model="energy")
+    a = averaged_answer(cfg, float(full["t_s"][-1]), model="energy", check_applies=False)
     Ea = np.exp(np.interp(tf, a.t_s, np.log(np.maximum(a.E_J, 1e-300))))
-    top = averaged_answer(cfg, float(full["t_s"][-1]), model="heavy-top")
+    top = averaged_answer(cfg, float(full["t_s"][-1]), model="heavy-top", check_applies=False)
     Et = np.exp(np.interp(tf, top.t_s, np.log(np.maximum(top.E_J, 1e-300))))
     span = float(tf[-1] - tf[0])
     out = {

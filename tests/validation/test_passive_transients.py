@@ -166,7 +166,8 @@ def test_averaged_path_refuses_what_it_does_not_carry():
     from magstab.errors import InputError
     from magstab.validation.passive_transients import averaged_answer, averaged_refusal
 
-    assert averaged_refusal(_starter_cfg()) is None
+    # the rules carried by the case itself (the measured rule: tests/validation/test_averaged_validation.py)
+    assert averaged_refusal(_starter_cfg(), measured=False) is None
     why = averaged_refusal(_starter_cfg(bias_A_m=506.0))
     assert "bias_A_m" in why and "506" in why
     assert "limiting-loop" in averaged_refusal(_starter_cfg(hysteresis="limiting-loop"))
