@@ -34,8 +34,11 @@ from magstab.validation.passive_transients import regime_of
 __all__ = ["CASE_DIR", "RECORD", "MEMBERS", "TARGET_DEG", "TOLERANCE", "regime_of", "validate_case",
            "validation_rows", "rows_markdown", "write_docs"]
 
-#: Ensemble members per case: six keep the whole generator within ~15 min on a loaded 2-core
-#: machine (the 2U runs 75 orbits in ~1 min per 6 members); the bootstrap interval says what that costs.
+#: Ensemble members per case.  Six members, with runs of 400 orbits (about 27 days at 600 km: long
+#: enough for the averaged answers of the 2U and the 1U to fall inside) and 105 orbits for Munin 5.2
+#: (the paper's), keep the whole generator near 7 min on the loaded 2-core machine (load 5-10;
+#: compiling the gravity-gradient model is a minute of it).  Six members give a wide bootstrap
+#: interval of the median: the table prints it, so the error is read against it.
 MEMBERS = 6
 #: Pointing target of the compared settling time [deg].
 TARGET_DEG = 10.0

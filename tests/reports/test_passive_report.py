@@ -244,12 +244,19 @@ def test_settling_section_answers_for_the_configured_satellite(coarse, tmp_path)
     m = passive.passive_margins(cfg)
     st = m["settling"]
     assert st["full"]["orbits"] == pytest.approx(2.0)
-    assert st["averaged"]["applies"] is True
     assert set(st["full"]["acquisition"]) >= {"criterion", "20_deg", "10_deg"}
-    # averaged: the 20 deg threshold is reached no later than the 10 deg one
-    a20, a10 = st["averaged"]["20_deg"], st["averaged"]["10_deg"]
-    if a20 is not None and a10 is not None:
-        assert a20["hours"] <= a10["hours"]
+    # the averaged path answers exactly where its measured refusal rule lets it (docs/passive.md)
+    from magstab.validation.passive_transients import averaged_refusal
+
+    refusal = averaged_refusal(cfg)
+    assert st["averaged"]["applies"] is (refusal is None)
+    if refusal is not None:
+        assert st["averaged"]["reason"] == refusal and "regime" in refusal
+    else:
+        # averaged: the 20 deg threshold is reached no later than the 10 deg one
+        a20, a10 = st["averaged"]["20_deg"], st["averaged"]["10_deg"]
+        if a20 is not None and a10 is not None:
+            assert a20["hours"] <= a10["hours"]
     assert st["ensemble"]["members"] == 3 and set(st["ensemble"]["thresholds"]) == {"20", "10"}
     sections, _ = passive.passive_sections(cfg, m)
     assert sections[0].title == "This satellite: time to acquire the field"
