@@ -428,7 +428,7 @@ def _simulate_averaged_cmd(args: argparse.Namespace) -> int:
     if math.isfinite(st):
         print(f"  magnet within {args.target_deg:g} deg of the field after {st / 3600.0:.1f} h = {st / 86400.0:.2f} days "
               "(a case of its regime was measured within 25 % of the full model's ensemble median: docs/passive.md, "
-              "'The averaged path against the full ensemble')")
+              "'The averaged fast path against the full ensemble')")
     else:
         last = res.theta_deg[-1]
         print(f"  not within {args.target_deg:g} deg after {days:.3g} days (largest magnet-to-field angle over the last orbit "

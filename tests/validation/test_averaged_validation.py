@@ -100,3 +100,15 @@ def test_one_row_reruns_to_the_committed_numbers():
         assert (a is None) == (b is None), (k, a, b)
         if a is not None:
             assert math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-9), (k, a, b)
+
+
+def test_cli_says_does_not_apply_on_a_refused_validation_case(tmp_path):
+    import subprocess
+    import sys
+
+    case = AV.CASE_DIR / "2u-design-flatley-henretty.toml"
+    res = subprocess.run([sys.executable, "-m", "magstab.cli", "simulate", str(case), "--averaged", "-o", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert "does not apply" in res.stderr and "2u-design-flatley-henretty.toml" in res.stderr
+    assert "days" not in res.stdout and not (tmp_path / "o").exists()
