@@ -81,7 +81,8 @@ def answers_section(summary_path: str | Path) -> Section | None:
         rows.append(["initial rate", f"{a['initial_rate_deg_s']:.4g} deg/s"])
     det = a.get("detumble")
     if det is not None:
-        rows.append([f"detumble time (|w| stays below {det.get('threshold_deg_s', math.nan):g} deg/s)", _time(det)])
+        crit = det.get("criterion", f"|w| stays below {det.get('threshold_deg_s', math.nan):g} deg/s")
+        rows.append([f"detumble time ({crit})", _time(det)])
     fr = a.get("final_orbit_rate_deg_s")
     if fr:
         rows.append(["mean rate over the last orbit", f"{fr['mean']:.4g} deg/s = {fr['mean_omega0']:.4g} ω0"])

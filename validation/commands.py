@@ -290,7 +290,8 @@ def _answer_lines(a: dict[str, Any]) -> list[str]:
                      f"({f['mean_omega0']:.3g} omega0) over the last orbit")
     if "detumble" in a:
         d = a["detumble"]
-        lines.append(f"detumbled (|omega| stays < {d['threshold_deg_s']:g} deg/s): {when(d)}")
+        crit = d.get("criterion", f"|omega| stays below {d['threshold_deg_s']:g} deg/s")
+        lines.append(f"detumbled ({crit}): {when(d)}")
     if "dipole" in a:
         d = a["dipole"]
         peak = ", ".join(f"{v:.3g}" for v in d["peak_A_m2"])

@@ -17,6 +17,8 @@ import json
 import tomllib
 from typing import Any, Iterator
 
+from magstab.validation.runs.answers import DetumbleCriterion
+
 __all__ = ["MEANINGS", "record_schema", "schema_markdown"]
 
 #: What each key means (units, defaults and ranges come from the validator).
@@ -53,6 +55,9 @@ MEANINGS: dict[str, str] = {
                                "law. run.step_s must divide it.",
     "control.duty_cycle": "Sampled law: fraction d of each period the torquers are on, after a measurement phase of "
                           "(1 - d) T_s with the torquers off; run.step_s must divide (1 - d) T_s.",
+    "detumble": "When an active satellite counts as detumbled (every answer and report states it).",
+    # the criterion's own keys are declared by the part (DetumbleCriterion.KEYS)
+    **{f"detumble.{k.name}": k.meaning[0].upper() + k.meaning[1:] + "." for k in DetumbleCriterion.KEYS},
     "magnet": "Permanent magnet (passive systems).",
     "magnet.dipole_A_m2": "Magnet dipole in body axes (give this, or axis + eta).",
     "magnet.axis": "Magnet direction in body axes (with eta).",

@@ -1,27 +1,38 @@
 """The answers an ADCS engineer reads first, from one run, in physical units.
 
 ``summary.json`` of ``magstab simulate`` carries them under ``answers`` and the console prints
-them: the orbit's rate and period; for -Bdot the detumble time (from when |omega| stays below a
-threshold, default :data:`DETUMBLE_DEG_S`), the dipole per axis (peak, mean |m|) and the
+them: the orbit's rate and period; for an active case the detumble time (by the case's
+:class:`DetumbleCriterion`: |omega| or every |omega_i| below a threshold, held for at least a
+hold time, one orbit by default), the dipole per axis (peak, mean |m|) and the
 torquers' saturation duty cycle, the final spin rate and the spin axis's pointing; for a passive
 magnet the time to acquire the field (from when the per-orbit maximum magnet-to-field angle stays
 below each of :data:`ACQUIRE_DEG`) and the residual rate about the magnet.
 
 A time that the run does not reach is ``None`` with the reason (``"not within the run"``), never a
-number read off the end of the run.
+number read off the end of the run; a time reached within the run's last hold (the rate dips below
+the threshold less than a hold before the end) is not reached either.  Every answer states its
+criterion.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-__all__ = ["ACQUIRE_DEG", "DETUMBLE_DEG_S", "answers", "field_acquisition", "orbit_header", "stays_below_since"]
+from magstab.numeric.parts import ConfigKey
+
+__all__ = ["ACQUIRE_DEG", "DETUMBLE_DEG_S", "DETUMBLE_HOLD_ORBITS", "DETUMBLE_MEASURES", "DetumbleCriterion",
+           "answers", "field_acquisition", "orbit_header", "stays_below_since"]
 
 #: |omega| below which an active satellite counts as detumbled [deg/s] (a common requirement).
 DETUMBLE_DEG_S = 0.5
+#: How long the rate must stay below the threshold by default [orbits].
+DETUMBLE_HOLD_ORBITS = 1.0
+#: What is compared with the threshold: the norm |omega|, or every body component |omega_i|.
+DETUMBLE_MEASURES: tuple[str, ...] = ("norm", "per-axis")
 #: Per-orbit maximum magnet-to-field angles [deg] for "field acquired" (passive).
 ACQUIRE_DEG = (20.0, 10.0)
 
@@ -57,6 +68,72 @@ def stays_below_since(t: np.ndarray, values: np.ndarray, threshold: float, hold_
     idx = np.flatnonzero(above)
     since = float(t[0] if idx.size == 0 else t[idx[-1] + 1])
     return since if float(t[-1]) - since >= hold_s else None
+
+
+@dataclass(frozen=True)
+class DetumbleCriterion:
+    """When a satellite counts as detumbled (the case file's ``[detumble]`` table).
+
+    Parameters
+    ----------
+    threshold_deg_s : float
+        Rate threshold [deg/s].
+    measure : {"norm", "per-axis"}
+        ``"norm"``: |omega| below the threshold; ``"per-axis"``: every body component |omega_i|
+        below it (a box, not a ball: |omega| may then reach sqrt(3) times the threshold).
+    hold_orbits : float
+        The rate must stay below for at least this long [orbits] before the end of the run; a
+        time reached within the run's last hold is "not within the run".
+    """
+
+    threshold_deg_s: float = DETUMBLE_DEG_S
+    measure: str = "norm"
+    hold_orbits: float = DETUMBLE_HOLD_ORBITS
+
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        ConfigKey("threshold_deg_s", "number", unit="deg/s", default=DETUMBLE_DEG_S, lo=0.0, lo_open=True, hi=360.0,
+                  meaning="rate threshold of the detumble time"),
+        ConfigKey("measure", "string", default="norm", choices=DETUMBLE_MEASURES,
+                  meaning="'norm': the rate's norm below the threshold; 'per-axis': each body component's magnitude below it"),
+        ConfigKey("hold_orbits", "number", unit="orbits", default=DETUMBLE_HOLD_ORBITS, lo=0.0, hi=1e5,
+                  meaning="the rate must stay below for at least this long before the run ends (a time reached "
+                          "within the run's last hold is 'not within the run')"),
+    )
+
+    @classmethod
+    def from_config(cls, values: Mapping[str, Any]) -> "DetumbleCriterion":
+        """The criterion from the validated ``[detumble]`` values (``Table.read_all(KEYS)``)."""
+        return cls(threshold_deg_s=float(values["threshold_deg_s"]), measure=str(values["measure"]),
+                   hold_orbits=float(values["hold_orbits"]))
+
+    def text(self) -> str:
+        """The criterion in words (every answer and report states it)."""
+        what = "|omega|" if self.measure == "norm" else "every body component |omega_i|"
+        return f"{what} stays below {self.threshold_deg_s:g} deg/s for at least {self.hold_orbits:g} orbits"
+
+    def rate_deg_s(self, w_body: np.ndarray) -> np.ndarray:
+        """The compared series [deg/s]: |omega|, or max_i |omega_i| (per-axis)."""
+        w = np.degrees(np.asarray(w_body, dtype=float).reshape(-1, 3))
+        return np.linalg.norm(w, axis=1) if self.measure == "norm" else np.max(np.abs(w), axis=1)
+
+    def time_s(self, t: np.ndarray, w_body: np.ndarray, period_s: float) -> float | None:
+        """The detumble time [s] of a run, None when not within the run.
+
+        Parameters
+        ----------
+        t : ndarray, shape (M,)
+            Sample times [s].
+        w_body : ndarray, shape (M, 3)
+            Body rates [rad/s].
+        period_s : float
+            Orbit period [s] (the hold is in orbits).
+        """
+        return stays_below_since(t, self.rate_deg_s(w_body), self.threshold_deg_s, self.hold_orbits * period_s)
+
+    def to_dict(self, period_s: float) -> dict[str, Any]:
+        """Plain data: the criterion's values, its hold in seconds and its text."""
+        return {"criterion": self.text(), "threshold_deg_s": self.threshold_deg_s, "measure": self.measure,
+                "hold_orbits": self.hold_orbits, "hold_s": self.hold_orbits * period_s}
 
 
 def _time(t_s: float | None, period_s: float) -> dict[str, Any]:
@@ -118,7 +195,7 @@ def field_acquisition(t: np.ndarray, angle_deg: np.ndarray, period_s: float,
 
 
 def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.ndarray],
-            m_ctrl: np.ndarray | None, omega0: float, *, detumble_deg_s: float = DETUMBLE_DEG_S) -> dict[str, Any]:
+            m_ctrl: np.ndarray | None, omega0: float, *, criterion: DetumbleCriterion | None = None) -> dict[str, Any]:
     """The engineer's answers for one run.
 
     Parameters
@@ -135,8 +212,9 @@ def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.nd
         phase), for any control law.
     omega0 : float
         Orbital rate [rad/s].
-    detumble_deg_s : float
-        |omega| threshold of the detumble time [deg/s].
+    criterion : DetumbleCriterion, optional
+        The detumble criterion (default: the case's ``cfg.detumble`` when it has one, else
+        :class:`DetumbleCriterion`'s defaults).
 
     Returns
     -------
@@ -152,8 +230,8 @@ def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.nd
         out["final_orbit_rate_deg_s"] = {"mean": float(rate_deg_s[last_orbit].mean()),
                                          "mean_omega0": float(rate_deg_s[last_orbit].mean() / math.degrees(omega0))}
     if cfg.control is not None and t.size:
-        out["detumble"] = {"threshold_deg_s": detumble_deg_s,
-                           **_time(stays_below_since(t, rate_deg_s, detumble_deg_s), period)}
+        crit = criterion or getattr(cfg, "detumble", None) or DetumbleCriterion()
+        out["detumble"] = {**crit.to_dict(period), **_time(crit.time_s(t, w_body, period), period)}
         spin = series.get("spin_axis_to_orbit_normal_deg")
         if spin is not None:
             out["final_orbit_spin_axis_to_orbit_normal_deg"] = float(np.nanmean(spin[last_orbit]))

@@ -72,3 +72,65 @@ def test_field_acquisition_is_the_end_of_the_last_orbit_above_the_threshold() ->
     assert acq["20_deg"]["hours"] == pytest.approx(400.0 / 3600.0)
     never = field_acquisition(t, ang + 50.0, period)
     assert never["10_deg"]["s"] is None and never["10_deg"]["note"] == "not within the run"
+
+
+def _rates(t: np.ndarray, period: float, low_from_orbits: float, low=(0.1, 0.1, 0.1), high=(5.0, 0.0, 0.0)):
+    """Body rates [rad/s]: ``high`` [deg/s] until ``low_from_orbits``, ``low`` after."""
+    late = (t >= low_from_orbits * period)[:, None]
+    return np.radians(np.where(late, np.array(low), np.array(high)))
+
+
+def test_detumble_criterion_hold_norm_and_per_axis() -> None:
+    from magstab.validation.runs.answers import DetumbleCriterion
+
+    w0 = 1e-3
+    period = 2 * math.pi / w0
+    t = np.linspace(0, 3 * period, 3001)
+    w = _rates(t, period, 1.5, low=(0.4, 0.4, 0.0))  # |w| = 0.566 deg/s, each axis 0.4 deg/s after 1.5 orbits
+    norm = DetumbleCriterion(0.5, "norm", 1.0)
+    per_axis = DetumbleCriterion(0.5, "per-axis", 1.0)
+    assert norm.time_s(t, w, period) is None  # the norm stays above 0.5 deg/s
+    assert per_axis.time_s(t, w, period) == pytest.approx(1.5 * period, abs=period / 1000 + 1e-9)
+    # reached 1.5 orbits before the end: a hold of 1 orbit is met, one of 2 orbits is not
+    assert DetumbleCriterion(0.5, "per-axis", 2.0).time_s(t, w, period) is None
+    # the answer states its criterion and gives None with the reason when the hold is not met
+    cfg = SimpleNamespace(control=SimpleNamespace(law="bdot", max_dipole_A_m2=None), magnet=None,
+                          detumble=DetumbleCriterion(0.5, "per-axis", 2.0))
+    d = answers(cfg, t, w, {}, None, w0)["detumble"]
+    assert d["s"] is None and d["note"] == "not within the run"
+    assert d["criterion"] == "every body component |omega_i| stays below 0.5 deg/s for at least 2 orbits"
+    assert d["hold_s"] == pytest.approx(2 * period)
+
+
+def test_a_time_reached_within_the_last_hold_is_not_within_the_run() -> None:
+    """The issue's finding: 'settled' at the run's last samples is not settled."""
+    from magstab.validation.runs.answers import DetumbleCriterion
+
+    w0 = 1e-3
+    period = 2 * math.pi / w0
+    t = np.linspace(0, 10 * period, 10001)
+    w = _rates(t, period, 9.99)  # below 0.5 deg/s only in the last 1 % of an orbit
+    assert DetumbleCriterion().time_s(t, w, period) is None
+    assert DetumbleCriterion(hold_orbits=0.0).time_s(t, w, period) == pytest.approx(9.99 * period, abs=t[1] - t[0])
+    d = answers(_cfg(True), t, w, {}, None, w0)["detumble"]  # the default hold is one orbit
+    assert d["s"] is None and d["hold_orbits"] == 1.0
+
+
+def test_detumble_table_in_a_case_file_is_read_and_checked() -> None:
+    import tomllib
+
+    from magstab.errors import InputError
+    from magstab.validation.cases.config import config_from_dict, scenario_paths
+
+    raw = tomllib.loads(scenario_paths()["cubesat-3u-bdot-sampled"].read_text())
+    assert config_from_dict(raw).detumble.hold_orbits == 1.0  # the default
+    raw["detumble"] = {"threshold_deg_s": 1.0, "measure": "per-axis", "hold_orbits": 2}
+    cfg = config_from_dict(raw)
+    assert (cfg.detumble.threshold_deg_s, cfg.detumble.measure, cfg.detumble.hold_orbits) == (1.0, "per-axis", 2.0)
+    assert cfg.to_dict()["detumble"]["criterion"].startswith("every body component")
+    raw["detumble"] = {"measure": "box"}
+    with pytest.raises(InputError, match="detumble.measure.*box.*norm.*per-axis"):
+        config_from_dict(raw)
+    raw["detumble"] = {"threshold_deg_s": -1}
+    with pytest.raises(InputError, match="detumble.threshold_deg_s"):
+        config_from_dict(raw)
