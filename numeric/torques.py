@@ -17,7 +17,8 @@ Control laws (:data:`CONTROL_LAWS`, the ``[control] law`` choices of a case file
 -------------------------------------------------------------------------------
 ``"bdot"``  :class:`BDot`, ``m = -k dB_body/dt`` (the papers' law, both terms of the preprint's (2.1));
 ``"bdot-sign"``  :class:`BDotSign`, ``m_j = -m_max sign(dB_j/dt)``;
-``"bcross"``  :class:`BCross`, ``m = k (w x B) / |B|^2``.
+``"bcross"``  :class:`BCross`, ``m = k (w x B) / |B|^2``;
+``"bdot-normalized"``  :class:`BDotNormalized`, ``m = -(k/|B|) d(B/|B|)/dt`` (Avanzini & Giulietti).
 
 ``dB_body/dt = -w x B_body + A dB_Y/dt`` is analytic (never a finite difference of the simulated
 field) for the continuous laws.  ``BDot`` and ``BDotSign`` may be *sampled* (:class:`Sampling`):
@@ -43,11 +44,13 @@ import numpy as np
 
 from magstab.errors import InputError
 from magstab.numeric import rods as rod_models
+from magstab.numeric.parts import ConfigKey
 
 __all__ = [
     "CONTROL_LAWS",
     "BCross",
     "BDot",
+    "BDotNormalized",
     "BDotSign",
     "ControlLaw",
     "GravityGradient",
@@ -639,6 +642,65 @@ class BCross(ControlLaw):
         return dynamics.bcross_dipole(gain, w, B_body)
 
 
+@dataclass(frozen=True)
+class BDotNormalized(ControlLaw):
+    """The normalised -Bdot law ``m = -(k/|B|) d(B/|B|)/dt`` (parameters ``k_bdotn``, ``m_sat1..3``, sampling's).
+
+    Avanzini & Giulietti (JGCD 2012, doi:10.2514/1.53074): a magnetometer-only law that uses the
+    field's direction and its rate; its torque is ``-k (I - b b^T)(w - Omega_b)``, B-cross relative
+    to the field line's own turning ``Omega_b`` (:mod:`magstab.symbolic.bdot_normalized`).
+
+    Parameters
+    ----------
+    gain : float
+        ``k`` [N m s] (>= 0); the case file's default is the A&G rule
+        ``k = 2 n (1 + sin xi_m) J_min``.
+    saturation : float or 3 floats, optional
+        Per-axis bound of the dipole [A m^2] (> 0).
+    sampling : Sampling, optional
+        Sample-and-hold: the finite difference of consecutive field samples replaces ``dB/dt``.
+    """
+
+    gain: float
+    saturation: float | tuple[float, float, float] | None = None
+    sampling: Sampling | None = None
+    law: ClassVar[str] = "bdot-normalized"
+    name: ClassVar[str] = "bdot-normalized"
+    title: ClassVar[str] = "normalised -Bdot (Avanzini-Giulietti)"
+    gain_name: ClassVar[str | None] = "k_bdotn"
+    gain_unit: ClassVar[str] = "N m s"
+    #: Its own keys of ``[control]`` beyond ``law`` (the parts contract); ``gain`` absent: the A&G rule.
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        ConfigKey("gain", "number", unit="N m s", lo=0.0, lo_open=True, hi=1e12,
+                  meaning="k of m = -(k/|B|) d(B/|B|)/dt; absent: the Avanzini-Giulietti rule 2 n (1 + sin xi_m) J_min"),
+        ConfigKey("max_dipole_A_m2", "number", unit="A m^2", lo=0.0, lo_open=True, hi=1e4,
+                  meaning="torquer saturation per axis"),
+        ConfigKey("sample_period_s", "number", unit="s", lo=0.0, lo_open=True, hi=1e4,
+                  meaning="sampled law: magnetometer period"),
+        ConfigKey("duty_cycle", "number", lo=0.0, lo_open=True, hi=1.0,
+                  meaning="sampled law: fraction of each period the torquers are on"),
+    )
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "gain", _finite("bdot_normalized_gain", self.gain, nonnegative=True))
+        _check_common(self)
+
+    @classmethod
+    def from_config(cls, values: Mapping[str, object]) -> "BDotNormalized":
+        """The term from the validated ``[control]`` values (the gain already resolved)."""
+        period = values.get("sample_period_s")
+        duty = values.get("duty_cycle")
+        sampling = None if period is None else Sampling(float(period), 1.0 if duty is None else float(duty))
+        return cls(float(values["gain"]), saturation=values.get("max_dipole_A_m2"), sampling=sampling)  # type: ignore[arg-type]
+
+    @classmethod
+    def sympy_dipole(cls, gain, m_sat, w, B_body, A_dB_Y, dB_dt, *, analytic: bool):
+        from magstab.symbolic.bdot_normalized import normalized_dipole
+
+        # the same expression for the analytic rate and a sampled finite difference
+        return normalized_dipole(gain, B_body, dB_dt)
+
+
 def _check_common(term) -> None:
     if term.saturation is not None:
         object.__setattr__(term, "saturation", _vec3("dipole_saturation", term.saturation, positive=True, scalar_ok=True))
@@ -648,11 +710,12 @@ def _check_common(term) -> None:
 
 
 #: The control laws by their case-file name (``[control] law``).
-CONTROL_LAWS: dict[str, type[ControlLaw]] = {"bdot": BDot, "bdot-sign": BDotSign, "bcross": BCross}
+CONTROL_LAWS: dict[str, type[ControlLaw]] = {"bdot": BDot, "bdot-sign": BDotSign, "bcross": BCross,
+                                             "bdot-normalized": BDotNormalized}
 
 #: Laws that may be sampled (``Sampling``); B-cross needs the rate ``w``, which a magnetometer
 #: alone does not measure.
-SAMPLED_LAWS: tuple[str, ...] = ("bdot", "bdot-sign")
+SAMPLED_LAWS: tuple[str, ...] = ("bdot", "bdot-sign", "bdot-normalized")
 
 
 def control_law(
@@ -694,4 +757,6 @@ def control_law(
         raise InputError(f"gain: required for law {law!r}")
     if law == "bdot":
         return BDot(gain, saturation=max_dipole, sampling=sampling)
+    if law == BDotNormalized.name:  # parts hook (issue 23): dropped when CONTROL_LAWS builds by from_config
+        return BDotNormalized(gain, saturation=max_dipole, sampling=sampling)
     return BCross(gain, saturation=max_dipole)

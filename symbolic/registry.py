@@ -45,6 +45,7 @@ GROUPS: dict[str, str] = {
     "bcross": "magstab.symbolic.bcross:derive",
     "bdot_sign": "magstab.symbolic.bdot_sign:derive",
     "sampled_bdot": "magstab.symbolic.sampled_bdot:derive",
+    "bdot_normalized": "magstab.symbolic.bdot_normalized:derive",
 }
 
 #: Folder of the committed artifacts (inside the installed package, which is the source tree

@@ -326,7 +326,8 @@ def model_key(cfg: CaseConfig) -> str:
     cfg : CaseConfig
     """
     d = cfg.to_dict()
-    for k in ("name", "description", "source", "notes", "path", "derived", "satellite", "orbit", "initial", "run", "analysis"):
+    for k in ("name", "description", "source", "notes", "path", "derived", "satellite", "orbit", "initial", "run", "analysis",
+              "detumble"):
         d.pop(k, None)
     c = d["control"]
     if c is not None:

@@ -33,6 +33,7 @@ reader needs to recognise the paper's case.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import functools
 import math
@@ -48,6 +49,7 @@ from magstab.errors import InputError
 from magstab.numeric.attitude import dcm_312, dcm_from_quaternion, quaternion_from_dcm
 from magstab.numeric.inertia import transverse_moment
 from magstab.validation.cases.config_table import Table, check_number, did_you_mean
+from magstab.validation.runs.answers import DetumbleCriterion
 from magstab.symbolic import constants as C
 
 __all__ = [
@@ -341,6 +343,9 @@ class ControlConfig:
     duty_cycle : float or None
         Sampled law: the fraction d of each period the torquers are on (after a measurement
         phase of (1 - d) T_s); 1 when ``sample_period_s`` is given without it.
+    gain_from_rule : bool
+        True when the case gives no gain and ``gain`` is the Avanzini-Giulietti rule's
+        (``"bdot-normalized"``).
     """
 
     law: str
@@ -348,6 +353,7 @@ class ControlConfig:
     max_dipole_A_m2: float | None = None
     sample_period_s: float | None = None
     duty_cycle: float | None = None
+    gain_from_rule: bool = False
 
     @property
     def sampled(self) -> bool:
@@ -552,6 +558,7 @@ class CaseConfig:
     magnet: MagnetConfig | None = None
     rods: tuple[RodConfig, ...] = ()
     gravity_gradient: bool = False
+    detumble: DetumbleCriterion = field(default_factory=DetumbleCriterion)
     description: str = ""
     source: str = ""
     notes: tuple[str, ...] = ()
@@ -615,6 +622,7 @@ class CaseConfig:
             "run": _plain(asdict(self.run)),
             "analysis": _plain(asdict(self.analysis)),
             "control": None if self.control is None else _plain(asdict(self.control)),
+            "detumble": None if self.control is None else self.detumble.to_dict(self.orbit.period_s),
             "magnet": None if self.magnet is None else _plain(asdict(self.magnet)),
             "rods": [_plain(asdict(r)) for r in self.rods],
             "derived": self.derived(),
@@ -643,6 +651,7 @@ _TOP_KEYS = (
     "orbit",
     "field",
     "control",
+    "detumble",
     "magnet",
     "rods",
     "gravity_gradient",
@@ -774,12 +783,14 @@ CONTROL_KEYS: tuple[str, ...] = ("law", "gain", "max_dipole_A_m2", "sample_perio
 
 def _control(t: Table) -> ControlConfig:
     law = t.string("law", choices=registry_choices()["CONTROL_LAWS"], required=True)
-    unit = "N m s" if law == "bcross" else "A m^2 s / T"
+    unit = "N m s" if law in ("bcross", "bdot-normalized") else "A m^2 s / T"
     if law == "bdot-sign":
         t.only_for(("gain",), False, "by control.law = 'bdot-sign' (m_i = -max_dipole_A_m2 sign(dB_i/dt) has no gain)")
         gain = None
     else:
-        gain = t.number("gain", lo=0.0, lo_open=True, hi=1e12, unit=unit, required=True)
+        # parts hook (issue 23): the normalised law's gain is optional (default: the A&G rule, resolved
+        # in config_from_dict where the orbit and inertia are known)
+        gain = t.number("gain", lo=0.0, lo_open=True, hi=1e12, unit=unit, required=law != "bdot-normalized")
     m_max = t.number("max_dipole_A_m2", None, lo=0.0, lo_open=True, hi=1e4, unit="A m^2")
     if law == "bdot-sign" and m_max is None:
         raise InputError(f"{t.where}missing key {t.key('max_dipole_A_m2')!r}: control.law = 'bdot-sign' drives each "
@@ -791,6 +802,17 @@ def _control(t: Table) -> ControlConfig:
     t.only_for(("duty_cycle",), period is not None, "without control.sample_period_s")
     duty = t.number("duty_cycle", 1.0, lo=0.0, lo_open=True, hi=1.0) if period is not None else None
     return ControlConfig(law=law, gain=gain, max_dipole_A_m2=m_max, sample_period_s=period, duty_cycle=duty)
+
+
+def _default_gain(control: ControlConfig, sat: SatelliteConfig, orbit: OrbitConfig, fld: FieldConfig) -> ControlConfig:
+    """The Avanzini-Giulietti gain ``2 n (1 + sin xi_m) J_min`` [N m s] for a law given without a gain
+    (the middle of the rule's range when the dipole's tilt makes xi_m run over a range)."""
+    from types import SimpleNamespace
+
+    from magstab.validation.gain_rules import avanzini_giulietti_gain
+
+    rule = avanzini_giulietti_gain(SimpleNamespace(satellite=sat, orbit=orbit, field=fld))
+    return dataclasses.replace(control, gain=0.5 * (rule["k_min"] + rule["k_max"]), gain_from_rule=True)
 
 
 def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
@@ -1122,7 +1144,14 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
             f"{where}field.model = 'simplified-dipole': the cone field is the preprint's model for "
             "the -Bdot analysis; passive cases use 'direct-dipole', 'inclined-dipole' or 'igrf'"
         )
+    if control is not None and control.gain is None and control.law == "bdot-normalized":
+        control = _default_gain(control, sat, orbit, fld)  # parts hook (issue 23)
     gg = top.table("gravity_gradient", ("enabled",)).boolean("enabled", False)
+    if "detumble" in raw and control is None:
+        raise InputError(f"{where}[detumble]: the detumble criterion is for active cases ([control]); "
+                         "a passive case's answers are its field acquisition")
+    detumble = DetumbleCriterion.from_config(top.table("detumble", [k.name for k in DetumbleCriterion.KEYS])
+                                             .read_all(DetumbleCriterion.KEYS))
     initial = _initial(
         top.table("initial", ("frame", "attitude_deg", "quaternion_wxyz", "rate_orbital", "rate_deg_s", "mode")), orbit
     )
@@ -1168,6 +1197,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         magnet=magnet,
         rods=rods,
         gravity_gradient=gg,
+        detumble=detumble,
         initial=initial,
         run=run,
         analysis=analysis,

@@ -46,11 +46,13 @@ MEANINGS: dict[str, str] = {
     "field.max_degree": "Highest spherical-harmonic degree used (igrf).",
     "control": "Active control (a magnetorquer law).",
     "control.law": "The control law, B in body axes: bdot is m = -k dB/dt (the papers' law), bdot-sign is "
-                   "m_i = -max_dipole_A_m2 sign(dB_i/dt), bcross is m = k (w x B)/|B|^2.",
-    "control.gain": "Gain k of the law: A m^2 s/T for bdot, N m s for bcross; not used by bdot-sign.",
+                   "m_i = -max_dipole_A_m2 sign(dB_i/dt), bcross is m = k (w x B)/|B|^2, bdot-normalized is "
+                   "m = -(k/|B|) d(B/|B|)/dt (Avanzini-Giulietti).",
+    "control.gain": "Gain k of the law: A m^2 s/T for bdot, N m s for bcross and bdot-normalized; not used by "
+                    "bdot-sign. Optional for bdot-normalized: absent, the Avanzini-Giulietti rule 2 n (1 + sin xi_m) J_min.",
     "control.max_dipole_A_m2": "Torquer saturation: each dipole component clipped to +-this; omit for ideal torquers. "
                                "The torquers' dipole for bdot-sign (required there).",
-    "control.sample_period_s": "Sampled law (bdot, bdot-sign): magnetometer period T_s; dB/dt from the difference of "
+    "control.sample_period_s": "Sampled law (bdot, bdot-sign, bdot-normalized): magnetometer period T_s; dB/dt from the difference of "
                                "consecutive samples, the dipole held until the next sample. Omit for the continuous "
                                "law. run.step_s must divide it.",
     "control.duty_cycle": "Sampled law: fraction d of each period the torquers are on, after a measurement phase of "

@@ -35,8 +35,12 @@ moment --, or the window is empty), ``window_samples``, ``settling_time_s`` and
 ``settling_time_orbits`` (the time after which the pointing series -- the max-inertia axis to the
 orbit normal for -Bdot, the spin axis to the orbit normal when the largest moment is repeated,
 the magnet to the field with a magnet -- stays at or below ``settle_deg``; NaN when it never does
-by the end),
-``diverged_at_s``.
+by the end, or when it gets there within the run's last hold: the case's
+``detumble.hold_orbits``, one orbit by default), ``diverged_at_s``; and, for an active case, the
+Monte Carlo answers of :data:`DETUMBLE_COLUMNS`: the detumble time by the case's criterion
+(:class:`~magstab.validation.runs.answers.DetumbleCriterion`; NaN: not within the run), the rate
+and the spin axis's pointing over the last orbit, and the torquers' on-time (axis-hours with a
+nonzero dipole) and dipole integral (the charge a power budget needs), on the output grid.
 """
 
 from __future__ import annotations
@@ -49,7 +53,7 @@ import numpy as np
 from magstab.validation.runs.answers import stays_below_since
 from magstab.validation.cases.config import CaseConfig, config_from_dict
 
-__all__ = ["RESULT_SERIES", "STATUS_VALUES", "result_row", "run_batch", "settling_time"]
+__all__ = ["DETUMBLE_COLUMNS", "RESULT_SERIES", "STATUS_VALUES", "result_row", "run_batch", "settling_time"]
 
 #: Series whose window statistics are columns of the results table.
 RESULT_SERIES: tuple[str, ...] = (
@@ -59,6 +63,17 @@ RESULT_SERIES: tuple[str, ...] = (
     "magnet_axis_to_field_deg",
     "deviation_deg",
 )
+#: Per-member answers of an active case (NaN for a passive one, or a time not within the run).
+DETUMBLE_COLUMNS: tuple[str, ...] = (
+    "detumble_time_s",
+    "detumble_time_h",
+    "detumble_time_orbits",
+    "final_orbit_rate_deg_s",
+    "final_orbit_spin_axis_to_orbit_normal_deg",
+    "torquer_on_time_h",
+    "dipole_integral_A_m2_h",
+    "saturated_fraction",
+)
 #: ``status`` of a run.
 STATUS_VALUES: tuple[str, ...] = ("ok", "diverged", "failed")
 
@@ -67,19 +82,21 @@ STATUS_VALUES: tuple[str, ...] = ("ok", "diverged", "failed")
 # one batch (runs in a worker)
 
 
-def settling_time(t: np.ndarray, values: np.ndarray, threshold: float) -> float:
+def settling_time(t: np.ndarray, values: np.ndarray, threshold: float, hold_s: float = 0.0) -> float:
     """The first sample time after which ``values`` stays at or below ``threshold``.
 
     A non-finite sample counts as above.  NaN when the last sample is above (not settled by the
-    end); ``t[0]`` when no sample is above.
+    end) or the time is within the run's last ``hold_s``; ``t[0]`` when no sample is above.
 
     Parameters
     ----------
     t : ndarray
     values : ndarray
     threshold : float
+    hold_s : float
+        How long the series must stay below before the end [s].
     """
-    since = stays_below_since(t, values, threshold)
+    since = stays_below_since(t, values, threshold, hold_s)
     return float("nan") if since is None else since
 
 
@@ -124,7 +141,35 @@ def result_row(rid: int, values: Mapping[str, float], status: str, message: str)
         for st in ("mean", "min", "max"):
             row[f"{s}.{st}"] = float("nan")
     row.update(window_samples=0, settling_time_s=float("nan"), settling_time_orbits=float("nan"), diverged_at_s=float("nan"))
+    row.update({c: float("nan") for c in DETUMBLE_COLUMNS})
     return row
+
+
+def _detumble_answers(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: np.ndarray,
+                      series: Mapping[str, np.ndarray]) -> None:
+    """The Monte Carlo answers of an active member (:data:`DETUMBLE_COLUMNS`), in physical units."""
+    if cfg.control is None or t.size == 0:
+        return
+    period = cfg.orbit.period_s
+    w = x[:, 4:7]
+    ts = cfg.detumble.time_s(t, w, period)
+    if ts is not None:
+        row.update(detumble_time_s=ts, detumble_time_h=ts / 3600.0, detumble_time_orbits=ts / period)
+    last = t >= t[-1] - period
+    row["final_orbit_rate_deg_s"] = float(np.degrees(np.linalg.norm(w[last], axis=1)).mean())
+    spin = series.get("spin_axis_to_orbit_normal_deg")
+    if spin is not None:
+        row["final_orbit_spin_axis_to_orbit_normal_deg"] = float(np.nanmean(spin[last]))
+    if "m_ctrl1" not in system.output_names or t.size < 2:
+        return
+    m = np.abs(y[:, [system.output_names.index(f"m_ctrl{j}") for j in (1, 2, 3)]])
+    dt = np.diff(t)
+    # left-point rule on the output grid (a held dipole is constant from one sample on)
+    row["torquer_on_time_h"] = float(np.sum((m[:-1] > 0) * dt[:, None]) / 3600.0)
+    row["dipole_integral_A_m2_h"] = float(np.sum(m[:-1] * dt[:, None]) / 3600.0)
+    cap = cfg.control.max_dipole_A_m2
+    if cap is not None:
+        row["saturated_fraction"] = float((m >= cap * (1.0 - 1e-9)).any(axis=1).mean())
 
 
 def _outputs(system, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -161,9 +206,10 @@ def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, p: n
         ("max_axis_to_orbit_normal_deg" if unique_axis else "spin_axis_to_orbit_normal_deg")
         if cfg.control is not None else None)
     if pointing is not None:
-        ts = settling_time(t, series[pointing], settle_deg)
+        ts = settling_time(t, series[pointing], settle_deg, cfg.detumble.hold_orbits * cfg.orbit.period_s)
         row["settling_time_s"] = ts
         row["settling_time_orbits"] = ts / cfg.orbit.period_s
+    _detumble_answers(row, cfg, system, t, x, y, series)
 
 
 def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:

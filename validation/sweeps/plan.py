@@ -34,14 +34,14 @@ import numpy as np
 
 from magstab.errors import InputError
 from magstab.validation.cases.config import config_from_dict, load_config
-from magstab.validation.sweeps.spec import Vary, key_text, parse_vary, set_key
+from magstab.validation.sweeps.spec import Vary, key_text, parse_vary, set_key, set_vector, unit_draws
 
 __all__ = ["SAMPLERS", "SWEEP_FORMAT", "SweepPlan", "checked_int", "draw_values", "plan_sweep"]
 
 #: Samplers for distribution keys.
 SAMPLERS: tuple[str, ...] = ("lhs", "random")
 #: Version of the manifest's definition (a resumed sweep must match it).
-SWEEP_FORMAT = 1
+SWEEP_FORMAT = 2
 
 #: Top-level tables whose numeric values the models take as parameters (P) or initial state
 #: (X0), so that cases differing only there can share one compiled model.  Used only to split
@@ -63,35 +63,37 @@ _PARAMETER_LIKE = (
 
 
 def draw_values(varies: Sequence[Vary], runs: int, seed: int, sampler: str) -> np.ndarray:
-    """``runs`` x len(varies) draws of the distribution keys (reproducible from ``seed``).
+    """``runs`` x (columns of ``varies``) draws of the distribution keys (reproducible from ``seed``).
 
     Parameters
     ----------
     varies : sequence of Vary
-        The distribution keys (``kind == "random"``).
+        The distribution keys (``kind == "random"``); a vector key gives one column per
+        component (:attr:`Vary.columns`).
     runs : int
         Draws per key.
     seed : int
         Seed of ``numpy.random.default_rng``.
     sampler : {"lhs", "random"}
-        Latin hypercube over all keys, or independent draws.
+        Latin hypercube over every uniform the keys need (:attr:`Vary.dims`: three for an
+        attitude on SO(3), two or three for a direction and its magnitude), or independent draws.
     """
-    d = len(varies)
-    if d == 0:
+    width = sum(v.width for v in varies)
+    if width == 0:
         return np.zeros((runs, 0))
     rng = np.random.default_rng(seed)
     if sampler == "lhs":
-        from scipy.special import ndtri
         from scipy.stats import qmc
 
-        u = qmc.LatinHypercube(d=d, rng=rng).random(runs)
+        u = qmc.LatinHypercube(d=sum(v.dims for v in varies), rng=rng).random(runs)
         u = np.clip(u, np.nextafter(0.0, 1.0), np.nextafter(1.0, 0.0))
-        cols = [v.a + (v.b - v.a) * u[:, j] if v.distribution == "uniform" else v.a + v.b * ndtri(u[:, j])
-                for j, v in enumerate(varies)]
+        cols, j = [], 0
+        for v in varies:
+            cols.append(v.from_unit(u[:, j : j + v.dims]))
+            j += v.dims
     else:
-        cols = [rng.uniform(v.a, v.b, runs) if v.distribution == "uniform" else rng.normal(v.a, v.b, runs) for v in varies]
+        cols = [unit_draws(v, rng, runs) for v in varies]
     return np.column_stack(cols)
-
 
 
 # --------------------------------------------------------------------------------------------
@@ -267,12 +269,13 @@ def plan_sweep(
             )
         runs = 1
     draws = draw_values(rand, runs, seed, sampler)
+    rand_columns = [c for v in rand for c in v.columns]
     values: list[dict[str, float]] = []
     for point in itertools.product(*(v.values for v in grid)):
         for r in range(runs):
             row = {v.key: float(x) for v, x in zip(grid, point)}
-            row.update({v.key: float(draws[r, j]) for j, v in enumerate(rand)})
-            values.append({v.key: row[v.key] for v in varies})
+            row.update({c: float(draws[r, j]) for j, c in enumerate(rand_columns)})
+            values.append({c: row[c] for v in varies for c in v.columns})
     n_total = len(values)
     if n_total > 10_000_000:
         raise InputError(f"the sweep has {n_total} runs: allowed: at most 10,000,000")
@@ -281,6 +284,9 @@ def plan_sweep(
     for rid, row in enumerate(values):
         c = copy.deepcopy(raw)
         for v in varies:
+            if v.width > 1:
+                set_vector(c, v.path, [row[col] for col in v.columns])
+                continue
             x = row[v.key]
             if v.integer and float(x).is_integer():
                 x = int(x)

@@ -18,7 +18,7 @@ import numpy as np
 
 from magstab.validation.document import Callout, Document, Section, Table, figure_from_matplotlib
 
-__all__ = ["OUTPUT_COLUMNS", "sensitivities", "write_sweep_report"]
+__all__ = ["MONTE_CARLO_COLUMNS", "OUTPUT_COLUMNS", "detumble_summary", "sensitivities", "write_sweep_report"]
 
 #: Outputs summarised in the report (when the sweep has finite values of them).
 OUTPUT_COLUMNS: tuple[str, ...] = (
@@ -28,7 +28,114 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
     "magnet_axis_to_field_deg.mean",
     "magnet_axis_to_field_deg.max",
     "settling_time_orbits",
+    "detumble_time_h",
+    "final_orbit_rate_deg_s",
+    "torquer_on_time_h",
 )
+
+#: The Monte Carlo summary's answers (column, what it is, unit); times not within the run count
+#: as later than every reached one in the quantiles (a censored sample), never as the run's length.
+MONTE_CARLO_COLUMNS: tuple[tuple[str, str, str], ...] = (
+    ("detumble_time_h", "detumble time", "h"),
+    ("final_orbit_rate_deg_s", "rate over the last orbit", "deg/s"),
+    ("final_orbit_spin_axis_to_orbit_normal_deg", "spin axis to orbit normal, last orbit", "deg"),
+    ("torquer_on_time_h", "torquer on-time (axis-hours)", "h"),
+    ("dipole_integral_A_m2_h", "dipole integral (sum over axes)", "A m^2 h"),
+    ("saturated_fraction", "fraction of the run saturated (any axis)", ""),
+)
+
+
+def detumble_summary(cols: dict[str, np.ndarray], ok: np.ndarray) -> dict[str, Any]:
+    """Mean, median, std, p10/p90 of each Monte Carlo answer over the members that finished ok.
+
+    Parameters
+    ----------
+    cols : dict of str to ndarray
+        The results table's columns.
+    ok : ndarray of bool
+        Members with status ok.
+
+    Returns
+    -------
+    dict
+        ``members`` (ok), ``detumbled`` and ``fraction_detumbled`` (by the run's end, with the
+        hold), and per column of :data:`MONTE_CARLO_COLUMNS`: ``n`` (finite values), ``mean``,
+        ``std`` (over the finite values), ``median``, ``p10``, ``p90``.  For the detumble time
+        the quantiles count a member not detumbled within the run as later than every reached
+        time: a quantile beyond the fraction detumbled is None ("not within the run").
+    """
+    n_ok = int(ok.sum())
+    out: dict[str, Any] = {"members": n_ok}
+    if "detumble_time_h" not in cols or n_ok == 0:
+        return out
+    det = cols["detumble_time_h"][ok].astype(float)
+    out["detumbled"] = int(np.isfinite(det).sum())
+    out["fraction_detumbled"] = out["detumbled"] / n_ok
+    for c, _what, _unit in MONTE_CARLO_COLUMNS:
+        if c not in cols:
+            continue
+        v = cols[c][ok].astype(float)
+        f = v[np.isfinite(v)]
+        rec: dict[str, Any] = {"n": int(f.size), "mean": float(f.mean()) if f.size else None,
+                               "std": float(f.std(ddof=1)) if f.size > 1 else None}
+        if c == "detumble_time_h":
+            # censored: NaN (not within the run) sorts after every reached time
+            srt = np.sort(np.where(np.isfinite(v), v, np.inf))
+            for name, p in (("p10", 10), ("median", 50), ("p90", 90)):
+                q = float(np.percentile(srt, p, method="inverted_cdf")) if srt.size else np.inf
+                rec[name] = q if np.isfinite(q) else None
+        else:
+            for name, p in (("p10", 10), ("median", 50), ("p90", 90)):
+                rec[name] = float(np.percentile(f, p)) if f.size else None
+        out[c] = rec
+    return out
+
+
+def _monte_carlo_section(plan, cols: dict[str, np.ndarray], ok: np.ndarray, plt) -> Section | None:
+    """The detumble-time distribution: summary table, histogram and CDF (None for a passive case)."""
+    if "detumble_time_h" not in cols or not ok.any() or not np.isfinite(cols["final_orbit_rate_deg_s"][ok].astype(float)).any():
+        return None
+    summ = detumble_summary(cols, ok)
+    sec = Section("Monte Carlo summary")
+    crit = plan_criterion_text(plan)
+    sec.add(f"Detumbled: {crit}. {summ['detumbled']} of {summ['members']} members "
+            f"({100 * summ['fraction_detumbled']:.1f} %) detumbled by the end of the run; a time reached within "
+            "the run's last hold is not within the run. Quantiles of the detumble time count a member not "
+            "detumbled as later than every reached time (mean and std are over the detumbled members only).")
+
+    def fmt(x):
+        return "not within the run" if x is None else x
+
+    rows = [[f"{what} [{unit}]" if unit else what, summ[c]["n"], summ[c]["mean"], summ[c]["std"], fmt(summ[c]["median"]),
+             fmt(summ[c]["p10"]), fmt(summ[c]["p90"])] for c, what, unit in MONTE_CARLO_COLUMNS if c in summ]
+    sec.add(Table(["answer", "finite", "mean", "std", "median", "p10", "p90"], rows,
+                  caption=f"Over the {summ['members']} members that finished ok."))
+    det = cols["detumble_time_h"][ok].astype(float)
+    f = np.sort(det[np.isfinite(det)])
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(7.0, 2.8))
+    if f.size:
+        ax1.hist(f, bins=min(40, max(5, int(np.sqrt(f.size)))), color="#4a6fa5")
+        ax2.step(np.concatenate([[0.0], f]), np.arange(f.size + 1) / det.size, where="post", color="#4a6fa5")
+    ax2.axhline(summ["fraction_detumbled"], color="#b3261e", lw=0.8, ls="--")
+    ax1.set_xlabel("detumble time [h]", fontsize=8)
+    ax1.set_ylabel("members", fontsize=8)
+    ax2.set_xlabel("detumble time [h]", fontsize=8)
+    ax2.set_ylabel("fraction detumbled", fontsize=8)
+    ax2.set_ylim(0, 1.02)
+    for ax in (ax1, ax2):
+        ax.tick_params(labelsize=7)
+    fig.tight_layout()
+    sec.add(figure_from_matplotlib(fig, "Detumble time of the members that detumbled (histogram) and the fraction "
+                                   "of all members detumbled by each time (CDF; dashed: the fraction by the run's end).",
+                                   "detumble_cdf"))
+    return sec
+
+
+def plan_criterion_text(plan) -> str:
+    """The detumble criterion of a sweep's case, in words."""
+    from magstab.validation.cases.config import config_from_dict
+
+    return config_from_dict(plan.cases[0]).detumble.text() if plan.cases else ""
 
 
 def _rank(v: np.ndarray) -> np.ndarray:
@@ -104,7 +211,7 @@ def write_sweep_report(plan, table, out_dir: str | Path) -> Path:
     cols = {name: np.asarray(table[name].to_numpy(zero_copy_only=False)) for name in table.column_names}
     status = np.asarray(table["status"].to_pylist())
     ok = status == "ok"
-    inputs = [v.key for v in plan.varies]
+    inputs = [c for v in plan.varies for c in v.columns]
     X = np.column_stack([cols[k].astype(float) for k in inputs]) if inputs else np.zeros((len(status), 0))
     n = len(status)
 
@@ -117,16 +224,18 @@ def write_sweep_report(plan, table, out_dir: str | Path) -> Path:
     defn.add(Table(
         ["key", "spec", "kind", "values / distribution"],
         [[v.key, v.spec, v.kind,
-          ", ".join(f"{x:.6g}" for x in v.values) if v.kind == "grid" else
-          (f"normal(mu={v.a:.6g}, sigma={v.b:.6g})" if v.distribution == "normal" else f"uniform[{v.a:.6g}, {v.b:.6g}]")]
-         for v in plan.varies],
+          v.describe()] for v in plan.varies],
         caption="Varied keys. Grids are crossed; distributions are drawn the same number of times at every grid point.",
     ))
     defn.add(
         f"Statistics over each case's analysis window; settling time: the time after which the pointing "
-        f"angle stays at or below {plan.settle_deg:g} deg (NaN: not settled by the end of the run)."
+        f"angle stays at or below {plan.settle_deg:g} deg for at least the case's hold (NaN: not settled within "
+        f"the run)."
     )
     doc.add(defn)
+    mc = _monte_carlo_section(plan, cols, ok, plt)
+    if mc is not None:
+        doc.add(mc)
 
     outputs = _finite_outputs(cols, ok)
     dist = Section("Distributions")

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from magstab.errors import InputError
-from magstab.validation.sweeps.batch import RESULT_SERIES
+from magstab.validation.sweeps.batch import DETUMBLE_COLUMNS, RESULT_SERIES
 from magstab.validation.sweeps.plan import SweepPlan
 
 __all__ = [
@@ -46,10 +46,11 @@ def results_schema(plan: SweepPlan):
     import pyarrow as pa
 
     fields = [pa.field("run_id", pa.int64()), pa.field("status", pa.string()), pa.field("message", pa.string())]
-    fields += [pa.field(v.key, pa.float64()) for v in plan.varies]
+    fields += [pa.field(c, pa.float64()) for v in plan.varies for c in v.columns]
     fields += [pa.field(f"{s}.{k}", pa.float64()) for s in RESULT_SERIES for k in ("mean", "min", "max")]
     fields += [pa.field("window_samples", pa.int64())]
     fields += [pa.field(n, pa.float64()) for n in ("settling_time_s", "settling_time_orbits", "diverged_at_s")]
+    fields += [pa.field(n, pa.float64()) for n in DETUMBLE_COLUMNS]
     return pa.schema(fields)
 
 

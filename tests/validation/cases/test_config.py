@@ -116,7 +116,8 @@ def test_the_issue_example_loads_with_defaults_filled() -> None:
     assert d["field"]["earth_dipole_T_m3"] == C.MU_E_PREPRINT
     assert d["initial"]["frame"] == "S" and d["initial"]["mode"] == "given"
     assert d["gravity_gradient"] == {"enabled": False}
-    assert d["control"] == {"law": "bdot", "gain": 5e5, "max_dipole_A_m2": None, "sample_period_s": None, "duty_cycle": None}
+    assert d["control"] == {"law": "bdot", "gain": 5e5, "max_dipole_A_m2": None, "sample_period_s": None, "duty_cycle": None,
+                            "gain_from_rule": False}
     assert d["run"]["rtol"] == 1e-10 and d["run"]["log_every"] is None and d["run"]["log_every_s"] is None
     assert d["run"]["duration_s"] == pytest.approx(40.0 * 2 * math.pi / C.orbital_rate(750e3))
     assert d["analysis"]["window_s"][1] == pytest.approx(d["run"]["duration_s"])

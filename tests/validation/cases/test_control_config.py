@@ -24,7 +24,7 @@ def case(control: dict, **run) -> dict:
 def test_choice_lists_come_from_the_numeric_registries() -> None:
     from magstab.numeric import field, hysteresis_kinds
 
-    assert C.CONTROL_LAWS == tuple(T.CONTROL_LAWS) == ("bdot", "bdot-sign", "bcross")
+    assert C.CONTROL_LAWS == tuple(T.CONTROL_LAWS) == ("bdot", "bdot-sign", "bcross", "bdot-normalized")
     assert C.SAMPLED_LAWS == T.SAMPLED_LAWS
     assert C.HYSTERESIS_MODELS == hysteresis_kinds.MODEL_KINDS
     assert set(C.FIELD_MODELS) <= set(field.FIELD_MODELS)
