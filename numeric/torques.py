@@ -45,6 +45,7 @@ import numpy as np
 from magstab.errors import InputError
 from magstab.numeric import rods as rod_models
 from magstab.numeric.parts import ConfigKey
+from magstab.numeric.sensors import Magnetometer
 
 __all__ = [
     "CONTROL_LAWS",
@@ -407,12 +408,18 @@ class Sampling:
     duty_cycle : float
         ``d`` in (0, 1]: the dipole is held during the last ``d T_s`` of each period and the
         magnetometer reads at the start; parameter ``duty_cycle``.
+    magnetometer : Magnetometer, optional
+        What the law reads at each sample instant (noise, bias, quantisation); None: the true
+        field.  Its generator's state is the law's last state.
     """
 
     period_s: float
     duty_cycle: float = 1.0
+    magnetometer: "Magnetometer | None" = None  # read at each sample instant (numeric/sensors.py)
 
     def __post_init__(self) -> None:
+        if self.magnetometer is not None and not isinstance(self.magnetometer, Magnetometer):
+            raise InputError(f"sampling.magnetometer: {self.magnetometer!r} is not a magstab.numeric.sensors.Magnetometer")
         object.__setattr__(self, "period_s", _finite("sampling.period_s", self.period_s, positive=True))
         d = _finite("sampling.duty_cycle", self.duty_cycle)
         if not 0.0 < d <= 1.0:
@@ -495,13 +502,17 @@ class ControlLaw(TorqueTerm):
         s = self._sampling()
         if s is not None:
             out.update(T_sample=s.period_s, duty_cycle=s.duty_cycle)
+            if s.magnetometer is not None:
+                out.update(s.magnetometer.parameters())
         return out
 
     def state_names(self) -> tuple[str, ...]:
         if not self.sampled:
             return ()
         stem = self.law.replace("-", "_")
-        return tuple(f"{stem}.B_sample{j}" for j in (1, 2, 3)) + tuple(f"{stem}.m_held{j}" for j in (1, 2, 3)) + (f"{stem}.on",)
+        mag = () if self._sampling().magnetometer is None else Magnetometer.state_names  # type: ignore[union-attr]
+        return (tuple(f"{stem}.B_sample{j}" for j in (1, 2, 3)) + tuple(f"{stem}.m_held{j}" for j in (1, 2, 3))
+                + (f"{stem}.on",) + mag)
 
     def _law(self, params: Mapping[str, ca.SX], w, B, A_dB, D) -> ca.SX:
         sat = self._saturation() is not None and self.clips
@@ -516,7 +527,7 @@ class ControlLaw(TorqueTerm):
             return TermParts(dipole=m, outputs=_outputs3("m_ctrl", m))
         s = ctx.state
         m = s[3:6] * s[6]
-        return TermParts(dipole=m, state_rhs=ca.SX.zeros(7), outputs=_outputs3("m_ctrl", m))
+        return TermParts(dipole=m, state_rhs=ca.SX.zeros(s.numel()), outputs=_outputs3("m_ctrl", m))
 
     def post_step(self, step: StepContext) -> ca.SX | None:
         if not self.sampled:
@@ -529,21 +540,31 @@ class ControlLaw(TorqueTerm):
         at_sample = ca.fabs(n - ca.floor(n + 0.5)) < _INSTANT_TOL
         a = (step.t - (1 - d) * T) / T
         at_actuation = ca.fabs(a - ca.floor(a + 0.5)) < _INSTANT_TOL
-        D = (step.B_new - B_last) / T
+        mag = self._sampling().magnetometer  # type: ignore[union-attr]
+        B_read, rng_tail = step.B_new, []
+        if mag is not None:  # the law reads the magnetometer; the generator advances only at a sample
+            B_read, rng_new = mag.measure(step.B_new, s[7], P)
+            rng_tail = [ca.if_else(at_sample, rng_new, s[7])]
+        D = (B_read - B_last) / T
         zero3 = ca.SX.zeros(3)
-        m_new = self._law(P, zero3, step.B_new, zero3, D)
+        m_new = self._law(P, zero3, B_read, zero3, D)
         on_at_sample = ca.if_else(d >= 1, 1, 0)
         return ca.vertcat(
-            ca.if_else(at_sample, step.B_new, B_last),
+            ca.if_else(at_sample, B_read, B_last),
             ca.if_else(at_sample, m_new, m_held),
             ca.if_else(at_sample, on_at_sample, ca.if_else(at_actuation, 1, on)),
+            *rng_tail,
         )
 
     def initial_state(self, B0_body: np.ndarray, params: Mapping[str, float]) -> np.ndarray:
         if not self.sampled:
             return np.zeros(0)
         # the sample at t = 0; no rate estimate yet, so no dipole in the first period
-        return np.concatenate([np.asarray(B0_body, dtype=float).reshape(3), np.zeros(4)])
+        B0 = np.asarray(B0_body, dtype=float).reshape(3)
+        if self._sampling().magnetometer is None:  # type: ignore[union-attr]
+            return np.concatenate([B0, np.zeros(4)])
+        B_read, rng = Magnetometer.first_reading(B0, params)
+        return np.concatenate([B_read, np.zeros(4), [rng]])
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,8 @@ EXPECTED = {
     "cubesat-3u-bdot-sign",
     "cubesat-3u-bcross",
     "cubesat-3u-bdot-sampled",
+    # issue 23: a detumbling study with a noisy magnetometer, a residual dipole and the normalised law
+    "cubesat-1u-bdot-normalized-noisy",
 }
 
 

@@ -40,6 +40,7 @@ __all__ = [
     "CaseModel",
     "ReusableModel",
     "build_system",
+    "actuator_terms_for",
     "control_term_for",
     "dcm_ref_to_Y",
     "field_model_for",
@@ -159,8 +160,31 @@ def control_term_for(cfg: CaseConfig):
     c = cfg.control
     if c is None:
         return None
-    sampling = Sampling(c.sample_period_s, c.duty_cycle if c.duty_cycle is not None else 1.0) if c.sampled else None
-    return control_law(c.law, gain=c.gain, max_dipole=c.max_dipole_A_m2, sampling=sampling)
+    mag = None
+    if cfg.magnetometer is not None:  # the law reads it at its sample instants (issue 23)
+        from magstab.numeric.sensors import SENSORS
+
+        mag = SENSORS.get_part("magnetometer").from_config(cfg.magnetometer)
+    sampling = (Sampling(c.sample_period_s, c.duty_cycle if c.duty_cycle is not None else 1.0, magnetometer=mag)
+                if c.sampled else None)
+    limit = c.max_dipole_A_m2
+    if cfg.torquers is not None and cfg.torquers.get("max_dipole_A_m2") is not None:
+        limit = tuple(cfg.torquers["max_dipole_A_m2"])  # per axis
+    return control_law(c.law, gain=c.gain, max_dipole=limit, sampling=sampling)
+
+
+def actuator_terms_for(cfg: CaseConfig) -> tuple:
+    """The torque terms of the case's ``[torquers]`` that no law commands (its residual dipole).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    """
+    if cfg.torquers is None:
+        return ()
+    from magstab.numeric.actuators import ACTUATORS
+
+    return ACTUATORS.get_part("torquers").from_config(cfg.torquers).terms()
 
 
 def torques_for(cfg: CaseConfig) -> tuple:
@@ -178,6 +202,7 @@ def torques_for(cfg: CaseConfig) -> tuple:
     ctrl = control_term_for(cfg)
     if ctrl is not None:
         terms.append(ctrl)
+    terms += actuator_terms_for(cfg)
     rods = rods_for(cfg)
     if rods:
         terms.append(Rods(rods))
@@ -306,6 +331,8 @@ def param_values(cfg: CaseConfig) -> dict[str, float]:
     ctrl = control_term_for(cfg)
     if ctrl is not None:
         vals.update(ctrl.parameters())
+    for term in actuator_terms_for(cfg):
+        vals.update(term.parameters())
     if cfg.magnet is not None:
         vals.update({f"m_mag{k + 1}": v for k, v in enumerate(cfg.magnet.dipole_A_m2)})
     vals.update(orbit_for(cfg).values())
@@ -337,6 +364,12 @@ def model_key(cfg: CaseConfig) -> str:
         c["duty_cycle"] = None
     if d["magnet"] is not None:
         d["magnet"] = True
+    if d.get("magnetometer") is not None:
+        d["magnetometer"] = True  # noise, bias, LSB and seed are parameters
+    if d.get("torquers") is not None:
+        t = d["torquers"]
+        d["torquers"] = {"max_dipole_A_m2": t.get("max_dipole_A_m2") is not None,
+                         "residual": any(t.get("residual_dipole_A_m2") or ())}
     for k in ("earth_dipole", "earth_dipole_T_m3", "tilt_deg", "pole_longitude_deg"):
         d["field"][k] = None
     return json.dumps(d, sort_keys=True, default=str)

@@ -559,6 +559,8 @@ class CaseConfig:
     rods: tuple[RodConfig, ...] = ()
     gravity_gradient: bool = False
     detumble: DetumbleCriterion = field(default_factory=DetumbleCriterion)
+    magnetometer: Mapping[str, Any] | None = None  # [magnetometer]: numeric.sensors.Magnetometer.KEYS' values
+    torquers: Mapping[str, Any] | None = None  # [torquers]: numeric.actuators.Torquers.KEYS' values
     description: str = ""
     source: str = ""
     notes: tuple[str, ...] = ()
@@ -623,6 +625,8 @@ class CaseConfig:
             "analysis": _plain(asdict(self.analysis)),
             "control": None if self.control is None else _plain(asdict(self.control)),
             "detumble": None if self.control is None else self.detumble.to_dict(self.orbit.period_s),
+            "magnetometer": None if self.magnetometer is None else _plain(dict(self.magnetometer)),
+            "torquers": None if self.torquers is None else _plain(dict(self.torquers)),
             "magnet": None if self.magnet is None else _plain(asdict(self.magnet)),
             "rods": [_plain(asdict(r)) for r in self.rods],
             "derived": self.derived(),
@@ -652,6 +656,8 @@ _TOP_KEYS = (
     "field",
     "control",
     "detumble",
+    "magnetometer",
+    "torquers",
     "magnet",
     "rods",
     "gravity_gradient",
@@ -813,6 +819,31 @@ def _default_gain(control: ControlConfig, sat: SatelliteConfig, orbit: OrbitConf
 
     rule = avanzini_giulietti_gain(SimpleNamespace(satellite=sat, orbit=orbit, field=fld))
     return dataclasses.replace(control, gain=0.5 * (rule["k_min"] + rule["k_max"]), gain_from_rule=True)
+
+
+def _sensor_tables(top: Table, raw: Mapping[str, Any], control: ControlConfig | None,
+                   where: str) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+    """``[magnetometer]`` and ``[torquers]``, read with their parts' declared keys (issue 23)."""
+    mag = tq = None
+    if "magnetometer" in raw:
+        from magstab.numeric.sensors import Magnetometer
+
+        if control is None or not control.sampled:
+            raise InputError(f"{where}[magnetometer]: the magnetometer is read at a sampled law's sample instants; "
+                             "give control.sample_period_s (and a law that may be sampled)")
+        mag = top.table("magnetometer", [k.name for k in Magnetometer.KEYS]).read_all(Magnetometer.KEYS)
+    if "torquers" in raw:
+        from magstab.numeric.actuators import Torquers
+
+        if control is None:
+            raise InputError(f"{where}[torquers]: the torquers belong to an active case ([control])")
+        t = top.table("torquers", [k.name for k in Torquers.KEYS])
+        tq = t.read_all(Torquers.KEYS)
+        if tq["max_dipole_A_m2"] is not None and (control.max_dipole_A_m2 is not None or control.law == "bdot-sign"):
+            raise t.err("max_dipole_A_m2", list(tq["max_dipole_A_m2"]),
+                        "give the torquers' limit once: here (per axis) or as control.max_dipole_A_m2 "
+                        "(the bdot-sign law's dipole is control.max_dipole_A_m2)")
+    return mag, tq
 
 
 def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
@@ -1146,6 +1177,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         )
     if control is not None and control.gain is None and control.law == "bdot-normalized":
         control = _default_gain(control, sat, orbit, fld)  # parts hook (issue 23)
+    magnetometer, torquers = _sensor_tables(top, raw, control, where)
     gg = top.table("gravity_gradient", ("enabled",)).boolean("enabled", False)
     if "detumble" in raw and control is None:
         raise InputError(f"{where}[detumble]: the detumble criterion is for active cases ([control]); "
@@ -1198,6 +1230,8 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         rods=rods,
         gravity_gradient=gg,
         detumble=detumble,
+        magnetometer=magnetometer,
+        torquers=torquers,
         initial=initial,
         run=run,
         analysis=analysis,

@@ -17,6 +17,8 @@ import json
 import tomllib
 from typing import Any, Iterator
 
+from magstab.numeric.actuators import Torquers
+from magstab.numeric.sensors import Magnetometer
 from magstab.validation.runs.answers import DetumbleCriterion
 
 __all__ = ["MEANINGS", "record_schema", "schema_markdown"]
@@ -60,6 +62,11 @@ MEANINGS: dict[str, str] = {
     "detumble": "When an active satellite counts as detumbled (every answer and report states it).",
     # the criterion's own keys are declared by the part (DetumbleCriterion.KEYS)
     **{f"detumble.{k.name}": k.meaning[0].upper() + k.meaning[1:] + "." for k in DetumbleCriterion.KEYS},
+    "magnetometer": "The magnetometer the sampled law reads at each sample instant (control.sample_period_s): "
+                    "noise, bias and quantisation; the dynamics keep the true field. Absent: the true field.",
+    **{f"magnetometer.{k.name}": k.meaning[0].upper() + k.meaning[1:] + "." for k in Magnetometer.KEYS},
+    "torquers": "The magnetorquers as built: a per-axis limit and the satellite's residual dipole.",
+    **{f"torquers.{k.name}": k.meaning[0].upper() + k.meaning[1:] + "." for k in Torquers.KEYS},
     "magnet": "Permanent magnet (passive systems).",
     "magnet.dipole_A_m2": "Magnet dipole in body axes (give this, or axis + eta).",
     "magnet.axis": "Magnet direction in body axes (with eta).",
@@ -141,10 +148,17 @@ def _variants() -> Iterator[dict[str, Any]]:
         yield c
     for control in ({"law": "bdot-sign", "max_dipole_A_m2": 0.2},
                     {"law": "bcross", "gain": 1e-3, "max_dipole_A_m2": 0.2},
-                    {"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.5}):
+                    {"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.5},
+                    {"law": "bdot-normalized", "sample_period_s": 1.0, "duty_cycle": 0.5}):
         c = copy.deepcopy(active)
         c["control"] = control
         yield c
+    c = copy.deepcopy(active)  # the sensor and actuator tables (issue 23)
+    c["control"] = {"law": "bdot-normalized", "sample_period_s": 1.0, "duty_cycle": 0.5}
+    c["magnetometer"] = {"noise_rms_uT": [0.5, 0.5, 0.5]}
+    c["torquers"] = {"max_dipole_A_m2": [0.2, 0.2, 0.1], "residual_dipole_A_m2": [1e-4, 0.0, 0.0]}
+    c["detumble"] = {"measure": "per-axis"}
+    yield c
     c = copy.deepcopy(active)
     c["initial"] = {"quaternion_wxyz": [1.0, 0.0, 0.0, 0.0], "rate_orbital": [1.0, 1.0, 1.0], "frame": "S"}
     yield c

@@ -36,7 +36,7 @@ from magstab.errors import InputError
 from magstab.validation.cases.config import config_from_dict, load_config
 from magstab.validation.sweeps.spec import Vary, key_text, parse_vary, set_key, set_vector, unit_draws
 
-__all__ = ["SAMPLERS", "SWEEP_FORMAT", "SweepPlan", "checked_int", "draw_values", "plan_sweep"]
+__all__ = ["SAMPLERS", "SWEEP_FORMAT", "SweepPlan", "checked_int", "draw_values", "member_seed", "plan_sweep"]
 
 #: Samplers for distribution keys.
 SAMPLERS: tuple[str, ...] = ("lhs", "random")
@@ -58,6 +58,9 @@ _PARAMETER_LIKE = (
     "field.pole_longitude_deg",
     "initial.",
     "analysis.",
+    "magnetometer.",  # noise, bias, LSB and seed are parameters (numeric/sensors.py)
+    "torquers.residual_dipole_A_m2",
+    "detumble.",  # read only by the answers
 )
 
 
@@ -182,8 +185,16 @@ def checked_int(name: str, value: Any, lo: int) -> int:
     return int(value)
 
 
+def member_seed(seed: int, rid: int) -> int:
+    """The magnetometer seed of run ``rid`` of a sweep seeded ``seed`` (1 .. 2^31 - 2, reproducible):
+    every member draws its own noise unless the sweep varies ``magnetometer.seed`` itself."""
+    return 1 + (int(seed) * 1_000_003 + 7919 * int(rid)) % (2**31 - 3)
+
+
 def _batch_key(raw: Mapping[str, Any], varies: Sequence[Vary]) -> str:
     masked = copy.deepcopy(dict(raw))
+    if isinstance(masked.get("magnetometer"), dict):
+        masked["magnetometer"] = {k: v for k, v in masked["magnetometer"].items() if k != "seed"}
     for v in varies:
         text = key_text(v.path)
         if any(text == p or (p.endswith(".") and text.startswith(p)) or text.startswith(p + "[") for p in _PARAMETER_LIKE):
@@ -291,6 +302,8 @@ def plan_sweep(
             if v.integer and float(x).is_integer():
                 x = int(x)
             set_key(c, v.path, x, cfg)
+        if isinstance(c.get("magnetometer"), dict) and not any(key_text(v.path) == "magnetometer.seed" for v in varies):
+            c["magnetometer"]["seed"] = member_seed(seed, rid)
         try:
             config_from_dict(c, where="")
         except InputError as exc:

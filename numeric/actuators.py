@@ -1,0 +1,92 @@
+"""Actuators as parts: the torquers as they are, not as the law commands them.
+
+:data:`ACTUATORS` is the family's registry (``Registry("actuator")``).  Today one part:
+
+``"torquers"``  :class:`Torquers`: a per-axis limit of the dipole (the law's command is clipped to
+it on each axis: the control law's saturation) and the satellite's *residual dipole*, a constant
+body dipole the law neither commands nor sees (electronics, harness, magnetised parts); its torque
+``m_res x B`` acts on the dynamics all the time, through :class:`ResidualDipole`, a torque term of
+its own (parameters ``m_res1..3``, output-free).
+
+Not yet modelled: the coils' first-order rise time (a command reaches its value after a lag);
+the case file refuses the key rather than ignoring it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from magstab.errors import InputError
+from magstab.numeric.parts import ConfigKey, Registry
+from magstab.numeric.torques import TermContext, TermParts, TorqueTerm
+
+__all__ = ["ACTUATORS", "ResidualDipole", "Torquers"]
+
+
+@dataclass(frozen=True)
+class ResidualDipole(TorqueTerm):
+    """A constant body dipole ``m_res`` [A m^2] that no law commands (parameters ``m_res1..3``)."""
+
+    dipole: tuple[float, float, float]
+    label: ClassVar[str] = "residual"
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.dipole, dtype=float).reshape(-1)
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise InputError(f"torquers.residual_dipole_A_m2: {np.asarray(self.dipole).tolist()!r} must be 3 finite numbers")
+        object.__setattr__(self, "dipole", tuple(float(x) for x in v))
+
+    def parameters(self) -> dict[str, float]:
+        return {f"m_res{j + 1}": v for j, v in enumerate(self.dipole)}
+
+    def parts(self, ctx: TermContext) -> TermParts:
+        import casadi as ca
+
+        return TermParts(dipole=ca.vertcat(*[ctx.params[f"m_res{j}"] for j in (1, 2, 3)]))
+
+
+@dataclass(frozen=True)
+class Torquers:
+    """The magnetorquers: a per-axis dipole limit and the satellite's residual dipole.
+
+    Parameters
+    ----------
+    max_dipole_A_m2 : 3 floats or None
+        Per-axis limit [A m^2] (> 0): the law's command is clipped to it (None: the law's own
+        ``control.max_dipole_A_m2``, or ideal torquers).
+    residual_dipole_A_m2 : 3 floats
+        Constant body dipole of the satellite [A m^2].
+    """
+
+    max_dipole_A_m2: tuple[float, float, float] | None = None
+    residual_dipole_A_m2: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    name: ClassVar[str] = "torquers"
+    title: ClassVar[str] = "magnetorquers (per-axis limit, residual dipole)"
+    unit: ClassVar[str] = "A m^2"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        ConfigKey("max_dipole_A_m2", "vector3", unit="A m^2", lo=0.0, lo_open=True, hi=1e4,
+                  meaning="per-axis limit of the dipole (the command is clipped to it on each axis); "
+                          "not with control.max_dipole_A_m2"),
+        ConfigKey("residual_dipole_A_m2", "vector3", unit="A m^2", default=(0.0, 0.0, 0.0), lo=-1e3, hi=1e3,
+                  meaning="the satellite's own constant body dipole, which the law neither commands nor sees"),
+    )
+
+    @classmethod
+    def from_config(cls, values: Mapping[str, Any]) -> "Torquers":
+        """The part from the validated ``[torquers]`` values (``Table.read_all(KEYS)``)."""
+        lim = values.get("max_dipole_A_m2")
+        return cls(max_dipole_A_m2=None if lim is None else tuple(float(x) for x in lim),  # type: ignore[arg-type]
+                   residual_dipole_A_m2=tuple(float(x) for x in values["residual_dipole_A_m2"]))  # type: ignore[arg-type]
+
+    def terms(self) -> tuple[TorqueTerm, ...]:
+        """The torque terms this part adds to a model (the residual dipole when it is not zero)."""
+        return (ResidualDipole(self.residual_dipole_A_m2),) if any(self.residual_dipole_A_m2) else ()
+
+
+#: The actuator family by name.
+ACTUATORS: Registry = Registry("actuator")
+ACTUATORS.register(Torquers)
