@@ -66,8 +66,13 @@ __all__ = [
 ]
 
 #: A sampled law recognises a sample (actuation) instant when ``t / T_s`` is within this many
-#: periods of an integer; the integrators' times are ``t0 + n h``, exact to far better.
-_INSTANT_TOL = 1e-7
+#: periods of an integer.  The batch integrator's time accumulates ``t += h`` within a compiled
+#: block: at t ~ 3e4 s (6 orbits) that drifted past the earlier 1e-7 periods (2.5e-8 s at 4 Hz),
+#: and batch members missed sample instants that a single run caught (measured: a 1U at 4 Hz
+#: not detumbled in 20 of 20 sweep members, detumbled at 2.9 h by `simulate`).  Grid points that
+#: are not instants are at least one step away (the step divides T_s and (1 - d) T_s), and the
+#: config keeps the step above 1e-3 T_s, so 1e-4 periods cannot take a neighbour for an instant.
+_INSTANT_TOL = 1e-4
 
 
 # --------------------------------------------------------------------------------------------

@@ -94,7 +94,7 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
     f = np.geomspace(1 / 30, 30, 13) if factors is None else np.asarray(factors, dtype=float)
     gains = cfg.control.gain * f
     rule = None
-    if cfg.control.law == "bcross":
+    if cfg.control.law in ("bcross", "bdot-normalized"):  # the laws A&G's rule is for (issue 23 adds the second)
         from magstab.validation.gain_rules import avanzini_giulietti_gain
 
         rule = avanzini_giulietti_gain(cfg)

@@ -851,6 +851,9 @@ def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
     if not control.sampled:
         return
     T_s, d, h = control.sample_period_s, control.duty_cycle, run.step_s
+    if h < 1e-3 * T_s:
+        raise InputError(f"{where}run.step_s = {h:g} s: allowed: at least 1e-3 of control.sample_period_s = {T_s:g} s "
+                         "(the sampled law tells its instants from the time to 1e-4 of a period)")
     for what, span in (("control.sample_period_s", T_s), ("(1 - control.duty_cycle) * control.sample_period_s", (1.0 - d) * T_s)):
         n = span / h
         if abs(n - round(n)) > 1e-9 * max(1.0, n):

@@ -154,3 +154,22 @@ def test_summary_counts_members_not_detumbled_as_later_than_every_time():
     assert d["p10"] == 1.0 and d["median"] == 5.0  # the 5th of 10 sorted, NaN last: 1 2 3 4 5 ...
     assert d["p90"] is None  # beyond the fraction detumbled: not within the run
     assert s["final_orbit_rate_deg_s"]["median"] == pytest.approx(4.5)
+
+
+@pytest.mark.slow
+def test_sweep_members_of_a_long_sampled_run_detumble_as_simulate_does(tmp_path):
+    """Regression: over 6 orbits at 4 Hz the batch integrator's accumulated time drifted past the
+    sampled law's instant tolerance and members missed sample instants (none detumbled; simulate
+    detumbled at ~2.9 h).  Now the batch's detumble time is simulate's to a few output samples."""
+    from magstab.validation.runs.simulate import simulate_case
+    from magstab.validation.sweeps.batch import run_batch
+    from magstab.validation.sweeps.run import batch_task
+
+    plan = plan_sweep("cubesat-1u-bdot-normalized-noisy", ["control.max_dipole_A_m2=±15%@3sigma"], runs=2, seed=1,
+                      batch_size=10)
+    rows = run_batch(batch_task(plan, 0))
+    for rid, row in enumerate(rows):
+        a = simulate_case(config_from_dict(plan.cases[rid]), tmp_path / f"r{rid}", formats=(),
+                          auto_predictions=False).summary["answers"]
+        assert a["detumble"]["hours"] is not None
+        assert row["detumble_time_h"] == pytest.approx(a["detumble"]["hours"], abs=0.03)
