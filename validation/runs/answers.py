@@ -25,7 +25,7 @@ import numpy as np
 from magstab.numeric.parts import ConfigKey
 
 __all__ = ["ACQUIRE_DEG", "DETUMBLE_DEG_S", "DETUMBLE_HOLD_ORBITS", "DETUMBLE_MEASURES", "DetumbleCriterion",
-           "answers", "field_acquisition", "orbit_header", "stays_below_since"]
+           "answers", "dipole_limit", "field_acquisition", "orbit_header", "stays_below_since"]
 
 #: |omega| below which an active satellite counts as detumbled [deg/s] (a common requirement).
 DETUMBLE_DEG_S = 0.5
@@ -136,6 +136,21 @@ class DetumbleCriterion:
                 "hold_orbits": self.hold_orbits, "hold_s": self.hold_orbits * period_s}
 
 
+def dipole_limit(cfg: Any) -> np.ndarray | None:
+    """The torquers' limit per axis [A m^2] (``[torquers] max_dipole_A_m2``, else the scalar
+    ``control.max_dipole_A_m2`` on every axis); None for ideal torquers.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    """
+    tq = getattr(cfg, "torquers", None)
+    if tq is not None and tq.get("max_dipole_A_m2") is not None:
+        return np.asarray(tq["max_dipole_A_m2"], dtype=float)
+    cap = cfg.control.max_dipole_A_m2
+    return None if cap is None else np.full(3, float(cap))
+
+
 def _time(t_s: float | None, period_s: float) -> dict[str, Any]:
     if t_s is None:
         return {"s": None, "hours": None, "days": None, "orbits": None, "note": "not within the run"}
@@ -239,14 +254,15 @@ def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.nd
             m_abs = np.abs(m_ctrl)
             d: dict[str, Any] = {"peak_A_m2": m_abs.max(axis=0).tolist(), "mean_abs_A_m2": m_abs.mean(axis=0).tolist()}
             cap = cfg.control.max_dipole_A_m2
+            limit = dipole_limit(cfg)
             if cfg.control.law == "bdot-sign":
                 # bang-bang: every driven axis sits at +-max_dipole_A_m2, so "saturated" says nothing
                 d["max_dipole_A_m2"] = cap
                 d["note"] = "bang-bang law: each driven axis at +-max_dipole_A_m2"
-            elif cap is not None:
+            elif limit is not None:
                 # a sample is saturated on an axis when the clipped command sits at the cap
-                sat = m_abs >= cap * (1.0 - 1e-9)
-                d["max_dipole_A_m2"] = cap
+                sat = m_abs >= limit * (1.0 - 1e-9)
+                d["max_dipole_A_m2"] = cap if cap is not None else limit.tolist()
                 d["saturated_fraction_per_axis"] = sat.mean(axis=0).tolist()
                 d["saturated_fraction_any_axis"] = float(sat.any(axis=1).mean())
                 d["saturated_fraction_final_orbit_any_axis"] = float(sat[last_orbit].any(axis=1).mean())

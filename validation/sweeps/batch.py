@@ -50,7 +50,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from magstab.validation.runs.answers import stays_below_since
+from magstab.validation.runs.answers import dipole_limit, stays_below_since
 from magstab.validation.cases.config import CaseConfig, config_from_dict
 
 __all__ = ["DETUMBLE_COLUMNS", "RESULT_SERIES", "STATUS_VALUES", "result_row", "run_batch", "settling_time"]
@@ -167,9 +167,9 @@ def _detumble_answers(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.n
     # left-point rule on the output grid (a held dipole is constant from one sample on)
     row["torquer_on_time_h"] = float(np.sum((m[:-1] > 0) * dt[:, None]) / 3600.0)
     row["dipole_integral_A_m2_h"] = float(np.sum(m[:-1] * dt[:, None]) / 3600.0)
-    cap = cfg.control.max_dipole_A_m2
-    if cap is not None:
-        row["saturated_fraction"] = float((m >= cap * (1.0 - 1e-9)).any(axis=1).mean())
+    limit = dipole_limit(cfg)
+    if limit is not None and cfg.control.law != "bdot-sign":  # a bang-bang law sits at its dipole by design
+        row["saturated_fraction"] = float((m >= limit * (1.0 - 1e-9)).any(axis=1).mean())
 
 
 def _outputs(system, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -134,3 +134,14 @@ def test_detumble_table_in_a_case_file_is_read_and_checked() -> None:
     raw["detumble"] = {"threshold_deg_s": -1}
     with pytest.raises(InputError, match="detumble.threshold_deg_s"):
         config_from_dict(raw)
+
+
+def test_saturation_uses_the_torquers_per_axis_limit() -> None:
+    w0 = 1e-3
+    t = np.linspace(0, 3 * 2 * math.pi / w0, 301)
+    w = np.zeros((t.size, 3))
+    m = np.column_stack([0.1 + 0 * t, 0.05 + 0 * t, 0.0 * t])  # axis 1 at a 0.1 limit, axis 2 below 0.2
+    cfg = SimpleNamespace(control=SimpleNamespace(law="bdot-normalized", max_dipole_A_m2=None), magnet=None,
+                          torquers={"max_dipole_A_m2": (0.1, 0.2, 0.2)})
+    d = answers(cfg, t, w, {}, m, w0)["dipole"]
+    assert d["saturated_fraction_per_axis"] == [1.0, 0.0, 0.0] and d["max_dipole_A_m2"] == [0.1, 0.2, 0.2]
