@@ -137,3 +137,8 @@ def test_a_magnetometer_needs_a_sampled_law():
     raw["magnetometer"] = {"noise_rms_uT": [0.5, 0.5, 0.5]}
     with pytest.raises(InputError, match=r"\[magnetometer\].*sample_period_s"):
         config_from_dict(raw)
+
+
+@pytest.mark.parametrize("modname", ["magstab.validation.runs.answers", "magstab.symbolic.bdot_normalized"])
+def test_every_parameter_of_a_public_function_is_documented(modname, assert_module_documented):
+    assert_module_documented(modname)

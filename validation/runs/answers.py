@@ -158,7 +158,15 @@ def _time(t_s: float | None, period_s: float) -> dict[str, Any]:
 
 
 def orbit_header(omega0: float, period_s: float) -> dict[str, float]:
-    """The orbit's rate and period in the units people quote."""
+    """The orbit's rate and period in the units people quote.
+
+    Parameters
+    ----------
+    omega0 : float
+        Orbital rate [rad/s].
+    period_s : float
+        Orbit period [s].
+    """
     return {"omega0_rad_s": omega0, "omega0_deg_s": math.degrees(omega0), "period_s": period_s,
             "period_min": period_s / 60.0}
 

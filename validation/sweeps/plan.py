@@ -187,7 +187,15 @@ def checked_int(name: str, value: Any, lo: int) -> int:
 
 def member_seed(seed: int, rid: int) -> int:
     """The magnetometer seed of run ``rid`` of a sweep seeded ``seed`` (1 .. 2^31 - 2, reproducible):
-    every member draws its own noise unless the sweep varies ``magnetometer.seed`` itself."""
+    every member draws its own noise unless the sweep varies ``magnetometer.seed`` itself.
+
+    Parameters
+    ----------
+    seed : int
+        The sweep's ``--seed``.
+    rid : int
+        The run id.
+    """
     return 1 + (int(seed) * 1_000_003 + 7919 * int(rid)) % (2**31 - 3)
 
 
