@@ -39,6 +39,7 @@ __all__ = [
     "CaseModel",
     "ReusableModel",
     "build_system",
+    "actuator_terms_for",
     "control_term_for",
     "dcm_ref_to_Y",
     "field_model_for",
@@ -133,13 +134,40 @@ def rods_for(cfg: CaseConfig) -> tuple:
 
 def control_term_for(cfg: CaseConfig):
     """The ``[control]`` law as a torque term (None for a passive case): the term the law's
-    ``from_config`` built from the validated table.
+    ``from_config`` built from the validated table, with the ``[torquers]`` per-axis limit as its
+    saturation and the ``[magnetometer]`` it reads at its sample instants, when the case has them.
 
     Parameters
     ----------
     cfg : CaseConfig
     """
-    return None if cfg.control is None else cfg.control.term
+    c = cfg.control
+    if c is None:
+        return None
+    term = c.term
+    if cfg.torquers is not None and cfg.torquers.get("max_dipole_A_m2") is not None:
+        # the torquers' per-axis limit is the law's saturation (config refuses it twice)
+        term = c.part.from_config({**c.values, "max_dipole_A_m2": tuple(cfg.torquers["max_dipole_A_m2"])})
+    if cfg.magnetometer is not None:  # the law reads it at its sample instants (config: a sampled law)
+        from magstab.numeric.sensors import SENSORS
+
+        mag = SENSORS.get_part("magnetometer").from_config(cfg.magnetometer)
+        term = dataclasses.replace(term, sampling=dataclasses.replace(term.sampling_spec, magnetometer=mag))
+    return term
+
+
+def actuator_terms_for(cfg: CaseConfig) -> tuple:
+    """The torque terms of the case's ``[torquers]`` that no law commands (its residual dipole).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    """
+    if cfg.torquers is None:
+        return ()
+    from magstab.numeric.actuators import ACTUATORS
+
+    return ACTUATORS.get_part("torquers").from_config(cfg.torquers).terms()
 
 
 def torques_for(cfg: CaseConfig) -> tuple:
@@ -157,6 +185,7 @@ def torques_for(cfg: CaseConfig) -> tuple:
     ctrl = control_term_for(cfg)
     if ctrl is not None:
         terms.append(ctrl)
+    terms += actuator_terms_for(cfg)
     rods = rods_for(cfg)
     if rods:
         terms.append(Rods(rods))
@@ -286,6 +315,8 @@ def param_values(cfg: CaseConfig) -> dict[str, float]:
     ctrl = control_term_for(cfg)
     if ctrl is not None:
         vals.update(ctrl.parameters())
+    for term in actuator_terms_for(cfg):
+        vals.update(term.parameters())
     if cfg.magnet is not None:
         vals.update({f"m_mag{k + 1}": v for k, v in enumerate(cfg.magnet.dipole_A_m2)})
     vals.update(orbit_for(cfg).values())
@@ -303,7 +334,8 @@ def model_key(cfg: CaseConfig) -> str:
     cfg : CaseConfig
     """
     d = cfg.to_dict()
-    for k in ("name", "description", "source", "notes", "path", "derived", "satellite", "orbit", "initial", "run", "analysis"):
+    for k in ("name", "description", "source", "notes", "path", "derived", "satellite", "orbit", "initial", "run", "analysis",
+              "detumble"):
         d.pop(k, None)
     c = d["control"]
     if c is not None:
@@ -314,6 +346,12 @@ def model_key(cfg: CaseConfig) -> str:
                 c[k] = c[k] is not None
     if d["magnet"] is not None:
         d["magnet"] = True
+    if d.get("magnetometer") is not None:
+        d["magnetometer"] = True  # noise, bias, LSB and seed are parameters
+    if d.get("torquers") is not None:
+        t = d["torquers"]
+        d["torquers"] = {"max_dipole_A_m2": t.get("max_dipole_A_m2") is not None,
+                         "residual": any(t.get("residual_dipole_A_m2") or ())}
     for k in cfg.field.part.param_keys + ("earth_dipole", "earth_dipole_T_m3"):
         d["field"][k] = None
     return json.dumps(d, sort_keys=True, default=str)

@@ -24,8 +24,8 @@ def case(control: dict, **run) -> dict:
 def test_choice_lists_come_from_the_numeric_registries() -> None:
     from magstab.numeric import field, hysteresis_kinds
 
-    assert C.CONTROL_LAWS == tuple(T.CONTROL_LAWS) == ("bdot", "bdot-sign", "bcross")
-    assert C.SAMPLED_LAWS == T.sampled_laws()
+    assert C.CONTROL_LAWS == tuple(T.CONTROL_LAWS) == ("bdot", "bdot-sign", "bcross", "bdot-normalized")
+    assert C.SAMPLED_LAWS == T.sampled_laws() == ("bdot", "bdot-sign", "bdot-normalized")
     assert C.HYSTERESIS_MODELS == hysteresis_kinds.MODEL_KINDS
     assert set(C.FIELD_MODELS) <= set(field.FIELD_MODELS)
     assert "simplified-dipole" in C.FIELD_MODELS and "constant-field" not in C.FIELD_MODELS
@@ -68,3 +68,21 @@ def test_invalid_combinations_name_key_value_and_what_is_allowed(control, run, m
 def test_derived_eps_only_for_the_bdot_gain() -> None:
     assert "eps_direct" in C.config_from_dict(case({"law": "bdot", "gain": 1e4})).derived()
     assert "eps_direct" not in C.config_from_dict(case({"law": "bcross", "gain": 1e-3})).derived()
+
+
+def test_a_law_without_a_gain_takes_its_default_gain_rule_generically() -> None:
+    """``default_gain_rule`` is the law's: config computes the rule's middle for any law naming one
+    (no law-name test), a given gain wins, and a law without a default rule still requires its gain."""
+    from magstab.validation.gain_rules import GAIN_RULES
+
+    cfg = C.config_from_dict(case({"law": "bdot-normalized"}))
+    rule = GAIN_RULES[T.BDotNormalized.default_gain_rule](cfg)
+    assert cfg.control.gain_from_rule and cfg.control.term.gain == pytest.approx(0.5 * (rule["k_min"] + rule["k_max"]))
+    given = C.config_from_dict(case({"law": "bdot-normalized", "gain": 2e-6}))
+    assert not given.control.gain_from_rule and given.control.term.gain == 2e-6
+    assert given.control.to_dict()["gain_from_rule"] is False
+    assert T.BDot.default_gain_rule is None and T.BCross.default_gain_rule is None
+    with pytest.raises(InputError, match="missing key 'control.gain', required by control.law = 'bcross'"):
+        C.config_from_dict(case({"law": "bcross"}))
+    with pytest.raises(InputError, match="gain = None: required when the law is built directly"):
+        T.control_law("bdot-normalized")  # the numeric builder has no case to take a rule's gain from
