@@ -23,10 +23,12 @@ and a sympy dipole of named parameters (:class:`LawSymbols`).
 
 ``"bdot"``  :class:`BDot`, ``m = -k dB_body/dt`` (the papers' law, both terms of the preprint's (2.1));
 ``"bdot-sign"``  :class:`BDotSign`, ``m_j = -m_max sign(dB_j/dt)``;
-``"bcross"``  :class:`BCross`, ``m = k (w x B) / |B|^2``.
+``"bcross"``  :class:`BCross`, ``m = k (w x B) / |B|^2``;
+``"bdot-normalized"``  :class:`BDotNormalized`, ``m = -(k/|B|) d(B/|B|)/dt`` (Avanzini & Giulietti).
 
 ``dB_body/dt = -w x B_body + A dB_Y/dt`` is analytic (never a finite difference of the simulated
-field) for the continuous laws.  ``BDot`` and ``BDotSign`` may be *sampled* (:class:`Sampling`):
+field) for the continuous laws.  ``BDot``, ``BDotSign`` and ``BDotNormalized`` may be *sampled*
+(:class:`Sampling`):
 each period ``[t_k, t_k + T_s)``, ``t_k = k T_s``, the magnetometer reads ``B_k = B_body(t_k)``,
 the rate estimate is ``D_k = (B_k - B_{k-1}) / T_s`` (none at ``k = 0``: dipole 0 in the first
 period), the dipole ``m_k = law(D_k)`` (saturated) is 0 during the measurement phase
@@ -51,11 +53,13 @@ import numpy as np
 from magstab.errors import InputError
 from magstab.numeric import rods as rod_models
 from magstab.numeric.parts import ConfigKey, KeyValueError, Registry, key_named
+from magstab.numeric.sensors import Magnetometer
 
 __all__ = [
     "CONTROL_LAWS",
     "BCross",
     "BDot",
+    "BDotNormalized",
     "BDotSign",
     "ControlLaw",
     "GravityGradient",
@@ -77,8 +81,13 @@ __all__ = [
 ]
 
 #: A sampled law recognises a sample (actuation) instant when ``t / T_s`` is within this many
-#: periods of an integer; the integrators' times are ``t0 + n h``, exact to far better.
-_INSTANT_TOL = 1e-7
+#: periods of an integer.  The batch integrator's time accumulates ``t += h`` within a compiled
+#: block: at t ~ 3e4 s (6 orbits) that drifted past the earlier 1e-7 periods (2.5e-8 s at 4 Hz),
+#: and batch members missed sample instants that a single run caught (measured: a 1U at 4 Hz
+#: not detumbled in 20 of 20 sweep members, detumbled at 2.9 h by `simulate`).  Grid points that
+#: are not instants are at least one step away (the step divides T_s and (1 - d) T_s), and the
+#: config keeps the step above 1e-3 T_s, so 1e-4 periods cannot take a neighbour for an instant.
+_INSTANT_TOL = 1e-4
 
 
 # --------------------------------------------------------------------------------------------
@@ -460,12 +469,18 @@ class Sampling:
     duty_cycle : float
         ``d`` in (0, 1]: the dipole is held during the last ``d T_s`` of each period and the
         magnetometer reads at the start; parameter ``duty_cycle``.
+    magnetometer : Magnetometer, optional
+        What the law reads at each sample instant (noise, bias, quantisation); None: the true
+        field.  Its generator's state is the law's last state.
     """
 
     period_s: float
     duty_cycle: float = 1.0
+    magnetometer: "Magnetometer | None" = None  # read at each sample instant (numeric/sensors.py)
 
     def __post_init__(self) -> None:
+        if self.magnetometer is not None and not isinstance(self.magnetometer, Magnetometer):
+            raise InputError(f"sampling.magnetometer: {self.magnetometer!r} is not a magstab.numeric.sensors.Magnetometer")
         object.__setattr__(self, "period_s", _finite("sampling.period_s", self.period_s, positive=True))
         d = _finite("sampling.duty_cycle", self.duty_cycle)
         if not 0.0 < d <= 1.0:
@@ -539,6 +554,9 @@ class ControlLaw(TorqueTerm):
     gain_rule : str or None
         The published gain rule the law's gain is designed by (a name of
         :data:`magstab.validation.gain_rules.GAIN_RULES`), None for none.
+    default_gain_rule : str or None
+        The rule (a name of ``GAIN_RULES``) whose range's middle is the gain of a case file that
+        gives no ``control.gain`` (the law's ``gain`` key then not required); None: no default.
     """
 
     name: ClassVar[str] = ""
@@ -550,6 +568,7 @@ class ControlLaw(TorqueTerm):
     papers_law: ClassVar[bool] = False
     param_keys: ClassVar[tuple[str, ...]] = ()
     gain_rule: ClassVar[str | None] = None
+    default_gain_rule: ClassVar[str | None] = None
     label: ClassVar[str] = "control"
 
     @classmethod
@@ -622,13 +641,17 @@ class ControlLaw(TorqueTerm):
         s = self.sampling_spec
         if s is not None:
             out.update(T_sample=s.period_s, duty_cycle=s.duty_cycle)
+            if s.magnetometer is not None:
+                out.update(s.magnetometer.parameters())
         return out
 
     def state_names(self) -> tuple[str, ...]:
         if not self.sampled:
             return ()
         stem = self.stem
-        return tuple(f"{stem}.B_sample{j}" for j in (1, 2, 3)) + tuple(f"{stem}.m_held{j}" for j in (1, 2, 3)) + (f"{stem}.on",)
+        mag = () if self.sampling_spec.magnetometer is None else Magnetometer.state_names  # type: ignore[union-attr]
+        return (tuple(f"{stem}.B_sample{j}" for j in (1, 2, 3)) + tuple(f"{stem}.m_held{j}" for j in (1, 2, 3))
+                + (f"{stem}.on",) + mag)
 
     def _law(self, params: Mapping[str, ca.SX], w, B, A_dB, D) -> ca.SX:
         sat = self._saturation() is not None and self.clips
@@ -642,7 +665,7 @@ class ControlLaw(TorqueTerm):
             return TermParts(dipole=m, outputs=_outputs3("m_ctrl", m))
         s = ctx.state
         m = s[3:6] * s[6]
-        return TermParts(dipole=m, state_rhs=ca.SX.zeros(7), outputs=_outputs3("m_ctrl", m))
+        return TermParts(dipole=m, state_rhs=ca.SX.zeros(s.numel()), outputs=_outputs3("m_ctrl", m))
 
     def post_step(self, step: StepContext) -> ca.SX | None:
         if not self.sampled:
@@ -655,21 +678,31 @@ class ControlLaw(TorqueTerm):
         at_sample = ca.fabs(n - ca.floor(n + 0.5)) < _INSTANT_TOL
         a = (step.t - (1 - d) * T) / T
         at_actuation = ca.fabs(a - ca.floor(a + 0.5)) < _INSTANT_TOL
-        D = (step.B_new - B_last) / T
+        mag = self.sampling_spec.magnetometer  # type: ignore[union-attr]
+        B_read, rng_tail = step.B_new, []
+        if mag is not None:  # the law reads the magnetometer; the generator advances only at a sample
+            B_read, rng_new = mag.measure(step.B_new, s[7], P)
+            rng_tail = [ca.if_else(at_sample, rng_new, s[7])]
+        D = (B_read - B_last) / T
         zero3 = ca.SX.zeros(3)
-        m_new = self._law(P, zero3, step.B_new, zero3, D)
+        m_new = self._law(P, zero3, B_read, zero3, D)
         on_at_sample = ca.if_else(d >= 1, 1, 0)
         return ca.vertcat(
-            ca.if_else(at_sample, step.B_new, B_last),
+            ca.if_else(at_sample, B_read, B_last),
             ca.if_else(at_sample, m_new, m_held),
             ca.if_else(at_sample, on_at_sample, ca.if_else(at_actuation, 1, on)),
+            *rng_tail,
         )
 
     def initial_state(self, B0_body: np.ndarray, params: Mapping[str, float]) -> np.ndarray:
         if not self.sampled:
             return np.zeros(0)
         # the sample at t = 0; no rate estimate yet, so no dipole in the first period
-        return np.concatenate([np.asarray(B0_body, dtype=float).reshape(3), np.zeros(4)])
+        B0 = np.asarray(B0_body, dtype=float).reshape(3)
+        if self.sampling_spec.magnetometer is None:  # type: ignore[union-attr]
+            return np.concatenate([B0, np.zeros(4)])
+        B_read, rng = Magnetometer.first_reading(B0, params)
+        return np.concatenate([B_read, np.zeros(4), [rng]])
 
 
 #: The control laws by their case-file name (``[control] law``); a law registers itself.
@@ -808,6 +841,64 @@ class BCross(ControlLaw):
         from magstab.symbolic import dynamics
 
         return dynamics.bcross_dipole(s.params["k_bcross"], s.w, s.B_body)
+
+
+@CONTROL_LAWS.register
+@dataclass(frozen=True)
+class BDotNormalized(ControlLaw):
+    """The normalised -Bdot law ``m = -(k/|B|) d(B/|B|)/dt`` (parameters ``k_bdotn``, ``m_sat1..3``, sampling's).
+
+    Avanzini & Giulietti (JGCD 2012, doi:10.2514/1.53074): a magnetometer-only law that uses the
+    field's direction and its rate; its torque is ``-k (I - b b^T)(w - Omega_b)``, B-cross relative
+    to the field line's own turning ``Omega_b`` (:mod:`magstab.symbolic.bdot_normalized`).
+
+    Parameters
+    ----------
+    gain : float
+        ``k`` [N m s] (>= 0); a case file without ``control.gain`` takes the middle of the A&G
+        rule ``k = 2 n (1 + sin xi_m) J_min`` (``default_gain_rule``).
+    saturation : float or 3 floats, optional
+        Per-axis bound of the dipole [A m^2] (> 0).
+    sampling : Sampling, optional
+        Sample-and-hold: the finite difference of consecutive field samples replaces ``dB/dt``.
+    """
+
+    gain: float
+    saturation: float | tuple[float, float, float] | None = None
+    sampling: Sampling | None = None
+    name: ClassVar[str] = "bdot-normalized"
+    title: ClassVar[str] = "normalised -Bdot (Avanzini-Giulietti)"
+    KEYS: ClassVar[tuple[ConfigKey, ...]] = (
+        dataclasses.replace(
+            gain_key("N m s", "Gain k of m = -(k/|B|) d(B/|B|)/dt (B in body axes); omit for the middle of the "
+                              "Avanzini-Giulietti rule k = 2 n (1 + sin xi_m) J_min."),
+            required=False),
+        MAX_DIPOLE_KEY,
+    ) + SAMPLING_KEYS
+    gain_name: ClassVar[str | None] = "k_bdotn"
+    samplable: ClassVar[bool] = True
+    param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
+    gain_rule: ClassVar[str | None] = "avanzini-giulietti"
+    default_gain_rule: ClassVar[str | None] = "avanzini-giulietti"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "gain", _finite("bdot_normalized_gain", self.gain, nonnegative=True))
+        _check_common(self)
+
+    @classmethod
+    def from_config(cls, values: Mapping[str, Any]) -> "BDotNormalized":
+        """The term from the validated ``[control]`` values (the gain already resolved)."""
+        if values.get("gain") is None:
+            raise KeyValueError("gain", None, "required when the law is built directly (a case file without "
+                                              "control.gain takes the middle of the Avanzini-Giulietti rule)")
+        return cls(values["gain"], saturation=values.get("max_dipole_A_m2"), sampling=sampling_from(values))
+
+    @classmethod
+    def sympy_dipole(cls, s: LawSymbols):
+        from magstab.symbolic.bdot_normalized import normalized_dipole
+
+        # the same expression for the analytic rate and a sampled finite difference
+        return normalized_dipole(s.params["k_bdotn"], s.B_body, s.dB_dt)
 
 
 def _check_common(term) -> None:

@@ -47,6 +47,7 @@ GROUPS: dict[str, str] = {
     "sampled_bdot": "magstab.symbolic.sampled_bdot:derive",
     "spin_phase": "magstab.symbolic.spin_phase:derive",
     "field_line_trap": "magstab.symbolic.field_line_trap:derive",
+    "bdot_normalized": "magstab.symbolic.bdot_normalized:derive",
 }
 
 #: Folder of the committed artifacts (inside the installed package, which is the source tree

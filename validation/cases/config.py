@@ -33,6 +33,7 @@ reader needs to recognise the paper's case.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import functools
 import math
@@ -48,6 +49,7 @@ from magstab.errors import InputError
 from magstab.numeric.attitude import dcm_312, dcm_from_quaternion, quaternion_from_dcm
 from magstab.numeric.inertia import transverse_moment
 from magstab.validation.cases.config_table import Table, check_number, did_you_mean
+from magstab.validation.runs.answers import DetumbleCriterion
 from magstab.symbolic import constants as C
 
 __all__ = [
@@ -384,11 +386,15 @@ class ControlConfig:
         Every key the law declares, as validated (defaults filled, None: not given).
     term : magstab.numeric.torques.ControlLaw
         The control term built from ``values``.
+    gain_from_rule : bool
+        True when the case gives no gain and ``values["gain"]`` is the middle of the range of the
+        law's ``default_gain_rule`` (the normalised -Bdot law: Avanzini-Giulietti).
     """
 
     law: str
     values: Mapping[str, Any]
     term: Any
+    gain_from_rule: bool = False
 
     def value(self, key: str) -> Any:
         """The validated value of one of the law's keys (None: the law does not take it)."""
@@ -442,10 +448,12 @@ class ControlConfig:
         return bool(getattr(self.part, "papers_law", False)) and not self.sampled
 
     def to_dict(self) -> dict[str, Any]:
-        """``law``, the law's keys as validated, and the resolved sampling (summary.json)."""
+        """``law``, the law's keys as validated, the resolved sampling and whether the gain is the
+        rule's (summary.json)."""
         d: dict[str, Any] = {"law": self.law, **_plain(dict(self.values))}
         if self.sampled:
             d.update(sample_period_s=self.sample_period_s, duty_cycle=self.duty_cycle)
+        d["gain_from_rule"] = self.gain_from_rule
         return d
 
 
@@ -694,6 +702,9 @@ class CaseConfig:
     rods: tuple[RodConfig, ...] = ()
     torques: tuple[TorqueConfig, ...] = ()
     gravity_gradient: bool = False
+    detumble: DetumbleCriterion = field(default_factory=DetumbleCriterion)
+    magnetometer: Mapping[str, Any] | None = None  # [magnetometer]: numeric.sensors.Magnetometer.KEYS' values
+    torquers: Mapping[str, Any] | None = None  # [torquers]: numeric.actuators.Torquers.KEYS' values
     description: str = ""
     source: str = ""
     notes: tuple[str, ...] = ()
@@ -757,6 +768,9 @@ class CaseConfig:
             "run": _plain(asdict(self.run)),
             "analysis": _plain(asdict(self.analysis)),
             "control": None if self.control is None else self.control.to_dict(),
+            "detumble": None if self.control is None else self.detumble.to_dict(self.orbit.period_s),
+            "magnetometer": None if self.magnetometer is None else _plain(dict(self.magnetometer)),
+            "torquers": None if self.torquers is None else _plain(dict(self.torquers)),
             "magnet": None if self.magnet is None else _plain(asdict(self.magnet)),
             "rods": [_plain(asdict(r)) for r in self.rods],
             "torques": [tq.to_dict() for tq in self.torques],
@@ -786,6 +800,9 @@ _TOP_KEYS = (
     "orbit",
     "field",
     "control",
+    "detumble",
+    "magnetometer",
+    "torquers",
     "magnet",
     "rods",
     "torques",
@@ -900,13 +917,55 @@ def control_keys() -> tuple[str, ...]:
     return tuple(names)
 
 
-def _control(t: Table) -> ControlConfig:
+def _control(t: Table, sat: SatelliteConfig, orbit: OrbitConfig, fld: FieldConfig) -> ControlConfig:
     from magstab.numeric.torques import CONTROL_LAWS
 
     law = t.string("law", choices=tuple(CONTROL_LAWS), required=True)
     part = CONTROL_LAWS.get_part(law)
-    values, term = t.build_part(part, "law", CONTROL_LAWS)
-    return ControlConfig(law=law, values=values, term=term)
+    fill = {}
+    if part.default_gain_rule is not None and "gain" not in t.raw:
+        # the law's own default: the middle of its gain rule's range for this satellite and orbit
+        fill["gain"] = _rule_gain(part.default_gain_rule, sat, orbit, fld)
+    values, term = t.build_part(part, "law", CONTROL_LAWS, fill=fill)
+    return ControlConfig(law=law, values=values, term=term, gain_from_rule=bool(fill))
+
+
+def _rule_gain(rule: str, sat: SatelliteConfig, orbit: OrbitConfig, fld: FieldConfig) -> float:
+    """The middle of the range of gain rule ``rule`` (a name of ``GAIN_RULES``) for the case: the
+    default gain of a law that names it as its ``default_gain_rule`` (the Avanzini-Giulietti rule
+    ``2 n (1 + sin xi_m) J_min`` [N m s] has a range when the dipole's tilt makes xi_m run over one)."""
+    from types import SimpleNamespace
+
+    from magstab.validation.gain_rules import GAIN_RULES
+
+    r = GAIN_RULES[rule](SimpleNamespace(satellite=sat, orbit=orbit, field=fld))
+    return 0.5 * (r["k_min"] + r["k_max"])
+
+
+def _sensor_tables(top: Table, raw: Mapping[str, Any], control: ControlConfig | None,
+                   where: str) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+    """``[magnetometer]`` and ``[torquers]``, read with their parts' declared keys (issue 23)."""
+    mag = tq = None
+    if "magnetometer" in raw:
+        from magstab.numeric.sensors import Magnetometer
+
+        if control is None or not control.sampled:
+            raise InputError(f"{where}[magnetometer]: the magnetometer is read at a sampled law's sample instants; "
+                             "give control.sample_period_s (and a law that may be sampled)")
+        mag = top.table("magnetometer", [k.name for k in Magnetometer.KEYS]).read_all(Magnetometer.KEYS)
+    if "torquers" in raw:
+        from magstab.numeric.actuators import Torquers
+
+        if control is None:
+            raise InputError(f"{where}[torquers]: the torquers belong to an active case ([control])")
+        t = top.table("torquers", [k.name for k in Torquers.KEYS])
+        tq = t.read_all(Torquers.KEYS)
+        if tq["max_dipole_A_m2"] is not None and (control.max_dipole_A_m2 is not None or not control.part.clips):
+            # a law that does not clip (bang-bang) has its dipole, not a limit, in control.max_dipole_A_m2
+            why = "" if control.part.clips else f" (the {control.title} law's dipole is control.max_dipole_A_m2)"
+            raise t.err("max_dipole_A_m2", list(tq["max_dipole_A_m2"]),
+                        f"give the torquers' limit once: here (per axis) or as control.max_dipole_A_m2{why}")
+    return mag, tq
 
 
 def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
@@ -914,6 +973,9 @@ def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
     if not control.sampled:
         return
     T_s, d, h = control.sample_period_s, control.duty_cycle, run.step_s
+    if h < 1e-3 * T_s:
+        raise InputError(f"{where}run.step_s = {h:g} s: allowed: at least 1e-3 of control.sample_period_s = {T_s:g} s "
+                         "(the sampled law tells its instants from the time to 1e-4 of a period)")
     for what, span in (("control.sample_period_s", T_s), ("(1 - control.duty_cycle) * control.sample_period_s", (1.0 - d) * T_s)):
         n = span / h
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
@@ -1244,7 +1306,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     _choose_first(top, "field", "model", FIELD_MODELS)
     fld = _field(top.table("field", field_keys()))
     _choose_first(top, "control", "law", CONTROL_LAWS)
-    control = _control(top.table("control", control_keys())) if "control" in raw else None
+    control = _control(top.table("control", control_keys()), sat, orbit, fld) if "control" in raw else None
     magnet = (
         _magnet(top.table("magnet", ("dipole_A_m2", "eta", "axis")), sat, orbit, fld) if "magnet" in raw else None
     )
@@ -1262,7 +1324,13 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         raise InputError(f"{where}no attitude control: add [control] (active -Bdot) or [magnet] / [[rods]] (passive)")
     if fld.part.active_only is not None and control is None:
         raise InputError(f"{where}field.model = {fld.model!r}: {fld.part.active_only}")
+    magnetometer, torquers = _sensor_tables(top, raw, control, where)
     gg = top.table("gravity_gradient", ("enabled",)).boolean("enabled", False)
+    if "detumble" in raw and control is None:
+        raise InputError(f"{where}[detumble]: the detumble criterion is for active cases ([control]); "
+                         "a passive case's answers are its field acquisition")
+    detumble = DetumbleCriterion.from_config(top.table("detumble", [k.name for k in DetumbleCriterion.KEYS])
+                                             .read_all(DetumbleCriterion.KEYS))
     initial = _initial(
         top.table("initial", ("frame", "attitude_deg", "quaternion_wxyz", "rate_orbital", "rate_deg_s", "mode")), orbit
     )
@@ -1291,6 +1359,9 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         rods=rods,
         torques=torques,
         gravity_gradient=gg,
+        detumble=detumble,
+        magnetometer=magnetometer,
+        torquers=torquers,
         initial=initial,
         run=run,
         analysis=analysis,

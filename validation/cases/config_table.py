@@ -279,7 +279,8 @@ class Table:
         """``{name: value}`` of every declared key (see :meth:`read`)."""
         return {k.name: self.read(k) for k in keys}
 
-    def build_part(self, part: Any, selector: str, family: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], Any]:
+    def build_part(self, part: Any, selector: str, family: Mapping[str, Any] | None = None,
+                   fill: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], Any]:
         """Read a part's declared keys and build it: ``(values, part.from_config(values))``.
 
         Keys of the table that ``part.KEYS`` does not declare (another part's) are refused as not
@@ -293,6 +294,9 @@ class Table:
             The key that chose the part (``"law"``, ``"model"``), not one of its own.
         family : mapping of str to part, optional
             The part's registry: a refused key then names the parts that take it.
+        fill : mapping, optional
+            Values for declared keys the table does not give, computed by the caller from the rest
+            of the case (a law's default gain from its gain rule); the table's own values win.
         """
         chosen = self.raw[selector]
         choice = f"{self.key(selector)} = {chosen!r}"
@@ -309,6 +313,9 @@ class Table:
                 raise InputError(f"{self.where}missing key {self.key(k.name)!r}, required by {choice}: "
                                  f"{k.meaning.rstrip('.')}{unit_suffix(k.unit)}")
         values = self.read_all(part.KEYS)
+        for k, v in (fill or {}).items():
+            if values.get(k) is None:
+                values[k] = v
         try:
             return values, part.from_config(values)
         except KeyValueError as exc:
