@@ -134,7 +134,12 @@ def _distance(x: np.ndarray, V: np.ndarray, Theta: float, omega0: float) -> np.n
 
 def _cone_case(cfg: Any) -> Any:
     """The same satellite, orbit, gain and torquer limits in the cone field (the model the family lives in)."""
-    return dataclasses.replace(cfg, field=dataclasses.replace(cfg.field, model="simplified-dipole"))
+    from magstab.validation.cases.config import field_config
+
+    # the case's dipole strength when its model names one (a model without it: the cone's default)
+    dipole = cfg.field.value("earth_dipole")
+    cone = field_config({"model": "simplified-dipole", **({"earth_dipole": dipole} if dipole else {})})
+    return dataclasses.replace(cfg, field=cone)
 
 
 def full_model_check(cfg: Any, grid_deg: tuple[float, ...] = ALPHA0_GRID_DEG, *, orbits: int = 24,

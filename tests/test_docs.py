@@ -61,7 +61,9 @@ def test_every_scenario_name_the_docs_mention_exists_and_every_scenario_is_liste
             cand = [w for j, w in enumerate(words) if j == 0 or words[j - 1] in ("simulate", "report", "sweep",
                                                                                   "check-config", "compile")]
             mentioned |= {m for w in cand for m in pattern.findall(w) if m == w.strip(",.;") and m not in CONTROL_LAWS}
-    ours = {m for m in mentioned if not (ROOT / "examples" / f"{m}.toml").exists()}
+    # a case file named by its file name (the averaged path's validation cases) is a file, not a scenario name
+    ours = {m for m in mentioned if not (ROOT / "examples" / f"{m}.toml").exists()
+            and not (m.endswith(".toml") and any((ROOT / "validation" / "scenarios").rglob(m)))}
     unknown = {m for m in ours if m not in shipped and not any(s.startswith(m + ".") for s in shipped)}
     assert not unknown, f"scenario names in the docs that are not shipped: {sorted(unknown)}"
     guide = (ROOT / "docs" / "user-guide.md").read_text(encoding="utf-8")

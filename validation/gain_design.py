@@ -102,7 +102,7 @@ def _grid(cfg: Any, factors: np.ndarray | None) -> tuple[np.ndarray, dict[str, A
     if cfg.run.integrator == "rk4" and cfg.control.max_dipole_A_m2 is None:
         keep = []
         for k in gains:
-            rates = fastest_rates(dataclasses.replace(cfg, control=dataclasses.replace(cfg.control, gain=float(k))))
+            rates = fastest_rates(dataclasses.replace(cfg, control=cfg.control.with_values(gain=float(k))))
             (keep if not rates or cfg.run.step_s <= rates[0].max_step_s else unstable).append(float(k))
         gains = np.asarray(keep)
     return gains, {"k_ref": k_ref, "k_ref_definition": ref_def, "grid": basis, "left_out_unstable": unstable}
@@ -221,6 +221,7 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
     thr = DETUMBLE_DEG_S if threshold_deg_s is None else float(threshold_deg_s)
     gains, grid = _grid(cfg, factors)
     rule = None
+    rule_gains: list[float] = []
     if law.gain_rule is not None:
         from magstab.validation.gain_rules import GAIN_RULES
 

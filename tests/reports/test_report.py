@@ -100,7 +100,7 @@ def test_the_first_screen_is_the_answer(preprint_report: Path) -> None:
     headings = re.findall(r"^## (.+)$", md, flags=re.M)
     assert headings[0] == "Answers from the full simulation"
     first = md.split("\n## ")[1]
-    for row in ("detumble time (\\|w\\| stays below", "deg/s = ", "spin axis to orbit normal", "torquers",
+    for row in ("detumble time (\\|omega\\| stays below", "deg/s = ", "spin axis to orbit normal", "torquers",
                 "Recommended gain (full simulations"):
         assert row in first, row
     assert md.index("## Answers from the full simulation") < md.index("No physical inconsistency") < md.index("## Satellite")

@@ -76,8 +76,7 @@ __all__ = [
     "load_config",
     "registry_choices",
     "scenario_paths",
-    "validate_config_file",
-]
+    "validate_config_file", "field_config"]
 
 #: The choice lists taken from the numeric layer's registries (one spelling each):
 #: ``FIELD_MODELS`` (:data:`magstab.numeric.field.FIELD_MODELS`, those a case file may choose),
@@ -399,6 +398,18 @@ class ControlConfig:
     def value(self, key: str) -> Any:
         """The validated value of one of the law's keys (None: the law does not take it)."""
         return self.values.get(key)
+
+    def with_values(self, **changes: Any) -> "ControlConfig":
+        """The same law with some of its keys changed, its term rebuilt by the law from the values.
+
+        For callers that vary an already validated key (the gain design's grid); a changed value is
+        not checked against the key's range again, so pass only values of the key's own kind.
+        """
+        unknown = sorted(set(changes) - set(self.values))
+        if unknown:
+            raise KeyError(f"control.law = {self.law!r} takes no key {unknown[0]!r}")
+        values = {**self.values, **changes}
+        return dataclasses.replace(self, values=values, term=self.part.from_config(values))
 
     @property
     def part(self) -> Any:
@@ -881,6 +892,20 @@ def _field(t: Table) -> FieldConfig:
         t.raw = {**t.raw, "epoch": (v.date() if isinstance(v, _dt.datetime) else v).isoformat()}
     values, instance = t.build_part(part, "model", FIELD_MODELS)
     return FieldConfig(model=model, values=values, instance=instance)
+
+
+def field_config(raw: Mapping[str, Any], where: str = "") -> FieldConfig:
+    """A validated ``[field]`` table, built into its model (for analyses that move a case into
+    another field, such as the cone field of the -Bdot spin family).
+
+    Parameters
+    ----------
+    raw : mapping
+        The table as a case file would hold it (``{"model": "simplified-dipole", ...}``).
+    where : str
+        Prefix of error messages.
+    """
+    return _field(Table(raw, "field", field_keys(), where))
 
 
 def _decimal_year(d: _dt.date) -> float:

@@ -154,7 +154,7 @@ def test_a_diverging_run_is_kept_and_marked(tmp_path: Path) -> None:
     import dataclasses
 
     cfg = config_from_dict(scenario("bdot-polar-75-direct", **{"run.orbits": 0.05}))
-    cfg = dataclasses.replace(cfg, control=dataclasses.replace(cfg.control, gain=1e11))
+    cfg = dataclasses.replace(cfg, control=cfg.control.with_values(gain=1e11))
     res = simulate_case(cfg, tmp_path / "div")
     assert res.diverged
     status = read_status(res.logs.directory)
