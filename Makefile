@@ -35,14 +35,16 @@ demo: $(STAMP) sysdeps
 	$(VENV)/bin/magstab compile  # every shipped model, up front (cached: instant on the second run)
 	$(VENV)/bin/magstab validate --quick --out out/validate --force
 
-# PYTEST_ARGS: e.g. `make test PYTEST_ARGS="-n 2"` (pytest-xdist, in the test extra: two workers
-# sharing the compile cache, which is safe across processes)
-PYTEST_ARGS ?=
+# PYTEST_ARGS: two pytest-xdist workers (in the test extra) by default, one per core of the 2-core
+# machines this is measured on; a module's tests stay on one worker (--dist loadfile) so its compiled
+# fixtures are built once; the workers share the compile cache (safe across processes).
+# `make test PYTEST_ARGS=` runs serially.
+PYTEST_ARGS ?= -n 2 --dist loadfile
 test: $(TSTAMP) sysdeps
 	$(PY) -m pytest -q $(PYTEST_ARGS)
 
 test-slow: $(TSTAMP)
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -m slow $(PYTEST_ARGS)
 
 test-all: $(TSTAMP)
 	$(PY) -m pytest -q -m 'slow or not slow'

@@ -557,6 +557,8 @@ class ControlLaw(TorqueTerm):
     default_gain_rule : str or None
         The rule (a name of ``GAIN_RULES``) whose range's middle is the gain of a case file that
         gives no ``control.gain`` (the law's ``gain`` key then not required); None: no default.
+    switching : bool
+        Its dipole switches with a sign (no adaptive integrator).
     """
 
     name: ClassVar[str] = ""
@@ -569,6 +571,9 @@ class ControlLaw(TorqueTerm):
     param_keys: ClassVar[tuple[str, ...]] = ()
     gain_rule: ClassVar[str | None] = None
     default_gain_rule: ClassVar[str | None] = None
+    #: Its dipole switches with the sign of a measured signal (a discontinuous right-hand side that
+    #: the adaptive integrator does not take).
+    switching: ClassVar[bool] = False
     label: ClassVar[str] = "control"
 
     @classmethod
@@ -587,6 +592,25 @@ class ControlLaw(TorqueTerm):
         """The unit of the law's gain, from its ``gain`` key ("" without one)."""
         k = key_named(cls.KEYS, "gain")
         return "" if k is None else k.unit
+
+    @classmethod
+    def damping_rate(cls, gain: float, B_max_T: float, J_min_kg_m2: float) -> tuple[float, str] | None:
+        """The fastest linear rate [1/s] the law's gain gives the rigid body, and how it is formed.
+
+        What the step check sets against RK4's stability limit; None for a law without a linear
+        rate (the sign law's dipole is bounded by ``m_max`` whatever the rate).
+        """
+        return None
+
+    @classmethod
+    def reference_gain(cls, moments_kg_m2: tuple[float, float, float], omega0_rad_s: float,
+                       field_T: float) -> tuple[float, str] | None:
+        """The gain whose dimensionless gain is 1 on this satellite, and its definition with the numbers.
+
+        The gain design's grid is multiples of it (the satellite's physics, not the file's gain);
+        None for a law without a gain.
+        """
+        return None
 
     @classmethod
     def sympy_dipole(cls, s: LawSymbols):
@@ -741,6 +765,19 @@ class BDot(ControlLaw):
     papers_law: ClassVar[bool] = True
     param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
 
+    @classmethod
+    def damping_rate(cls, gain: float, B_max_T: float, J_min_kg_m2: float) -> tuple[float, str]:
+        lam = gain * B_max_T**2 / J_min_kg_m2
+        return lam, (f"-Bdot damping k|B|^2/J_min (k = {gain:g} {cls.gain_unit()}, |B| <= {B_max_T * 1e6:.3g} uT, "
+                     f"J_min = {J_min_kg_m2:g} kg m^2)")
+
+    @classmethod
+    def reference_gain(cls, moments_kg_m2, omega0_rad_s, field_T):
+        C = max(moments_kg_m2)
+        k = C * omega0_rad_s / field_T**2
+        return k, (f"eps = k (mu_e/r^3)^2/(C omega0) = 1: k_ref = {C:.4g} kg m^2 x {omega0_rad_s:.4g} rad/s / "
+                   f"({field_T * 1e6:.4g} uT)^2 = {k:.4g} {cls.gain_unit()}")
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "gain", _finite("bdot_gain", self.gain, nonnegative=True))
         _check_common(self)
@@ -782,6 +819,7 @@ class BDotSign(ControlLaw):
     clips: ClassVar[bool] = False  # m_sat is the dipole itself
     continuous: ClassVar[bool] = False
     samplable: ClassVar[bool] = True
+    switching: ClassVar[bool] = True  # m_i = -m_max sign(dB_i/dt)
     param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
 
     @classmethod
@@ -827,6 +865,20 @@ class BCross(ControlLaw):
     gain_name: ClassVar[str | None] = "k_bcross"
     gain_rule: ClassVar[str | None] = "avanzini-giulietti"
     param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
+
+    @classmethod
+    def damping_rate(cls, gain: float, B_max_T: float, J_min_kg_m2: float) -> tuple[float, str]:
+        # the torque is -k times the rate across the field line (B-cross) or across it relative
+        # to the line's own turning (normalised -Bdot): |B| cancels, the rate is k/J_min
+        lam = gain / J_min_kg_m2
+        return lam, f"{cls.title} damping k/J_min (k = {gain:g} {cls.gain_unit()}, J_min = {J_min_kg_m2:g} kg m^2)"
+
+    @classmethod
+    def reference_gain(cls, moments_kg_m2, omega0_rad_s, field_T):
+        J_min = min(moments_kg_m2)
+        k = J_min * omega0_rad_s
+        return k, (f"eps_c = k/(J_min omega0) = 1: k_ref = {J_min:.4g} kg m^2 x {omega0_rad_s:.4g} rad/s = "
+                   f"{k:.4g} {cls.gain_unit()}")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gain", _finite("bcross_gain", self.gain, nonnegative=True))
@@ -880,6 +932,11 @@ class BDotNormalized(ControlLaw):
     param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
     gain_rule: ClassVar[str | None] = "avanzini-giulietti"
     default_gain_rule: ClassVar[str | None] = "avanzini-giulietti"
+
+    # its torque is B-cross's applied to the rate relative to the field line's turning: the same
+    # linear rate k/J_min and the same dimensionless gain k/(J_min omega0)
+    damping_rate = BCross.__dict__["damping_rate"]
+    reference_gain = BCross.__dict__["reference_gain"]
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gain", _finite("bdot_normalized_gain", self.gain, nonnegative=True))

@@ -90,7 +90,7 @@ def law_section(cfg: Any, claims: Iterable[Any] = ()) -> Section | None:
     sec.add("Numbers for this satellite from the registered derivations (symbolic/derived/bcross.md, bdot_sign.md, "
             "sampled_bdot.md), with the small parameters that bound them.")
     rows: list[list[str]] = []
-    own_rows = LAW_ROWS.get(n["law"])
+    own_rows = law_rows_of().get(cfg.control.part)
     if own_rows is not None:
         rows += own_rows(n, cfg)
     if "sampled" in n:
@@ -108,6 +108,9 @@ def law_section(cfg: Any, claims: Iterable[Any] = ()) -> Section | None:
     return sec
 
 
-#: The rows of a law's own derived numbers, by law name (the laws of
-#: :data:`magstab.validation.law_predictions.LAW_NUMBERS`).
-LAW_ROWS: dict[str, Any] = {"bcross": _bcross_rows, "bdot-sign": _sign_rows}
+def law_rows_of() -> dict[type, Any]:
+    """The rows of a law's own derived numbers, by law class (the laws of
+    :func:`magstab.validation.law_predictions.law_numbers_of`)."""
+    from magstab.numeric.torques import BCross, BDotSign
+
+    return {BCross: _bcross_rows, BDotSign: _sign_rows}

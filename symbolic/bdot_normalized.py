@@ -117,7 +117,7 @@ def _torque_results() -> list[Result]:
     if sp.simplify(power - power_b.subs(subs)) != 0:
         raise ArithmeticError("energy rate of the normalised law differs from -k w_perp . (w_perp - Omega_b)")
     # the steady state: the torque is zero on w = Omega_b + lambda b (and, P being the projector, only there)
-    lam = sp.Symbol("lambda", real=True)
+    lam = sp.Symbol("lambda_s", real=True)  # not "lambda": the artifact's text must sympify back
     steady = target.subs(dict(zip(_w, Omega + lam * b)))
     if not _zero(steady):
         raise ArithmeticError("the torque does not vanish on w = Omega_b + lambda b")

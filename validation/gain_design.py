@@ -78,13 +78,13 @@ def reference_gain(cfg: Any) -> tuple[float, str]:
     """
     w0 = cfg.orbit.omega0_rad_s
     moments = sorted(float(m) for m in cfg.satellite.principal_moments_kg_m2)
-    if cfg.control.law == "bcross":
-        k = moments[0] * w0
-        return k, f"eps_c = k/(J_min omega0) = 1: k_ref = {moments[0]:.4g} kg m^2 x {w0:.4g} rad/s = {k:.4g} N m s"
     b = cfg.field.earth_dipole_T_m3 / cfg.orbit.radius_m**3
-    k = moments[2] * w0 / b**2
-    return k, (f"eps = k (mu_e/r^3)^2/(C omega0) = 1: k_ref = {moments[2]:.4g} kg m^2 x {w0:.4g} rad/s / "
-               f"({b * 1e6:.4g} uT)^2 = {k:.4g} A m^2 s/T")
+    ref = cfg.control.part.reference_gain(tuple(moments), w0, b)
+    if ref is None:
+        from magstab.errors import InputError
+
+        raise InputError(f"control.law = {cfg.control.law!r} has no gain to design")
+    return ref
 
 
 def _grid(cfg: Any, factors: np.ndarray | None) -> tuple[np.ndarray, dict[str, Any]]:

@@ -53,6 +53,12 @@ def _law(cfg) -> str:
     return "" if c is None else str(getattr(c, "law", "bdot"))
 
 
+def _law_part(cfg) -> type | None:
+    """The case's control-law class (None: passive); the analyses below are keyed by it."""
+    c = _control(cfg)
+    return None if c is None else c.part
+
+
 def _field_note(cfg) -> str:
     model = cfg.field.model
     if cfg.field.part.axial_dipole:
@@ -230,7 +236,9 @@ def sampled_numbers(cfg) -> dict[str, Any] | None:
         return None
     dd = getattr(c, "duty_cycle", None)
     dd = 1.0 if dd is None else float(dd)
-    sign = _law(cfg) == "bdot-sign"
+    from magstab.numeric.torques import BDotSign
+
+    sign = _law_part(cfg) is BDotSign  # the sign law's own sampled derivation (sampled_bdot.sign.*)
     prefix = "sampled_bdot.sign" if sign else "sampled_bdot"
     w0 = cfg.derived()["omega0_rad_s"]
     bind = {"T_s": float(Ts), "duty": dd}
@@ -278,10 +286,10 @@ def law_numbers(cfg) -> dict[str, Any] | None:
     ----------
     cfg : CaseConfig
     """
-    law = _law(cfg)
-    numbers = LAW_NUMBERS.get(law)
+    law, part = _law(cfg), _law_part(cfg)
+    numbers = law_numbers_of().get(part)
     out: dict[str, Any] | None = None if numbers is None else numbers(cfg)
-    sampled = sampled_numbers(cfg) if law in SAMPLED_ANALYSIS_LAWS else None
+    sampled = sampled_numbers(cfg) if part in sampled_analysis_laws() else None
     if sampled is not None and out is not None and out.get("detumble_time_s", 0.0) > 0:
         sampled.update(_sampled_sign_detumble(out, sampled))
     if sampled is not None:
@@ -289,11 +297,19 @@ def law_numbers(cfg) -> dict[str, Any] | None:
     return out
 
 
-#: The laws with derived numbers of their own, by law name (the registry of these analyses; a law
-#: without an entry has none, and says so).
-LAW_NUMBERS: dict[str, Callable[[Any], dict[str, Any]]] = {"bcross": bcross_numbers, "bdot-sign": sign_numbers}
-#: The laws whose sampled form :func:`sampled_numbers` derives (the -Bdot rate estimate).
-SAMPLED_ANALYSIS_LAWS: tuple[str, ...] = ("bdot", "bdot-sign")
+def law_numbers_of() -> dict[type, Callable[[Any], dict[str, Any]]]:
+    """The laws with derived numbers of their own, by law class (a law without an entry has none,
+    and says so): B-cross (``bcross.*``) and sign -Bdot (``bdot_sign.*``)."""
+    from magstab.numeric.torques import BCross, BDotSign
+
+    return {BCross: bcross_numbers, BDotSign: sign_numbers}
+
+
+def sampled_analysis_laws() -> tuple[type, ...]:
+    """The laws whose sampled form :func:`sampled_numbers` derives (``sampled_bdot.*``)."""
+    from magstab.numeric.torques import BDot, BDotSign
+
+    return (BDot, BDotSign)
 
 
 def law_prediction_records(cfg, window_s: tuple[float, float]) -> list[dict[str, Any]]:
@@ -311,7 +327,9 @@ def law_prediction_records(cfg, window_s: tuple[float, float]) -> list[dict[str,
         The analysis window [s].
     """
     out: list[dict[str, Any]] = []
-    if _law(cfg) == "bcross":
+    from magstab.numeric.torques import BCross
+
+    if _law_part(cfg) is BCross:  # B-cross's own averaged claim (bcross.averaged.*)
         n = bcross_numbers(cfg)
         J = sorted(cfg.satellite.principal_moments_kg_m2)
         w_start = float(np.linalg.norm(cfg.initial.rate_rad_s))

@@ -88,7 +88,7 @@ def rk4_limits() -> tuple[float, float]:
 def max_field_T(cfg) -> float:
     """Largest field magnitude on the case's orbit [T] (exact for the direct dipole, the dipole's polar value else)."""
     scale = cfg.field.earth_dipole_T_m3 / cfg.orbit.radius_m**3
-    if cfg.field.model == "direct-dipole":
+    if cfg.field.part.axial_dipole:
         return scale * math.sqrt(1.0 + 3.0 * math.sin(math.radians(cfg.orbit.inclination_deg)) ** 2)
     return 2.0 * scale
 
@@ -112,14 +112,10 @@ def fastest_rates(cfg) -> list[RateLimit]:
     B = max_field_T(cfg)
     out: list[RateLimit] = []
     c = cfg.control
-    if c is not None and c.law == "bdot" and c.gain is not None:
-        lam = float(c.gain) * B**2 / J_min
-        out.append(RateLimit(f"-Bdot damping k|B|^2/J_min (k = {c.gain:g} A m^2 s/T, |B| <= {B * 1e6:.3g} uT, "
-                             f"J_min = {J_min:g} kg m^2)", lam, "damping", real / lam))
-    if c is not None and c.law == "bcross" and c.gain is not None:
-        lam = float(c.gain) / J_min
-        out.append(RateLimit(f"B-cross damping k/J_min (k = {c.gain:g} N m s, J_min = {J_min:g} kg m^2)", lam, "damping",
-                             real / lam))
+    rate = None if c is None or c.gain is None else c.part.damping_rate(float(c.gain), B, J_min)
+    if rate is not None:  # the law's own linear rate (ControlLaw.damping_rate)
+        lam, how = rate
+        out.append(RateLimit(how, lam, "damping", real / lam))
     if cfg.magnet is not None:
         m = float(np.linalg.norm(cfg.magnet.dipole_A_m2))
         om = math.sqrt(m * B / J_min)
@@ -165,4 +161,4 @@ def check_step(cfg, where: str = "") -> None:
 def _smooth(cfg) -> bool:
     """Whether the adaptive integrator accepts the case (no switching right-hand side)."""
     c = cfg.control
-    return not cfg.rods and not (c is not None and (c.sampled or c.law == "bdot-sign"))
+    return not cfg.rods and not (c is not None and (c.sampled or c.part.switching))

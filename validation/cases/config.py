@@ -41,7 +41,7 @@ import re
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, ClassVar, Iterable, Mapping
 
 import numpy as np
 
@@ -283,8 +283,34 @@ class OrbitConfig:
         return 2.0 * math.pi / self.omega0_rad_s
 
 
+class _ChosenPart:
+    """What a table that chose one part of a family holds in common (``[field]``, ``[control]``).
+
+    The subclass names the built numeric object (``_built``) and the chosen name (``_chosen``);
+    the part, its title and its validated values are read the same way for every family.
+    """
+
+    values: Mapping[str, Any]
+    _built: str
+    _chosen: str
+
+    @property
+    def part(self) -> Any:
+        """The chosen part's class (its name, ``title`` and ``KEYS``)."""
+        return type(getattr(self, self._built))
+
+    @property
+    def title(self) -> str:
+        """The part's name for people."""
+        return self.part.title or getattr(self, self._chosen)
+
+    def value(self, key: str) -> Any:
+        """The validated value of one of the part's keys (None: the part does not take it)."""
+        return self.values.get(key)
+
+
 @dataclass(frozen=True)
-class FieldConfig:
+class FieldConfig(_ChosenPart):
     """Geomagnetic field model: a model of :data:`FIELD_MODELS` and its validated keys.
 
     The model is a part (:class:`magstab.numeric.field.FieldModel`): its ``KEYS`` say which keys of
@@ -303,20 +329,8 @@ class FieldConfig:
     model: str
     values: Mapping[str, Any]
     instance: Any
-
-    @property
-    def part(self) -> Any:
-        """The model's class (its ``key``, ``title``, ``KEYS``)."""
-        return type(self.instance)
-
-    @property
-    def title(self) -> str:
-        """The model's name for people."""
-        return self.part.title or self.model
-
-    def value(self, key: str) -> Any:
-        """The validated value of one of the model's keys (None: the model does not take it)."""
-        return self.values.get(key)
+    _built: ClassVar[str] = "instance"
+    _chosen: ClassVar[str] = "model"
 
     @property
     def earth_dipole(self) -> str:
@@ -370,7 +384,7 @@ class FieldConfig:
 
 
 @dataclass(frozen=True)
-class ControlConfig:
+class ControlConfig(_ChosenPart):
     """Active magnetorquer control: a law of :data:`CONTROL_LAWS` and its validated keys.
 
     The law is a part (:class:`magstab.numeric.torques.ControlLaw`): its ``KEYS`` say which keys of
@@ -394,10 +408,8 @@ class ControlConfig:
     values: Mapping[str, Any]
     term: Any
     gain_from_rule: bool = False
-
-    def value(self, key: str) -> Any:
-        """The validated value of one of the law's keys (None: the law does not take it)."""
-        return self.values.get(key)
+    _built: ClassVar[str] = "term"
+    _chosen: ClassVar[str] = "law"
 
     def with_values(self, **changes: Any) -> "ControlConfig":
         """The same law with some of its keys changed, its term rebuilt by the law from the values.
@@ -410,16 +422,6 @@ class ControlConfig:
             raise KeyError(f"control.law = {self.law!r} takes no key {unknown[0]!r}")
         values = {**self.values, **changes}
         return dataclasses.replace(self, values=values, term=self.part.from_config(values))
-
-    @property
-    def part(self) -> Any:
-        """The law's class (its ``name``, ``title``, ``KEYS``)."""
-        return type(self.term)
-
-    @property
-    def title(self) -> str:
-        """The law's name for people (``"-Bdot"``, ``"B-cross"``)."""
-        return self.part.title or self.law
 
     @property
     def gain(self) -> float | None:
