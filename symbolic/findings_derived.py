@@ -180,14 +180,15 @@ def render() -> str:
 
 
 def check_doc(path: Path = DOC) -> bool:
-    """Whether the committed page is the generated one.
+    """Whether the committed page is the generated one (True when there is no page: an installed
+    package carries no docs/, as for the findings table of :mod:`magstab.symbolic.findings`).
 
     Parameters
     ----------
     path : Path
         The page (default :data:`DOC`).
     """
-    return path.exists() and path.read_text(encoding="utf-8") == render()
+    return not path.exists() or path.read_text(encoding="utf-8") == render()
 
 
 def write_doc(path: Path = DOC, log: Callable[[str], None] = print) -> None:
@@ -200,6 +201,8 @@ def write_doc(path: Path = DOC, log: Callable[[str], None] = print) -> None:
     log : callable
         Gets one line when the page is written.
     """
+    if not path.parent.is_dir():  # an installed package: no docs/ to write into
+        return
     new = render()
     if path.exists() and path.read_text(encoding="utf-8") == new:
         return

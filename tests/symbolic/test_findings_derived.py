@@ -6,6 +6,7 @@ from magstab.symbolic import findings_derived
 
 
 def test_committed_page_is_the_generated_one() -> None:
+    assert findings_derived.DOC.is_file()  # check_doc passes without a page (an installed package)
     assert findings_derived.check_doc(), "docs/findings-derived.md is stale: run `magstab derive`"
 
 
