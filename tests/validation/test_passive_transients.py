@@ -196,10 +196,11 @@ def test_cli_averaged_out_writes_summary_json(tmp_path):
     import subprocess
     import sys
 
-    from magstab.validation.cases.starter_cases import STARTERS
+    from magstab.validation.averaged_rule import CASE_DIR
 
-    case = tmp_path / "p.toml"
-    case.write_text(STARTERS["passive"])
+    # a case of the one regime the averaged path is validated in (a librating start with play rods,
+    # validation/scenarios/passive-averaged/); the passive starter's regime is refused as unmeasured
+    case = CASE_DIR / "1u-spherical.toml"
     res = subprocess.run([sys.executable, "-m", "magstab.cli", "simulate", str(case), "--averaged", "-o", str(tmp_path / "o")],
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
