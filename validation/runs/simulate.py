@@ -289,8 +289,16 @@ class RunStream:
 
     What is kept is bounded by the analysis window and the log rate, not by the run: the
     window's series at every step (statistics, settling, verdicts are taken on them), the
-    logged samples (the last sample is always logged), and the first time the tumble falls
-    below :data:`SPIN_DOWN_RATE` (found at every step).
+    logged samples (the last sample is always logged), the answers grid, and the first time
+    the tumble falls below :data:`SPIN_DOWN_RATE` (found at every step, for cases with rods,
+    the only ones that report it).
+
+    The series (:func:`case_series`) are computed only on the steps something reads them at:
+    the analysis window, the logged steps and the run's latest step; the answers grid keeps the
+    state, the control dipole and the magnet-to-field angle of its steps, and the raw samples of
+    its last orbit, where :func:`~magstab.validation.runs.answers.answers` reads the spin axis.
+    Every value is the one :func:`case_series` gives over the whole trajectory (elementwise
+    formulas on the same rows; ``tests/validation/runs/test_run_stream.py`` compares the two).
 
     Parameters
     ----------
@@ -302,24 +310,31 @@ class RunStream:
         Steps between logged samples (>= 1).
     omega0 : float
         Orbital rate [rad/s].
+    n_total : int, optional
+        Steps of the whole run (sets the answers grid's thinning, :data:`ANSWER_SAMPLES`).
     """
 
     def __init__(self, cfg: CaseConfig, system, window_s: tuple[float, float], log_every: int, omega0: float,
                  n_total: int | None = None):
         self._cfg, self._system, self._window, self._k, self._w0 = cfg, system, window_s, int(log_every), omega0
+        self._period = 2.0 * math.pi / omega0
         self.n_steps = 0
         self._log: list[tuple] = []
         # the answers grid: every step up to ANSWER_SAMPLES samples in the run, evenly thinned beyond
         self.answer_every = 1 if not n_total else max(1, -(-int(n_total) // ANSWER_SAMPLES))
         self._ans: list[tuple] = []
         self._ans_tail: tuple | None = None
-        self._m_cols = ([system.output_names.index(f"m_ctrl{j}") for j in (1, 2, 3)]
-                        if "m_ctrl1" in system.output_names else None)
+        # raw (t, x, y) of the answers grid's latest blocks, covering at least its last orbit
+        self._ans_raw: list[tuple] = []
+        self._ans_raw_tail: tuple | None = None
+        names = system.output_names
+        self._m_cols = [names.index(f"m_ctrl{j}") for j in (1, 2, 3)] if "m_ctrl1" in names else None
+        self._magnet_col = names.index("angle_magnet_field") if cfg.magnet is not None else None
         self._win: list[tuple] = []
         self._tail: tuple | None = None  # the latest sample, if it was not logged
         self._spin_down_s = float("nan")
         self._started_fast: bool | None = None
-        empty = np.zeros((0, system.nx)), np.zeros((0, len(system.output_names)))
+        empty = np.zeros((0, system.nx)), np.zeros((0, len(names)))
         _, self.axis, self.axis_name = case_series(cfg, system, np.zeros(0), *empty, omega0)
 
     @property
@@ -335,33 +350,59 @@ class RunStream:
             return
         x = np.asarray(tr.x, dtype=float)
         y = tr.outputs if tr.outputs is not None else np.zeros((n, len(self._system.output_names)))
-        series, _, _ = case_series(self._cfg, self._system, t, x, y, self._w0)
-        sel = (self.n_steps + np.arange(n)) % self._k == 0
-        self._log.append((t[sel], x[sel], y[sel], {k: v[sel] for k, v in series.items()}))
-        self._tail = None if sel[-1] else (t[-1:], x[-1:], y[-1:], {k: v[-1:] for k, v in series.items()})
-        sa = (self.n_steps + np.arange(n)) % self.answer_every == 0
-        mc = None if self._m_cols is None else y[:, self._m_cols]
-
-        def pick(sel):
-            return (t[sel], x[sel, 4:7], {k: v[sel] for k, v in series.items()}, None if mc is None else mc[sel])
-
-        self._ans.append(pick(sa))
-        self._ans_tail = None if sa[-1] else pick(slice(n - 1, n))
+        steps = self.n_steps + np.arange(n)
+        sel = steps % self._k == 0
         a, b = self._window
         m = (t >= a - 1e-9) & (t <= b + 1e-9)
+        # the series where they are read: logged steps, the window, the latest step
+        need = sel | m
+        need[-1] = True
+        rows = np.flatnonzero(need)
+        series, _, _ = case_series(self._cfg, self._system, t[rows], x[rows], y[rows], self._w0)
+        sel_r, m_r = sel[rows], m[rows]
+        self._log.append((t[sel], x[sel], y[sel], {k: v[sel_r] for k, v in series.items()}))
+        self._tail = None if sel[-1] else (t[-1:], x[-1:], y[-1:], {k: v[-1:] for k, v in series.items()})
         if m.any():
-            self._win.append((t[m], {k: v[m] for k, v in series.items()}))
+            self._win.append((t[m], {k: v[m_r] for k, v in series.items()}))
+        self._add_answers(t, x, y, steps % self.answer_every == 0)
+        if self._cfg.rods:
+            self._spin_down(t, x)
+        self.n_steps += n
+
+    def _add_answers(self, t: np.ndarray, x: np.ndarray, y: np.ndarray, sa: np.ndarray) -> None:
+        """The answers grid's rows of a block (and its last row, which ends the grid if it is the run's last)."""
+        n = t.shape[0]
+
+        def pick(rows):
+            # y[:, cols][rows] (C-ordered), as before: numpy's sums over the grid depend on the layout
+            return (t[rows], x[rows, 4:7], None if self._m_cols is None else y[:, self._m_cols][rows],
+                    None if self._magnet_col is None else np.degrees(y[rows, self._magnet_col]))
+
+        last = slice(n - 1, n)
+        self._ans.append(pick(sa))
+        self._ans_tail = None if sa[-1] else pick(last)
+        self._ans_raw.append((t[sa], x[sa], y[sa]))
+        self._ans_raw_tail = None if sa[-1] else (t[last], x[last], y[last])
+        # rows older than one orbit before this block's end are never in the run's last orbit
+        while len(self._ans_raw) > 1 and (self._ans_raw[0][0].size == 0
+                                          or self._ans_raw[0][0][-1] < t[-1] - self._period - 1e-6):
+            self._ans_raw.pop(0)
+
+    def _spin_down(self, t: np.ndarray, x: np.ndarray) -> None:
+        """First time the tumble's rate falls below SPIN_DOWN_RATE omega0 (for a run that started above it)."""
+        if self._started_fast is False or math.isfinite(self._spin_down_s):
+            return
         rate = np.linalg.norm(x[:, 4:7], axis=1) / self._w0
         if self._started_fast is None:
             self._started_fast = bool(rate[0] >= SPIN_DOWN_RATE)
-        if self._started_fast and not math.isfinite(self._spin_down_s):
+        if self._started_fast:
             slow = np.flatnonzero(rate < SPIN_DOWN_RATE)
             if slow.size:
                 self._spin_down_s = float(t[slow[0]])
-        self.n_steps += n
 
     def spin_down_time_s(self) -> float:
-        """First time [s] the rate fell below :data:`SPIN_DOWN_RATE` omega0 (NaN: started below, or never)."""
+        """First time [s] the rate fell below :data:`SPIN_DOWN_RATE` omega0 (NaN: started below, or never,
+        or a case without rods)."""
         return self._spin_down_s
 
     def logged(self):
@@ -382,15 +423,29 @@ class RunStream:
         return t, x[:, 0:4], x[:, 4:7], b_body, u, series, self.axis, self.axis_name
 
     def answers_grid(self):
-        """``t, w_body, series, m_ctrl`` on the answers grid (every ``answer_every``-th step and the last)."""
+        """``t, w_body, series, m_ctrl`` on the answers grid (every ``answer_every``-th step and the last).
+
+        ``series`` holds what :func:`~magstab.validation.runs.answers.answers` reads:
+        ``magnet_axis_to_field_deg`` (with a magnet) at every grid step, and
+        ``spin_axis_to_orbit_normal_deg`` over the grid's last orbit (at least), NaN before it.
+        """
         parts = self._ans + ([self._ans_tail] if self._ans_tail is not None else [])
-        if not parts:
+        if not parts or self.n_steps == 0:
             t, _, _, _, _, series, _, _ = self.logged()
             return t, np.zeros((0, 3)), series, (None if self._m_cols is None else np.zeros((0, 3)))
         t = np.concatenate([p[0] for p in parts])
         w = np.concatenate([p[1] for p in parts])
-        series = {k: np.concatenate([p[2][k] for p in parts]) for k in parts[0][2]}
-        m = None if self._m_cols is None else np.concatenate([p[3] for p in parts])
+        m = None if self._m_cols is None else np.concatenate([p[2] for p in parts])
+        series: dict[str, np.ndarray] = {}
+        if self._magnet_col is not None:
+            series["magnet_axis_to_field_deg"] = np.concatenate([p[3] for p in parts])
+        raw = self._ans_raw + ([self._ans_raw_tail] if self._ans_raw_tail is not None else [])
+        tr, xr, yr = (np.concatenate([p[j] for p in raw]) for j in range(3))
+        spin = np.full(t.shape, np.nan)
+        if tr.size:
+            spin[t.size - tr.size:] = case_series(self._cfg, self._system, tr, xr, yr, self._w0)[0][
+                "spin_axis_to_orbit_normal_deg"]
+        series["spin_axis_to_orbit_normal_deg"] = spin
         return t, w, series, m
 
     def window_series(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
