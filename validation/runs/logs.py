@@ -38,8 +38,10 @@ rerun entity                            MCAP channel                content
 MCAP: see :mod:`magstab.validation.runs.mcap_log` (``/series`` and ``/vectors`` are compact protobuf
 messages of doubles; every chunk is encoded at once, not a Python call per message).
 
-Timelines: ``time`` (duration, s) and ``step`` (sample index).  Whole runs are sent with
-``send_columns``, never point by point.
+Timelines: ``time`` (duration, s) and ``step`` (sample index).  Whole runs are sent as columns
+(``send_columns``), never point by point, through rerun's native layer
+(:mod:`magstab.validation.runs.rrd_native`: the ``rerun`` package itself is imported only to build a
+new layout's blueprint once, and by the readers below).
 """
 
 from __future__ import annotations
@@ -431,67 +433,48 @@ def _blueprint(groups: Mapping[str, Mapping[str, np.ndarray]]):
 
 
 def _write_rrd(path: Path, d: _RunData, status: Mapping[str, Any], app_id: str, recording_name: str) -> None:
-    import rerun as rr
+    """The ``.rrd`` file, through rerun's native layer (:mod:`magstab.validation.runs.rrd_native`: the
+    ``rerun`` package is imported only to build a new layout's blueprint once)."""
+    from magstab.validation.runs.rrd_native import RrdWriter, blueprint_chunks
 
-    rec = rr.RecordingStream(app_id, recording_id=f"{recording_name}-{uuid.uuid4().hex[:12]}")
     groups = d.scalar_groups()
-    rec.save(str(path), default_blueprint=_blueprint(groups))
+    blueprint = blueprint_chunks(list(groups), app_id, lambda: _blueprint(groups))
+    rec = RrdWriter(path, app_id, f"{recording_name}-{uuid.uuid4().hex[:12]}", recording_name, blueprint, d.t)
     try:
-        rec.send_recording_name(recording_name)
-        n = d.t.shape[0]
-        idx = [rr.TimeColumn("time", duration=d.t), rr.TimeColumn("step", sequence=np.arange(n))]
-
+        n = rec.n
         # static scene furniture
-        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        rec.log(
-            "world/reference_axes",
-            rr.Arrows3D(vectors=np.eye(3) * 1.3, colors=[(120, 120, 120)] * 3, labels=["X1", "X2", "X3"], radii=0.004),
-            static=True,
-        )
-        rec.log(
-            "world/body/axes",
-            rr.Arrows3D(vectors=np.eye(3), colors=_AXIS_COLORS, labels=["x1", "x2", "x3"], radii=0.01),
-            static=True,
-        )
+        rec.view_coordinates("world")
+        rec.arrows("world/reference_axes", np.eye(3) * 1.3, [(120, 120, 120)] * 3, 0.004, ["X1", "X2", "X3"])
+        rec.arrows("world/body/axes", np.eye(3), _AXIS_COLORS, 0.01, ["x1", "x2", "x3"])
         for j, (k, v) in enumerate(d.body_axes.items()):
-            rec.log(
-                f"world/body/{k}",
-                rr.Arrows3D(vectors=[v * 1.15], colors=[_WORLD_COLORS[j % len(_WORLD_COLORS)]], labels=[k], radii=0.02),
-                static=True,
-            )
+            rec.arrows(f"world/body/{k}", [v * 1.15], [_WORLD_COLORS[j % len(_WORLD_COLORS)]], 0.02, [k])
         for g, lines in groups.items():
             for line in lines:
-                color = _COLORS.get(line, (100, 100, 100))
                 label = line if g != "rates" else f"{line} [{d.rate_unit}]"
-                rec.log(f"series/{g}/{line}", rr.SeriesLines(names=label, colors=[color], widths=[1.5]), static=True)
+                rec.series_line(f"series/{g}/{line}", label, _COLORS.get(line, (100, 100, 100)), 1.5)
 
         if n:
             # attitude, whole run at once (rerun wants xyzw)
-            rec.send_columns("world/body", indexes=idx, columns=rr.Transform3D.columns(quaternion=d.q[:, [1, 2, 3, 0]]))
+            rec.quaternions("world/body", d.q[:, [1, 2, 3, 0]])
             # arrows: vectors per row; colour and radius once, static (latest-at applies them)
-            arrows = {"world/field": (d.field_world_unit, _COLORS["field"]), "world/angular_velocity": (d.spin_axis_world, _COLORS["angular_velocity"])}
+            arrows = {"world/field": (d.field_world_unit, _COLORS["field"]),
+                      "world/angular_velocity": (d.spin_axis_world, _COLORS["angular_velocity"])}
             # world vectors take the palette after the body axes' colours, so that e.g. the max-inertia
             # axis and the orbit normal are told apart in the 3D view
             off = len(d.body_axes)
             for j, (k, v) in enumerate(d.world_vectors.items()):
                 arrows[f"world/{k}"] = (v, _WORLD_COLORS[(off + j) % len(_WORLD_COLORS)])
-            ones = [1] * n
             for ent, (vec, color) in arrows.items():
-                rec.log(ent, rr.Arrows3D.from_fields(colors=[color], radii=[0.015]), static=True)
-                rec.send_columns(ent, indexes=idx, columns=rr.Arrows3D.columns(vectors=vec).partition(ones))
+                rec.arrows(ent, None, [color], 0.015)
+                rec.vectors(ent, vec)
             for g, lines in groups.items():
                 for line, values in lines.items():
-                    rec.send_columns(f"series/{g}/{line}", indexes=idx, columns=rr.Scalars.columns(scalars=values))
+                    rec.scalars(f"series/{g}/{line}", values)
 
         level = "INFO" if status["status"] == "complete" else "ERROR"
-        text = json.dumps(status, sort_keys=True)
-        if n:
-            rec.set_time("time", duration=float(d.t[-1]))
-            rec.set_time("step", sequence=n - 1)
-        rec.log("run/status", rr.TextLog(f"{status['status']}: {text}", level=level))
+        rec.text_log_at_end("run/status", f"{status['status']}: {json.dumps(status, sort_keys=True)}", level)
     finally:
-        rec.flush()
-        rec.disconnect()  # writes the footer
+        rec.close()  # writes the footer
 
 
 # MCAP -----------------------------------------------------------------------------------------
