@@ -128,6 +128,9 @@ class _Parts:
         which = np.asarray(which).reshape(-1)
         for j, lay in enumerate(layouts):
             rows = np.flatnonzero(which == j)
+            if rows[-1] - rows[0] + 1 == rows.size:
+                # a layout's rows are mostly one run (time stamps grow): slices copy, not gather
+                rows = slice(int(rows[0]), int(rows[-1]) + 1)
             o = 0
             for (data, _), ln in zip(self.parts, lay.tolist()):
                 if ln:
@@ -279,7 +282,7 @@ def _compressor():
     try:
         import zstandard
 
-        return "zstd", zstandard.ZstdCompressor(level=3).compress
+        return "zstd", zstandard.ZstdCompressor(level=1).compress
     except ImportError:  # mcap's reader needs zstandard for zstd chunks; stay uncompressed
         return "", lambda b: b
 
