@@ -89,6 +89,14 @@ class Claim:
         return {k: clean(v) for k, v in self.__dict__.items()}
 
 
+def _median(v: np.ndarray) -> float:
+    """``np.median`` of finite values, the same number, without importing ``numpy.ma`` (which
+    ``np.median`` does on first use: ~0.04 s of every ``magstab simulate``)."""
+    s = np.sort(v)
+    k = s.size // 2
+    return float(s[k]) if s.size % 2 else float((s[k - 1] + s[k]) / 2.0)
+
+
 def settling(t: np.ndarray, values: np.ndarray, window_s: tuple[float, float], period_s: float) -> float:
     """Estimated distance of the window mean of ``values`` from where it is heading.
 
@@ -113,7 +121,7 @@ def settling(t: np.ndarray, values: np.ndarray, window_s: tuple[float, float], p
     if v.size < 6:
         return float("inf")
     # the window's span, counting the last sample interval (samples need not land on its edges)
-    step = float(np.median(np.diff(tt)))
+    step = _median(np.diff(tt))
     n_orbits = int(math.floor((tt[-1] - tt[0] + step) / period_s + 1e-9))
     per = n_orbits // 3
     if per < 1:
