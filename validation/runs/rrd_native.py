@@ -57,31 +57,39 @@ def _descriptor(archetype: str, field: str, component_type: str):
                                            component_type=f"rerun.components.{component_type}")
 
 
+def _numeric(values: np.ndarray, typ=None):
+    """A 1-D numpy array as an Arrow array of its type (or ``typ``, same width), no nulls, from its buffer.
+
+    (``pa.array(ndarray)`` would do the same, but its first call imports ``numpy.ma``, ~0.04 s.)
+    """
+    pa = _pa()
+    v = np.ascontiguousarray(values).reshape(-1)
+    return pa.Array.from_buffers(typ or pa.from_numpy_dtype(v.dtype), v.size, [None, pa.py_buffer(v)])
+
+
 def _fixed(values: np.ndarray, dtype: str):
     """Rows of ``values`` (n, k) as ``fixed_size_list<item: dtype not null>[k]``."""
     pa = _pa()
     v = np.ascontiguousarray(values, dtype=dtype)
     k = v.shape[1]
     typ = pa.list_(pa.field("item", pa.from_numpy_dtype(v.dtype), nullable=False), k)
-    return pa.FixedSizeListArray.from_arrays(pa.array(v.reshape(-1)), type=typ)
+    return pa.FixedSizeListArray.from_arrays(_numeric(v), type=typ)
 
 
 def _per_row(arr):
     """One instance per row: ``list<item: T>`` with offsets 0, 1, ..., n (a component column)."""
     pa = _pa()
-    return pa.ListArray.from_arrays(pa.array(np.arange(len(arr) + 1, dtype=np.int32)), arr)
+    return pa.ListArray.from_arrays(_numeric(np.arange(len(arr) + 1, dtype=np.int32)), arr)
 
 
 def _colors(rgb: Sequence[Sequence[int]]):
     """rerun's Color: ``uint32`` 0xRRGGBBAA, opaque."""
-    pa = _pa()
     c = np.asarray(rgb, dtype=np.uint32).reshape(-1, 3)
-    return pa.array((c[:, 0] << 24) | (c[:, 1] << 16) | (c[:, 2] << 8) | np.uint32(255), pa.uint32())
+    return _numeric((c[:, 0] << 24) | (c[:, 1] << 16) | (c[:, 2] << 8) | np.uint32(255))
 
 
 def _floats(values: Sequence[float]):
-    pa = _pa()
-    return pa.array(np.asarray(values, dtype=np.float32), pa.float32())
+    return _numeric(np.asarray(values, dtype=np.float32))
 
 
 def _strings(values: Sequence[str]):
@@ -212,8 +220,8 @@ class RrdWriter:
         self.n = int(t_s.shape[0])
         # rerun.TimeColumn(duration=seconds): nanoseconds rounded to the nearest integer
         nanos = np.round(np.asarray(t_s, dtype=np.float64) * 1e9).astype(np.int64)
-        self._timelines = {"time": pa.array(nanos.astype("timedelta64[ns]"), pa.duration("ns")),
-                           "step": pa.array(np.arange(self.n), pa.int64())}
+        self._timelines = {"time": _numeric(nanos, pa.duration("ns")),
+                           "step": _numeric(np.arange(self.n, dtype=np.int64))}
         self._t_end_ns = int(nanos[-1]) if self.n else None
 
     # static ------------------------------------------------------------------------------------
@@ -261,9 +269,7 @@ class RrdWriter:
 
     def scalars(self, entity: str, values: np.ndarray) -> None:
         """``rr.Scalars.columns(scalars=values)``."""
-        pa = _pa()
-        self._columns(entity, _descriptor("Scalars", "scalars", "Scalar"),
-                      pa.array(np.asarray(values, dtype=np.float64), pa.float64()))
+        self._columns(entity, _descriptor("Scalars", "scalars", "Scalar"), _numeric(np.asarray(values, dtype=np.float64)))
 
     # the end -----------------------------------------------------------------------------------
 
