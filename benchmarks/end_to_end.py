@@ -75,8 +75,13 @@ def run_end_to_end(orbits: float, repeat: int, log=print) -> dict[str, Any]:
     work = Path(tempfile.mkdtemp(prefix="magstab-e2e-"))
     cache = work / "cache"
     env = dict(os.environ, MAGSTAB_CACHE_DIR=str(cache), MAGSTAB_PROGRESS="0")
+    # the commands run as an installed package does: with Python's bytecode cache (a session that
+    # sets PYTHONDONTWRITEBYTECODE would otherwise recompile ~50 magstab modules in every round,
+    # ~0.2 s of CPU that no user pays)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     sim = [exe, "simulate", SCENARIO, "--orbits", f"{orbits:g}", "--out", str(work / "run"), "--force"]
-    out: dict[str, Any] = {"orbits": orbits, "scenario": SCENARIO, "rounds": repeat, "commands": {}, "runs": {}}
+    out: dict[str, Any] = {"orbits": orbits, "scenario": SCENARIO, "rounds": repeat, "commands": {}, "runs": {},
+                           "load_average_at_start": list(os.getloadavg()), "bytecode_cache": True}
     # first run into an empty cache: the model's compile, once
     w, c, _ = _timed(sim, env)
     out["magstab_simulate_first_run_s"] = w
@@ -131,5 +136,7 @@ def run_end_to_end(orbits: float, repeat: int, log=print) -> dict[str, Any]:
                      "(flight-software rate)"),
         }
         out["basilisk_bcross"] = json.loads(stdout["basilisk-bcross-cpp"].strip().splitlines()[-1])
+    out["load_average_at_end"] = list(os.getloadavg())
+    out["measured"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     shutil.rmtree(work, ignore_errors=True)
     return out

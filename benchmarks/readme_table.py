@@ -63,22 +63,24 @@ def _reasons(res: dict) -> list[str]:
             out.append(f"- *Kernel*: {v['value']:.3g} in wall time, {v['cpu_value']:.3g} in CPU time "
                        f"(`magstab-rk4` {res['cpu_seconds']['magstab-rk4']:.4g} s, `numba` {res['cpu_seconds']['numba']:.4g} s of CPU).")
         elif v["ratio"].endswith("/magstab-simulate"):
-            e = res["end_to_end"]
-            mg = e["magstab"]
-            cpu = e["cpu_seconds"]["magstab-simulate"]
-            out.append(
-                f"- *Whole process*: magstab takes {cpu:.3g} s of CPU; inside it, the {mg['samples']['integrated']:,} steps integrated "
-                f"and judged at every step take {mg['timing_s']['integrate']:.2f} s (wall, `summary.json`) and the model (from "
-                f"the cache) {mg['timing_s']['build']:.2f} s; "
-                f"the rest is a fixed cost of the process (Python, numpy, casadi and rerun imports, writing "
-                f"{mg['log_mb']:.1f} MB of logs; the CPU budget by phase is above when this run recorded it). "
-                f"Basilisk's all-C++ chain takes "
-                f"{e['cpu_seconds']['basilisk-bcross-cpp']:.3g} s of CPU for the same 100 orbits: 10x would need magstab's "
-                f"whole process under {e['cpu_seconds']['basilisk-bcross-cpp'] / 10:.2g} s.")
+            out.append(_whole_process_reason(res["end_to_end"]))
         else:  # a target of an earlier issue: the measurement, its analysis is in benchmarks/README.md
             out.append(f"- *{name}*: {_f(v['value'])} in wall time, {_f(v.get('cpu_value'))} in CPU time "
                        "(see `benchmarks/README.md`).")
     return out
+
+
+def _whole_process_reason(e: dict) -> str:
+    """Why the whole-process target is not met: the CPU budget of the same run against Basilisk's."""
+    mg = e["magstab"]
+    cpu = e["cpu_seconds"]["magstab-simulate"]
+    bsk = e["cpu_seconds"]["basilisk-bcross-cpp"]
+    budget = mg.get("cpu_budget_s") or {}
+    parts = ", ".join(f"{k.replace('_', ' ')} {v:.2f} s" for k, v in sorted(budget.items(), key=lambda kv: -kv[1]))
+    return (f"- *Whole process*: magstab takes {cpu:.3g} s of CPU for the {mg['samples']['integrated']:,} steps "
+            f"(by phase, largest first: {parts or 'not recorded in this run'}); Basilisk's all-C++ chain takes "
+            f"{bsk:.3g} s of CPU for the same 100 orbits: 10x needs magstab's whole process under {bsk / 10:.2g} s, "
+            f"{cpu - bsk / 10:.2g} s less than measured.")
 
 
 def _igrf_lines(g: dict | None) -> list[str]:
@@ -138,6 +140,13 @@ def render(res: dict) -> str:
                      f"| {'yes' if t['met'] else ('no' if t['met'] is not None else 'n/a')} |")
     e = res.get("end_to_end")
     if e:
+        if e.get("separate_run"):
+            lines += ["", f"The whole-process rows were measured on their own after that run (`benchmarks/run.py "
+                      f"--end-to-end-only`, {e.get('measured', 'date not recorded')}, load average "
+                      f"{', '.join(f'{x:.1f}' for x in e.get('load_average_at_start', []))} at the start, "
+                      f"{', '.join(f'{x:.1f}' for x in e.get('load_average_at_end', []))} at the end"
+                      + ("; Python's bytecode cache on, as for an installed package" if e.get("bytecode_cache") else "")
+                      + "); their ratios are from that run."]
         lines += ["", f"Whole processes, {e['orbits']:g} orbits of `{e['scenario']}` (best of {e['rounds']} interleaved rounds):", "",
                   "| command | wall [s] | CPU [s] | vs magstab simulate (wall) |", "|---|---:|---:|---:|"]
         base = e["seconds"]["magstab-simulate"]

@@ -516,6 +516,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--no-profile", action="store_true", help="skip the profile of magstab's RK4")
     ap.add_argument("--no-end-to-end", action="store_true",
                     help="skip the whole-process rows (magstab simulate, Basilisk)")
+    ap.add_argument("--end-to-end-only", action="store_true",
+                    help="run only the whole-process rows and put them into the existing results.json (the other "
+                         "rows stay those of its last full run; the table says so)")
     ap.add_argument("--output", type=Path, default=None,
                     help="JSON output (default benchmarks/results.json; --quick writes nothing unless given)")
     return ap.parse_args(argv)
@@ -536,6 +539,8 @@ def main(argv: list[str] | None = None) -> int:
         if not (math.isfinite(value) and value > 0):
             raise SystemExit(f"{name} = {value}: must be a finite number > 0")
     output = args.output if args.output is not None else (None if quick else HERE / "results.json")
+    if args.end_to_end_only:
+        return end_to_end_only(orbits, repeat, output or HERE / "results.json")
 
     case = alt.PreprintCase(orbits=orbits)
     batch_case = alt.PreprintCase(orbits=batch_orbits)
@@ -725,6 +730,40 @@ def main(argv: list[str] | None = None) -> int:
             log(f"updated the speed table in {update_readme(output)}")
     shutil.rmtree(cache, ignore_errors=True)
     return 0 if not failed else 1
+
+
+def end_to_end_only(orbits: float, repeat: int, output: Path) -> int:
+    """The whole-process rows alone, merged into ``output`` (an earlier full run's results.json).
+
+    The simulate-vs-Basilisk ratios and their target are recomputed from the new rows; the other
+    rows keep the full run's numbers, and ``end_to_end["separate_run"]`` records that the row was
+    measured on its own (the generated table states it).
+    """
+    from end_to_end import run_end_to_end
+
+    res = json.loads(output.read_text())
+    log(f"end to end only: whole processes, {orbits:g} orbits, {repeat} rounds interleaved")
+    e2e = run_end_to_end(orbits, repeat, log=log)
+    e2e["separate_run"] = True
+    res["end_to_end"] = e2e
+    es, ec = e2e["seconds"], e2e["cpu_seconds"]
+    for k in ("basilisk-bcross-cpp", "basilisk-bdot-python"):
+        if k in es:
+            res["ratios"][f"{k}/magstab-simulate"] = _ratio(es[k], es["magstab-simulate"])
+            res.setdefault("cpu_ratios", {})[f"{k}/magstab-simulate"] = _ratio(ec[k], ec["magstab-simulate"])
+    if "basilisk-bcross-cpp" in es:
+        key = "basilisk-bcross-cpp/magstab-simulate"
+        r = res["ratios"][key]
+        res["targets"]["magstab simulate (whole process, default logs) >= 10x faster than Basilisk's all-C++ chain"] = {
+            "ratio": key, "value": r, "target": ">= 10", "met": None if r is None else bool(r >= 10.0),
+            "cpu_value": res["cpu_ratios"][key]}
+    output.write_text(json.dumps(res, indent=2) + "\n")
+    log(f"wrote {output}")
+    if output == HERE / "results.json":
+        from readme_table import update_readme
+
+        log(f"updated the speed table in {update_readme(output)}")
+    return 0
 
 
 def _fmt(v: float | None, spec: str) -> str:
