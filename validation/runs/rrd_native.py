@@ -2,8 +2,8 @@
 
 Why
 ---
-Importing the ``rerun`` package costs about 0.4-0.6 s of CPU (it builds ~1,600 classes, most of them
-attrs classes of the blueprint and archetype APIs), more than integrating a 100-orbit run; the file
+Importing the ``rerun`` package cost 0.4-0.6 s of CPU on the benchmark machine (it builds the classes of
+its blueprint and archetype APIs, most of them attrs classes), more than integrating a 100-orbit run; the file
 itself is written in a few hundredths of a second by rerun's compiled core, ``rerun_bindings``
 (0.01 s to import).  This module hands that core the same component arrays the ``rerun`` package
 would build: the archetypes a run uses (``Transform3D`` quaternions, ``Arrows3D``, ``Scalars``,
