@@ -93,8 +93,12 @@ def _floats(values: Sequence[float]):
 
 
 def _strings(values: Sequence[str]):
+    """UTF-8 strings from their offsets and bytes (``pa.array(list)`` would import pandas to probe its input)."""
     pa = _pa()
-    return pa.array(list(values), pa.string())
+    enc = [str(v).encode("utf-8") for v in values]
+    offsets = np.zeros(len(enc) + 1, dtype=np.int32)
+    offsets[1:] = np.cumsum([len(b) for b in enc])
+    return pa.Array.from_buffers(pa.string(), len(enc), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(enc))])
 
 
 # --------------------------------------------------------------------------------------------
