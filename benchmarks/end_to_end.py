@@ -96,17 +96,21 @@ def run_end_to_end(orbits: float, repeat: int, log=print) -> dict[str, Any]:
     walls: dict[str, list[float]] = {k: [] for k in cmds}
     cpus: dict[str, list[float]] = {k: [] for k in cmds}
     stdout: dict[str, str] = {}
+    phases: list[dict | None] = []  # summary.json cpu_s of each magstab round
     for r in range(max(1, repeat)):
         for k, cmd in cmds.items():
             w, c, so = _timed(cmd, env)
             walls[k].append(w)
             cpus[k].append(c)
             stdout[k] = so
+            if k == "magstab-simulate":
+                phases.append(json.loads((work / "run" / "summary.json").read_text()).get("cpu_s"))
             log(f"  round {r + 1}: {k:24s} {w:8.2f} s wall  {c:8.2f} s cpu")
     out["runs"] = {k: {"wall_s": walls[k], "cpu_s": cpus[k]} for k in cmds}
     out["seconds"] = {k: min(v) for k, v in walls.items()}
     out["cpu_seconds"] = {k: min(v) for k, v in cpus.items()}
     summary = json.loads((work / "run" / "summary.json").read_text())
+    best = min(range(len(phases)), key=lambda j: cpus["magstab-simulate"][j])  # the budget's round
     st = summary["statistics"]
     out["magstab"] = {
         "log_mb": _folder_mb(work / "run"),
@@ -115,7 +119,8 @@ def run_end_to_end(orbits: float, repeat: int, log=print) -> dict[str, Any]:
         "timing_s": summary.get("timing_s"),
         # CPU budget by phase of the best magstab round: summary.json's phases, the rest (writing
         # the logs, interpreter exit) is the child's CPU time minus their sum
-        "cpu_budget_s": _budget(summary.get("cpu_s"), out["cpu_seconds"]["magstab-simulate"]),
+        "cpu_budget_s": _budget(phases[best], cpus["magstab-simulate"][best]),
+        "cpu_budget_round": best + 1,
         "spin_rate_orbital_mean": st["spin_rate_orbital"]["mean"],
         "max_axis_to_orbit_normal_deg_mean": st["max_axis_to_orbit_normal_deg"]["mean"],
         "window_s": summary["analysis_window_s"],

@@ -619,13 +619,16 @@ def simulate_case(
     progress = Progress(f"integrating {cfg.name}", duration, "s simulated")
     diverged: DivergenceError | None = None
     interrupted: SimulationInterrupted | None = None
+    c_judge = 0.0  # CPU seconds of RunStream.add: the judging, apart from integrating
     try:
         for block in simulate_blocks(
             system, x0, t_end=duration, dt=cfg.run.step_s, method=cfg.run.integrator,
             rtol=cfg.run.rtol, atol=cfg.run.atol, compiled=compiled, on_block=progress.update,
             should_stop=should_stop,
         ):
+            c_add = time.process_time()
             stream.add(block)
+            c_judge += time.process_time() - c_add
     except SimulationDiverged as exc:
         stream.add(exc.trajectory)
         diverged = exc
@@ -728,10 +731,11 @@ def simulate_case(
         **dict(extra_summary or {}),
         "timing_s": {"build": t_sim - t_build, "integrate": t_done - t_sim},
         # CPU seconds of this process by phase (the budget of `make bench`): everything before the
-        # model (interpreter, imports, the case file), the model, integrating and judging every
-        # step, and the answers and predictions up to writing the logs (the logs come after)
-        "cpu_s": {"before_model": c_build, "build": c_sim - c_build, "integrate_and_judge": c_done - c_sim,
-                  "answers": time.process_time() - c_done},
+        # model (interpreter, imports, the case file), the model, integrating every step (with the
+        # model's outputs), judging every step (the series, statistics' samples, answers grid), and
+        # the answers and predictions up to writing the logs (the logs come after)
+        "cpu_s": {"before_model": c_build, "build": c_sim - c_build, "integrate": c_done - c_sim - c_judge,
+                  "judge": c_judge, "answers": time.process_time() - c_done},
         "samples": {"integrated": stream.n_steps, "logged": int(t.shape[0]), "log_every_steps": log_every,
                     "answers_every_steps": stream.answer_every,
                     "log_every_s": log_every * cfg.run.step_s,
