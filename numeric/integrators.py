@@ -68,6 +68,7 @@ __all__ = [
     "SAMPLES_PER_CALL",
     "BATCH_LANES",
     "OUTPUTS_BLOCK",
+    "outputs_at",
     "samples_per_call",
     "simulate_blocks",
     "BLOCK_STEPS",
@@ -672,7 +673,31 @@ def _eval_outputs(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray
     if not compiled or m < OUTPUTS_BLOCK:
         y = system.outputs.map(m)(t.reshape(1, -1), x.T, np.repeat(p.reshape(-1, 1), m, axis=1))
         return np.asarray(y, dtype=float).T
-    fn = _outputs_map(system, OUTPUTS_BLOCK, compiled)
+    return outputs_at(system, t, x, p)
+
+
+def outputs_at(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``system.outputs`` at every sample through the compiled map of :data:`OUTPUTS_BLOCK` samples.
+
+    What a caller evaluating many runs of one model uses (a sweep's members): the map is compiled
+    once per model and process, so even a short run pays no VM cost (~4.6 us per sample there).
+
+    Parameters
+    ----------
+    system : OdeSystem
+        A model with outputs.
+    t : ndarray, shape (M,)
+    x : ndarray, shape (M, nx)
+    p : ndarray, shape (np,)
+
+    Returns
+    -------
+    ndarray, shape (M, ny)
+    """
+    m = len(t)
+    fn = _outputs_map(system, OUTPUTS_BLOCK, True)
+    if m == 0:
+        return np.zeros((0, fn.size1_out(0)))
     ny = fn.size1_out(0)
     n_blocks = -(-m // OUTPUTS_BLOCK)
     T = np.empty(n_blocks * OUTPUTS_BLOCK)

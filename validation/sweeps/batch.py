@@ -172,13 +172,6 @@ def _detumble_answers(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.n
         row["saturated_fraction"] = float((m >= limit * (1.0 - 1e-9)).any(axis=1).mean())
 
 
-def _outputs(system, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-    if t.size == 0:
-        return np.zeros((0, len(system.output_names)))
-    f = system.outputs.map(t.size)
-    return np.asarray(f(t.reshape(1, -1), x.T, np.repeat(p.reshape(-1, 1), t.size, axis=1)), dtype=float).T
-
-
 def _numeric_orbit(cfg: CaseConfig):
     from magstab.numeric.orbit import CircularOrbit
 
@@ -186,12 +179,104 @@ def _numeric_orbit(cfg: CaseConfig):
     return CircularOrbit.from_altitude(o.altitude_km * 1e3, o.inclination_deg, o.raan_deg, o.u0_deg)
 
 
-def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, p: np.ndarray, settle_deg: float) -> None:
-    from magstab.validation.runs.simulate import case_series, window_statistics
+#: Samples per call of ``case_series`` when members' trajectories are stacked: members whose series
+#: are defined alike are judged in one numpy pass (per-call overhead paid once per stack, not per
+#: member), in stacks of at most this many samples (bounded memory: ~0.2 GB of series and outputs).
+SERIES_STACK_SAMPLES = 1_000_000
 
-    w0 = _numeric_orbit(cfg).omega0  # the rate simulate_case divides by
-    y = _outputs(system, t, x, p)
-    series = case_series(cfg, system, t, x, y, w0)[0]
+
+def _series_key(cfg: CaseConfig, system, w0: float) -> tuple:
+    """What :func:`~magstab.validation.runs.simulate.case_series` reads of a member besides its
+    samples: members with equal keys can be judged in one call on their stacked samples."""
+    return (id(system.outputs), tuple(system.output_names), repr(np.asarray(cfg.satellite.inertia).tolist()),
+            cfg.control is None, None if cfg.magnet is None else tuple(cfg.magnet.dipole_A_m2),
+            None if not cfg.rods else tuple(cfg.rods[0].axis), float(w0))
+
+
+def _member_series(members: list[tuple]) -> list[dict[str, np.ndarray]]:
+    """``case_series`` of every member ``(cfg, system, t, x, y, w0)``, stacked by :func:`_series_key`.
+
+    The series are pointwise functions of each sample (angles, norms, rates), so a stack of members
+    gives each member exactly the numbers of its own call.
+    """
+    from magstab.validation.runs.simulate import case_series
+
+    out: list[dict[str, np.ndarray] | None] = [None] * len(members)
+    groups: dict[tuple, list[int]] = {}
+    for k, (cfg, system, _t, _x, _y, w0) in enumerate(members):
+        groups.setdefault(_series_key(cfg, system, w0), []).append(k)
+    for ids in groups.values():
+        start = 0
+        while start < len(ids):
+            stack, n = [], 0
+            while start < len(ids) and (not stack or n + members[ids[start]][2].size <= SERIES_STACK_SAMPLES):
+                stack.append(ids[start])
+                n += members[ids[start]][2].size
+                start += 1
+            cfg, system, _t, _x, _y, w0 = members[stack[0]]
+            t = np.concatenate([members[k][2] for k in stack])
+            x = np.concatenate([members[k][3] for k in stack])
+            y = np.concatenate([members[k][4] for k in stack])
+            series = case_series(cfg, system, t, x, y, w0)[0]
+            edges = np.cumsum([0] + [members[k][2].size for k in stack])
+            for j, k in enumerate(stack):
+                out[k] = {name: v[edges[j]:edges[j + 1]] for name, v in series.items()}
+    return out  # type: ignore[return-value]
+
+
+#: outputs Function id -> (that Function, the first model seen with it), for :func:`_outputs_model`.
+_OUTPUT_MODELS: dict[int, tuple[Any, Any]] = {}
+
+
+def _outputs_model(system):
+    """The model whose compiled outputs map evaluates ``system``'s outputs: members that reuse one
+    model (:func:`~magstab.validation.cases.case_model.reuse`, the same outputs Function with their
+    own parameter vector) share one map per process instead of loading it once per member."""
+    hit = _OUTPUT_MODELS.get(id(system.outputs))
+    if hit is not None and hit[0] is system.outputs:
+        return hit[1]
+    if len(_OUTPUT_MODELS) > 64:
+        _OUTPUT_MODELS.clear()
+    _OUTPUT_MODELS[id(system.outputs)] = (system.outputs, system)
+    return system
+
+
+def _fill_rows(rows: Mapping[int, dict], done: list[tuple], settle_deg: float) -> None:
+    """Fill the rows of the finished members ``(rid, cfg, system, t, x, p)``: outputs, series,
+    window statistics, settling time and the detumble answers (a member whose judging raises is
+    a failed row; the others go on)."""
+    from magstab.numeric.integrators import outputs_at
+
+    prepared, ids = [], []
+    for rid, cfg, system, t, x, p in done:
+        try:
+            w0 = _numeric_orbit(cfg).omega0  # the rate simulate_case divides by
+            prepared.append((cfg, system, t, x, outputs_at(_outputs_model(system), t, x, p), w0))
+            ids.append(rid)
+        except Exception as exc:  # noqa: BLE001
+            rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
+    try:
+        all_series = _member_series(prepared)
+    except Exception:  # noqa: BLE001 -- judge them one by one to find the member that raises
+        all_series = []
+        for m in prepared:
+            try:
+                all_series.append(_member_series([m])[0])
+            except Exception as exc:  # noqa: BLE001
+                all_series.append(exc)
+    for rid, m, series in zip(ids, prepared, all_series):
+        try:
+            if isinstance(series, Exception):
+                raise series
+            _fill(rows[rid], m[0], m[1], m[2], m[3], m[4], series, settle_deg)
+        except Exception as exc:  # noqa: BLE001
+            rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
+
+
+def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: np.ndarray,
+          series: Mapping[str, np.ndarray], settle_deg: float) -> None:
+    from magstab.validation.runs.simulate import window_statistics
+
     window = cfg.analysis.window_s
     for s in RESULT_SERIES:
         if s in series:
@@ -276,10 +361,7 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
         except Exception as exc:  # noqa: BLE001
             rows[rid].update(status="failed", message=f"simulate: {type(exc).__name__}: {exc}")
             return
-        try:
-            _fill(rows[rid], cfg, system, np.asarray(traj.t, float), np.asarray(traj.x, float), p, settle)
-        except Exception as exc:  # noqa: BLE001
-            rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
+        _fill_rows(rows, [(rid, cfg, system, np.asarray(traj.t, float), np.asarray(traj.x, float), p)], settle)
 
     for (_, method, dt, every, _rt, _at), members in ready.items():
         if method != "rk4" or len(members) == 1:
@@ -296,6 +378,8 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
             for m in members:
                 single(*m)
             continue
+        done: list[tuple] = []
+        n_done = 0
         for b, (rid, cfg, system, _x0) in enumerate(members):
             dur = cfg.run.duration_s
             n = int(np.searchsorted(bt.t, dur * (1 + 1e-12) + 1e-9, side="right"))
@@ -307,8 +391,10 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
                     status="diverged", diverged_at_s=float(bt.diverged_at[b]),
                     message=f"{system.name}: state non-finite after t = {bt.diverged_at[b]:.9g} s",
                 )
-            try:
-                _fill(rows[rid], cfg, system, t, x, P[b], settle)
-            except Exception as exc:  # noqa: BLE001
-                rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
+            done.append((rid, cfg, system, t, x, P[b]))
+            n_done += t.size
+            if n_done >= SERIES_STACK_SAMPLES:  # judge in stacks: bounded memory
+                _fill_rows(rows, done, settle)
+                done, n_done = [], 0
+        _fill_rows(rows, done, settle)
     return [rows[rid] for rid, _v, _r in task["runs"]]
