@@ -543,7 +543,8 @@ def _validate_cmd(args: argparse.Namespace) -> int:
 
     folder = OutputFolder(args.out, force=args.force, command="validate")  # checked before any work
     with stop_on_signals("validation") as stop:
-        res = validate(folder, quick=args.quick, scenarios=args.scenario, should_stop=stop)
+        res = validate(folder, quick=args.quick, scenarios=args.scenario, should_stop=stop, workers=args.workers,
+                       experiments=args.experiment)
     if res.not_run:
         print(f"validate: interrupted ({stop.signal_name}); not run: {'; '.join(res.not_run)}", file=sys.stderr)
     counts = {k: v for k, v in claim_counts(res.claims).items() if v}
@@ -570,6 +571,10 @@ def _add_validate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", metavar="DIR", default="out/validate", help="output folder (default out/validate)")
     add_force_argument(p)
     p.add_argument("--scenario", action="append", metavar="NAME", help="only this scenario (may repeat)")
+    p.add_argument("--experiment", action="append", metavar="NAME",
+                   help="only this experiment (may repeat; names as in the report: scans, control-laws, ...)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes for the scenarios and experiments (default: every core; 1: one after the other)")
     p.set_defaults(func=_validate_cmd)
 
 

@@ -120,6 +120,9 @@ class Experiment:
         Its section comes before the runs' (after the claims tables) rather than after them.
     report_rank : int
         Place of its section among the experiments' (ascending).
+    cost_s : float
+        About how long it takes in a ``--quick`` job [s] on one core; only orders the process
+        pool's queue (longest first), never what is computed.
     """
 
     name: ClassVar[str] = ""
@@ -130,6 +133,7 @@ class Experiment:
     empty: ClassVar[Any] = None
     early: ClassVar[bool] = False
     report_rank: ClassVar[int] = 0
+    cost_s: ClassVar[float] = 2.0
 
     def applies(self, ctx: ExperimentContext) -> bool:
         """Whether the job runs it (False: silently not, as for a scenario subset without its case)."""
@@ -233,6 +237,7 @@ class Section5Transients(Experiment):
 
     name = "munin-section5"
     report_rank = 3
+    cost_s = 45.0  # about its --quick time on one core (orders the pool only)
     step = "the Munin Section 5 transients"
     crash = "Section 5 transients"
     interruptible = False  # section5_claims says itself what it did not run
@@ -273,6 +278,7 @@ class Resonances(Experiment):
 
     name = "munin-resonances"
     report_rank = 1
+    cost_s = 20.0  # about its --quick time on one core (orders the pool only)
     step = "the Munin forced-motion resonances"
     crash = "resonances"
 
@@ -337,6 +343,7 @@ class Scans(Experiment):
 
     name = "scans"
     report_rank = 5
+    cost_s = 8.0  # about its --quick time on one core (orders the pool only)
     step = "the inclination and eps scans"
     crash = "scans"
     summary_key = "scans"

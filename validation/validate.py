@@ -52,6 +52,7 @@ from magstab.validation.experiments import (
     claim_classes,
     claim_rows,
 )
+from magstab.validation.job_pool import Step, StepCrash, default_workers, run_steps
 from magstab.validation.predictions import Prediction
 
 __all__ = ["ValidationOutcome", "validate", "derived_case", "derive_check", "derivation_fingerprint", "QUICK_ORBITS", "DERIVED_CASES", "EPS_SCAN_ORBITS", "SCAN_ORBITS"]
@@ -256,6 +257,9 @@ def validate(
     check_derivations: bool = True,
     progress: Callable[[str], None] = _progress,
     should_stop: Callable[[], bool] | None = None,
+    workers: int | None = None,
+    pictures: bool | None = None,
+    experiments: list[str] | None = None,
 ) -> ValidationOutcome:
     """Run the validation job and write ``out_dir``.
 
@@ -287,6 +291,16 @@ def validate(
         Asked between the steps and inside each simulation; once it returns True the steps not
         yet run are listed as not run (``summary.json`` ``not_run``, and at the top of the
         report), and what finished is written.
+    workers : int, optional
+        Processes the scenarios and experiments run on (default: every core; 1 runs them in this
+        process, one after the other).  The report and ``summary.json`` are in the same order,
+        with the same verdicts, whatever the number (:mod:`magstab.validation.job_pool`).
+    pictures : bool, optional
+        Draw the headless rerun viewer's pictures of every run (default: not with ``quick``,
+        where they cost more than the runs; the plots of the runs are always drawn).
+    experiments : list of str, optional
+        Only these registered experiments (names of
+        :data:`~magstab.validation.experiments.EXPERIMENTS`; default every one that applies).
 
     Returns
     -------
@@ -296,13 +310,31 @@ def validate(
 
     folder = out_dir if isinstance(out_dir, OutputFolder) else OutputFolder(
         Path(out_dir), force=overwrite, command="validate", flag="out_dir", force_flag="overwrite=True")
+    n_workers = default_workers() if workers is None else _checked_workers(workers)  # before anything is written
+    only = _checked_experiments(experiments)
     with folder.staging() as tmp:
         outcome = _validate_in(
             tmp, folder.path, quick=quick, scenarios=scenarios, run_orbits=run_orbits, scan_orbits=scan_orbits,
             inclinations_deg=inclinations_deg, eps_values=eps_values, check_derivations=check_derivations,
             progress=progress, should_stop=should_stop if should_stop is not None else (lambda: False),
+            workers=n_workers, pictures=(not quick) if pictures is None else bool(pictures), only=only,
         )
     return outcome
+
+
+def _checked_workers(workers: Any) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise InputError(f"workers = {workers!r}: allowed: an integer >= 1 (processes for the scenarios and experiments)")
+    return int(workers)
+
+
+def _checked_experiments(names: list[str] | None) -> list[str] | None:
+    if names is None:
+        return None
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        raise InputError(f"experiments: {unknown} are not registered experiments; allowed: {list(EXPERIMENTS)}")
+    return list(names)
 
 
 def _validate_in(
@@ -318,6 +350,9 @@ def _validate_in(
     check_derivations: bool,
     progress: Callable[[str], None],
     should_stop: Callable[[], bool],
+    workers: int = 1,
+    pictures: bool = True,
+    only: list[str] | None = None,
 ) -> ValidationOutcome:
     """The job of :func:`validate`, written into the staging folder ``out`` (``shown`` is where the
     reader will find it)."""
@@ -347,14 +382,20 @@ def _validate_in(
     unknown = [n for n in names if n not in known and n not in DERIVED_CASES]
     if unknown:
         raise InputError(f"scenarios: {unknown} are not shipped or derived scenarios; allowed: {sorted(known) + sorted(DERIVED_CASES)}")
-    ctx = ExperimentContext(out, final, quick, scenarios, names, run_orbits, scan_orbits, inclinations_deg, eps_values,
-                            progress, should_stop, {})
+    job = _Job(out, shown, quick, scenarios, names, run_orbits, scan_orbits, inclinations_deg, eps_values, pictures)
+    ctx = job.context(progress, should_stop)
     runs = ctx.runs
-    figures, cfgs = _run_scenarios(ctx, claims, failures, not_run)
+    # every scenario and every registered experiment that applies is one step (job_pool): on a
+    # pool of processes when workers > 1; gathered back here in the serial order
+    figures = _pictures_note(pictures)
+    experiments = [n for n, cls in EXPERIMENTS.items() if (only is None or n in only) and cls().applies(ctx)]
+    steps = [Step(f"scenario:{n}", _scenario_step, (job, n), _scenario_cost(job, n)) for n in names]
+    steps += [Step(f"experiment:{n}", _experiment_step, (job, n), EXPERIMENTS[n].cost_s, not EXPERIMENTS[n].interruptible)
+              for n in experiments]
+    done, skipped = run_steps(steps, workers=workers, progress=progress, should_stop=should_stop)
+    cfgs = _gather_scenarios(job, done, set(skipped), runs, claims, failures, not_run, figures, progress)
     claims.extend(_cross_run_claims(runs))
-
-    # the registered experiments (validation.experiments), one loop
-    results = _run_experiments(ctx, claims, failures, not_run)
+    results = _gather_experiments(experiments, done, set(skipped), runs, claims, failures, not_run, progress)
 
     # one weak rule for every claim, however it was built
     claims = [weaken(c) for c in claims]
@@ -391,68 +432,162 @@ def _validate_in(
     return ValidationOutcome(code, claims, failures, final(spath), [final(p) for p in report_paths], not_run)
 
 
-def _run_scenarios(ctx: ExperimentContext, claims: list[Claim], failures: list[str],
-                   not_run: list[str]) -> tuple[list, dict[str, Any]]:
-    """Run every scenario of the job (claims, failures and interruptions recorded as they come);
-    the report's figures and the resolved cases by name."""
-    from magstab.validation.cases.config import load_config
+@dataclass(frozen=True)
+class _Job:
+    """What a step of the job needs to know of it (plain data: it travels to the pool's workers)."""
+
+    out: Path
+    shown: Path
+    quick: bool
+    scenarios: list[str] | None
+    names: list[str]
+    run_orbits: float | None
+    scan_orbits: float | None
+    inclinations_deg: tuple[float, ...] | None
+    eps_values: tuple[float, ...] | None
+    pictures: bool
+
+    def final(self, path: Path | str) -> Path:
+        """Where a file written into the staging folder will be after the move."""
+        return self.shown / Path(path).relative_to(self.out)
+
+    def context(self, progress: Callable[[str], None], should_stop: Callable[[], bool]) -> ExperimentContext:
+        """The experiments' view of the job."""
+        return ExperimentContext(self.out, self.final, self.quick, self.scenarios, self.names, self.run_orbits,
+                                 self.scan_orbits, self.inclinations_deg, self.eps_values, progress, should_stop, {})
+
+
+def _pictures_note(pictures: bool) -> list:
+    """The report's first blocks of the runs: why there are no viewer pictures, when there are none."""
     from magstab.validation.document import Callout
+    from magstab.validation.viewer.pictures import pictures_unavailable
+
+    if not pictures:
+        return [Callout("warn", "No rerun-viewer pictures of the runs in a --quick job (they cost more than the "
+                                "runs); `magstab validate --full` draws them, and every run.rrd opens in the viewer.")]
+    no_pictures = pictures_unavailable()  # checked once: one sentence for the whole report
+    return [] if no_pictures is None else [Callout("warn", f"No rerun-viewer pictures of the runs: {no_pictures}.")]
+
+
+def _scenario_cost(job: _Job, name: str) -> float:
+    """Expected seconds of a scenario's step (orders the pool's queue only): the Munin cases of a
+    full job run hundreds of orbits; a quick job's runs take a few seconds each."""
+    return 2.0 if job.quick or job.run_orbits is not None else (30.0 if name.startswith("munin") else 5.0)
+
+
+def _scenario_step(job: _Job, name: str, *, progress: Callable[[str], None],
+                   should_stop: Callable[[], bool]) -> dict[str, Any]:
+    """One scenario of the job (a step of :func:`~magstab.validation.job_pool.run_steps`): its run
+    record, claims, failures, interruptions and report figures, as plain data."""
+    from magstab.validation.cases.config import load_config
     from magstab.validation.runs.simulate import simulate_case
     from magstab.validation.viewer.pictures import pictures_for_run, pictures_unavailable
 
-    out, final, progress, should_stop, runs = ctx.out, ctx.final, ctx.progress, ctx.should_stop, ctx.runs
-    quick, run_orbits, names = ctx.quick, ctx.run_orbits, ctx.names
-    figures: list = []
-    no_pictures = pictures_unavailable()  # checked once: one sentence for the whole report
-    if no_pictures is not None:
-        figures.append(Callout("warn", f"No rerun-viewer pictures of the runs: {no_pictures}."))
+    out = {"record": None, "claims": [], "failures": [], "not_run": [], "figures": []}
+    cfg = derived_case(name) if name in DERIVED_CASES else load_config(name)
+    orbits = job.run_orbits
+    if job.quick and orbits is None:
+        q = QUICK_ORBITS[cfg.kind]
+        orbits = q if q < cfg.run.orbits else None
+    k = job.names.index(name) + 1
+    progress(f"[{k}/{len(job.names)}] {name}: {orbits or cfg.run.orbits:g} orbits ...")
+    t0 = time.perf_counter()
+    try:
+        # statistics and verdicts are taken at every step; the logs keep the case's log rate
+        res = simulate_case(cfg, job.out / "runs" / name, orbits=orbits, keep_series=True, should_stop=should_stop)
+    except InputError as exc:
+        # a case magstab cannot run yet (initial.mode = 'periodic'): its claims are
+        # inconclusive with the reason; not a crash
+        progress(f"    not run: {exc}")
+        out["record"] = {"run": None, "reason": str(exc)}
+        out["claims"].append(Claim(f"paper.{name}", name, None, None, None, "inconclusive", f"case not run: {exc}",
+                                   "-", "-", "-", "paper"))
+        return out
+    except Exception as exc:  # a crash is a failure of magstab; keep going with the others
+        out["failures"].append(f"{name}: crashed: {exc!r}")
+        progress(f"    CRASHED: {exc!r}\n{traceback.format_exc()}")
+        out["record"] = {"run": None, "reason": repr(exc)}
+        return out
+    settled = all(c.verdict != "inconclusive" or "not settled" not in c.reason for c in res.verdicts)
+    out["record"] = {"run": str(job.final(res.logs.directory)), "diverged": res.diverged, "statistics": res.statistics,
+                     "settled": settled, "time_s": time.perf_counter() - t0, "interrupted": res.interrupted}
+    if res.interrupted:
+        out["not_run"].append(f"the rest of scenario {name} (interrupted at "
+                              f"{res.summary['status']['interrupted_at_s'] / cfg.orbit.period_s:.3g} orbits; its claims are inconclusive)")
+    out["claims"] = list(res.verdicts)
+    if res.diverged:
+        progress(f"    DIVERGED: {res.summary.get('status', {})}")
+    n_ver = {k: v for k, v in claim_counts(res.verdicts).items() if v}
+    progress(f"    {name} done in {time.perf_counter() - t0:.0f} s: {n_ver}")
+    t, series = res.trajectory
+    window = tuple(res.summary["analysis_window_s"])
+    out["figures"].append(_run_figure(name, t, series, list(res.predictions), cfg.orbit.period_s, window))
+    if job.pictures and pictures_unavailable() is None and not should_stop():
+        out["figures"].extend(pictures_for_run(res.logs.rrd, period_s=cfg.orbit.period_s, duration_s=float(t[-1]),
+                                               window_s=window, prefix=f"viewer_{name}",
+                                               shown_path=job.final(res.logs.rrd)).blocks())
+    return out
+
+
+def _experiment_step(job: _Job, name: str, *, progress: Callable[[str], None],
+                     should_stop: Callable[[], bool]) -> tuple[ExperimentResult, dict[str, dict[str, Any]]]:
+    """One registered experiment (a step of :func:`~magstab.validation.job_pool.run_steps`): its
+    result and the run records it added."""
+    ctx = job.context(progress, should_stop)
+    res = EXPERIMENTS[name]().run(ctx)
+    return res, ctx.runs
+
+
+def _gather_scenarios(job: _Job, done: dict[str, Any], skipped: set[str], runs: dict[str, dict[str, Any]],
+                      claims: list[Claim], failures: list[str], not_run: list[str], figures: list,
+                      progress: Callable[[str], None]) -> dict[str, Any]:
+    """The scenarios' results into the job's records, in the order of ``job.names``; the resolved
+    cases of the scenarios that ran, by name."""
+    from magstab.validation.cases.config import load_config
+
     cfgs: dict[str, Any] = {}
-    for k, name in enumerate(names, 1):
-        if should_stop():
+    for name in job.names:
+        key = f"scenario:{name}"
+        if key in skipped or key not in done:
             not_run.append(f"scenario {name}")
             continue
-        cfg = derived_case(name) if name in DERIVED_CASES else load_config(name)
-        cfgs[name] = cfg
-        orbits = run_orbits
-        if quick and orbits is None:
-            q = QUICK_ORBITS[cfg.kind]
-            orbits = q if q < cfg.run.orbits else None
-        progress(f"[{k}/{len(names)}] {name}: {orbits or cfg.run.orbits:g} orbits ...")
-        t0 = time.perf_counter()
-        try:
-            # statistics and verdicts are taken at every step; the logs keep the case's log rate
-            res = simulate_case(cfg, out / "runs" / name, orbits=orbits, keep_series=True, should_stop=should_stop)
-        except InputError as exc:
-            # a case magstab cannot run yet (initial.mode = 'periodic'): its claims are
-            # inconclusive with the reason; not a crash
-            progress(f"    not run: {exc}")
-            runs[name] = {"run": None, "reason": str(exc)}
-            claims.append(Claim(f"paper.{name}", name, None, None, None, "inconclusive", f"case not run: {exc}",
-                                "-", "-", "-", "paper"))
+        cfgs[name] = derived_case(name) if name in DERIVED_CASES else load_config(name)
+        r = done[key]
+        if isinstance(r, StepCrash):
+            failures.append(f"{name}: crashed: {r.error}")
+            progress(f"    CRASHED: {r.error}\n{r.trace}")
+            runs[name] = {"run": None, "reason": r.error}
             continue
-        except Exception as exc:  # a crash is a failure of magstab; keep going with the others
-            failures.append(f"{name}: crashed: {exc!r}")
-            progress(f"    CRASHED: {exc!r}\n{traceback.format_exc()}")
-            runs[name] = {"run": None, "reason": repr(exc)}
+        if r["record"] is not None:
+            runs[name] = r["record"]
+        claims.extend(r["claims"])
+        failures.extend(r["failures"])
+        not_run.extend(r["not_run"])
+        figures.extend(r["figures"])
+    return cfgs
+
+
+def _gather_experiments(experiments: list[str], done: dict[str, Any], skipped: set[str],
+                        runs: dict[str, dict[str, Any]], claims: list[Claim], failures: list[str],
+                        not_run: list[str], progress: Callable[[str], None]) -> dict[str, ExperimentResult | None]:
+    """The experiments' results into the job's records, in the registry's order: claims, an
+    interruption to ``not_run``, a crash to ``failures`` (a crash of one does not stop the others)."""
+    results: dict[str, ExperimentResult | None] = {name: None for name in EXPERIMENTS}
+    for name in experiments:
+        key, exp = f"experiment:{name}", EXPERIMENTS[name]
+        if key in skipped or key not in done:
+            not_run.append(exp.step)
             continue
-        settled = all(c.verdict != "inconclusive" or "not settled" not in c.reason for c in res.verdicts)
-        runs[name] = {"run": str(final(res.logs.directory)), "diverged": res.diverged, "statistics": res.statistics,
-                      "settled": settled, "time_s": time.perf_counter() - t0, "interrupted": res.interrupted}
-        if res.interrupted:
-            not_run.append(f"the rest of scenario {name} (interrupted at "
-                           f"{res.summary['status']['interrupted_at_s'] / cfg.orbit.period_s:.3g} orbits; its claims are inconclusive)")
-        claims.extend(res.verdicts)
-        if res.diverged:
-            progress(f"    DIVERGED: {res.summary.get('status', {})}")
-        n_ver = {k: v for k, v in claim_counts(res.verdicts).items() if v}
-        progress(f"    done in {time.perf_counter() - t0:.0f} s: {n_ver}")
-        t, series = res.trajectory
-        figures.append(_run_figure(name, t, series, list(res.predictions), cfg.orbit.period_s, tuple(res.summary["analysis_window_s"])))
-        if no_pictures is None and not should_stop():
-            figures.extend(pictures_for_run(res.logs.rrd, period_s=cfg.orbit.period_s, duration_s=float(t[-1]),
-                                            window_s=tuple(res.summary["analysis_window_s"]), prefix=f"viewer_{name}",
-                                            shown_path=final(res.logs.rrd)).blocks())
-    return figures, cfgs
+        r = done[key]
+        if isinstance(r, StepCrash):
+            failures.append(f"{exp.crash} crashed: {r.error}")
+            progress(f"    {exp.crash} CRASHED: {r.error}\n{r.trace}")
+            continue
+        res, added = r
+        runs.update(added)
+        results[name] = res
+        claims.extend(res.claims)
+    return results
 
 
 def _independent(ctx: ExperimentContext, cfgs: list, failures: list[str], not_run: list[str]) -> dict[str, Any]:
@@ -529,29 +664,6 @@ def _write_report(out: Path, mode: str, dc: dict[str, Any], claims: list[Claim],
         if sections[name] is not None:
             doc.add(sections[name])
     return doc.write(out, "report")
-
-
-def _run_experiments(ctx: ExperimentContext, claims: list[Claim], failures: list[str],
-                     not_run: list[str]) -> dict[str, ExperimentResult | None]:
-    """Run every registered experiment that applies; its claims go to ``claims``, an interruption to
-    ``not_run``, a crash to ``failures`` (a crash of one does not stop the others)."""
-    results: dict[str, ExperimentResult | None] = {}
-    for name, cls in EXPERIMENTS.items():
-        exp = cls()
-        results[name] = None
-        try:
-            if not exp.applies(ctx):
-                continue
-            if exp.interruptible:
-                _skip_if(ctx.should_stop, exp.step)
-            results[name] = res = exp.run(ctx)
-            claims.extend(res.claims)
-        except _Skipped as exc:
-            not_run.append(str(exc))
-        except Exception as exc:
-            failures.append(f"{exp.crash} crashed: {exc!r}")
-            ctx.progress(f"    {exp.crash} CRASHED: {exc!r}\n{traceback.format_exc()}")
-    return results
 
 
 class _Skipped(Exception):

@@ -19,7 +19,7 @@ def small_job(tmp_path_factory):
     res = validate(
         out, quick=True, scenarios=["bdot-polar-75-direct", "munin-5.2-final", "munin-planar-eta120"],
         run_orbits=0.05, scan_orbits=9.0, inclinations_deg=(10.0, 75.0, 90.0), eps_values=(0.11, 0.22),
-        check_derivations=False, progress=lambda msg: None,
+        check_derivations=False, progress=lambda msg: None, pictures=True, workers=2,
     )
     return out, res
 

@@ -313,7 +313,7 @@ def test_an_interrupted_validate_keeps_what_finished_and_lists_the_rest(tmp_path
 
     out = tmp_path / "v"
     res = validate(out, quick=True, scenarios=["bdot-polar-75-direct", "munin-5.2-final"], run_orbits=0.05,
-                   check_derivations=False, progress=progress, should_stop=stop_after_first_scenario)
+                   check_derivations=False, progress=progress, should_stop=stop_after_first_scenario, workers=1)
     assert res.exit_code == 130
     assert "scenario munin-5.2-final" in res.not_run
     assert any("scans" in s for s in res.not_run) and any("transient" in s for s in res.not_run)

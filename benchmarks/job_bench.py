@@ -1,0 +1,184 @@
+"""Issue 25, the whole jobs: ``magstab validate --quick`` and a 10^4-member ``magstab sweep``.
+
+``validate``
+    ``magstab validate --quick`` as a user runs it (a fresh process, warm code cache, the
+    derivation check reused by its content hash), on ``--workers 2`` and on ``--workers 1``
+    (the serial job), wall and CPU time of the process and its children (``getrusage``), and the
+    verdict counts of both (they must be equal).  Target: <= 120 s on 2 cores, same verdicts.
+``sweep``
+    ``magstab sweep`` of ``--members`` members (default 10,000) of the preprint's -Bdot case
+    (``bdot-polar-75-direct``) cut to 10 orbits (59,806 RK4 steps of 1 s each: 6e8 trajectory-
+    steps for 10^4 members), attitude uniform on SO(3) and the three initial rates drawn from
+    1.1 +- 0.3 omega0: end to end in a fresh process (plan, batches on 2 local processes, every
+    member judged, ``results.parquet`` and ``results.csv`` written, the summary page), and the
+    same sweep on a ``distributed.LocalCluster`` of two single-threaded workers started
+    beforehand.  Target: <= 120 s on 2 cores, Dask no slower than local.
+
+Usage::
+
+    python benchmarks/job_bench.py                    # both rows into results.json and the speed table
+    python benchmarks/job_bench.py --only sweep --members 1000 --no-write   # a smaller look
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+MAGSTAB = [sys.executable, "-m", "magstab.cli"]
+#: The sweep's draws (initial conditions only: every member shares the model's parameters).
+SWEEP_SPECS = [
+    "initial.quaternion_wxyz=uniform-so3",
+    "initial.rate_orbital[0]=normal:1.1:0.3",
+    "initial.rate_orbital[1]=normal:1.1:0.3",
+    "initial.rate_orbital[2]=normal:1.1:0.3",
+]
+TARGET_S = 120.0
+
+
+def _timed(cmd: list[str], **kw) -> dict:
+    """Wall and CPU seconds (the child and its children) of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    res = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"command": " ".join(cmd[2:] if cmd[:2] == MAGSTAB[:2] else cmd), "wall_s": wall, "cpu_s": cpu,
+            "returncode": res.returncode, "stderr_tail": res.stderr[-2000:]}
+
+
+def ten_orbit_case(folder: Path) -> Path:
+    """``bdot-polar-75-direct`` cut to 10 orbits (analysis window orbits 5..10)."""
+    from magstab.validation.cases.config import scenario_paths
+
+    out = []
+    for line in scenario_paths()["bdot-polar-75-direct"].read_text().splitlines():
+        if line.startswith("orbits ="):
+            line = "orbits = 10.0"
+        elif line.startswith("window_orbits ="):
+            line = "window_orbits = [5.0, 10.0]"
+        elif line.startswith("name ="):
+            line = 'name = "bdot-polar-75-10-orbits"'
+        out.append(line)
+    p = folder / "bdot-polar-75-10-orbits.toml"
+    p.write_text("\n".join(out) + "\n")
+    return p
+
+
+def validate_row(log=print) -> dict:
+    """``magstab validate --quick`` on two workers and on one."""
+    row: dict = {"load_average_at_start": os.getloadavg()}
+    with tempfile.TemporaryDirectory() as tmp:
+        for workers in (2, 1):
+            out = Path(tmp) / f"v{workers}"
+            r = _timed(MAGSTAB + ["validate", "--quick", "--workers", str(workers), "-o", str(out)])
+            s = json.loads((out / "summary.json").read_text())
+            r["counts"] = s["counts"]
+            r["verdicts"] = [[c["name"], c["case"], c["verdict"]] for c in s["claims"]]
+            r["scenario_s"] = {k: v.get("time_s") for k, v in s["runs"].items() if v.get("time_s") is not None}
+            row[f"workers_{workers}"] = r
+            log(f"validate --quick --workers {workers}: {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU, {r['counts']}")
+    same = row["workers_2"]["verdicts"] == row["workers_1"]["verdicts"]
+    for r in (row["workers_2"], row["workers_1"]):
+        r.pop("verdicts")
+    row["same_verdicts"] = same
+    row["load_average_at_end"] = os.getloadavg()
+    w = row["workers_2"]["wall_s"]
+    row["target"] = {"value": w, "target": f"<= {TARGET_S:g} s on 2 cores, same verdicts",
+                     "met": w <= TARGET_S and same}
+    return row
+
+
+def sweep_row(members: int, log=print) -> dict:
+    """The ``members``-member sweep, local and on a Dask LocalCluster of two workers."""
+    row: dict = {"members": members, "specs": SWEEP_SPECS, "load_average_at_start": os.getloadavg()}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        case = ten_orbit_case(tmp)
+        base = MAGSTAB + ["sweep", str(case)] + [a for s in SWEEP_SPECS for a in ("--vary", s)] + \
+            ["--runs", str(members), "--seed", "1"]
+        # warm the code cache (one compile per model), so no timing includes gcc
+        warm = _timed(MAGSTAB + ["sweep", str(case)] + [a for s in SWEEP_SPECS for a in ("--vary", s)]
+                      + ["--runs", "8", "--seed", "1", "--out", str(tmp / "warm")])
+        row["warm_up"] = {k: warm[k] for k in ("wall_s", "returncode")}
+        r = _timed(base + ["--out", str(tmp / "local")])
+        r.update(_table_facts(tmp / "local"))
+        row["local"] = r
+        log(f"sweep {members} local: {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU (this process's children)")
+        from distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None) as cluster:
+            d = _timed(base + ["--out", str(tmp / "dask"), "--scheduler", cluster.scheduler_address])
+        d.update(_table_facts(tmp / "dask"))
+        d["note"] = "CPU time of the client process only (the cluster's workers are not its children)"
+        row["dask"] = d
+        log(f"sweep {members} dask: {d['wall_s']:.1f} s wall")
+    steps = row["local"].get("steps_per_member", 0)
+    row["trajectory_steps"] = members * steps
+    row["load_average_at_end"] = os.getloadavg()
+    row["targets"] = {
+        "local": {"value": row["local"]["wall_s"], "target": f"<= {TARGET_S:g} s", "met": row["local"]["wall_s"] <= TARGET_S
+                  and row["local"]["returncode"] == 0},
+        "dask no slower": {"value": row["dask"]["wall_s"] / row["local"]["wall_s"], "target": "<= 1 (dask / local)",
+                           "met": row["dask"]["wall_s"] <= row["local"]["wall_s"] and row["dask"]["returncode"] == 0},
+    }
+    return row
+
+
+def _table_facts(out: Path) -> dict:
+    """Rows, statuses and parts of a finished sweep folder, and the sessions' own timing."""
+    import pyarrow.parquet as pq
+
+    if not (out / "results.parquet").is_file():
+        return {}
+    t = pq.read_table(out / "results.parquet", columns=["status", "window_samples"])
+    st = t["status"].to_pylist()
+    man = json.loads((out / "manifest.json").read_text())
+    case = man["definition"]["case"]
+    steps = int(round(float(case["run"]["orbits"]) * _period_s(case) / float(case["run"]["step_s"])))
+    return {"rows": t.num_rows, "ok": st.count("ok"), "parts": len(man["parts"]),
+            "batches_elapsed_s": sum(s["elapsed_s"] for s in man["sessions"]), "steps_per_member": steps}
+
+
+def _period_s(case: dict) -> float:
+    from magstab.validation.cases.config import config_from_dict
+
+    return config_from_dict(case).orbit.period_s
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", choices=("validate", "sweep"))
+    ap.add_argument("--members", type=int, default=10_000)
+    ap.add_argument("--no-write", action="store_true", help="print, do not update results.json")
+    args = ap.parse_args(argv)
+    rows = {}
+    if args.only in (None, "validate"):
+        rows["validate"] = validate_row()
+    if args.only in (None, "sweep"):
+        rows["sweep"] = sweep_row(args.members)
+    print(json.dumps(rows, indent=2, default=float))
+    if not args.no_write:
+        path = HERE / "results.json"
+        data = json.loads(path.read_text()) if path.exists() else {}
+        data.setdefault("jobs", {}).update(rows)
+        path.write_text(json.dumps(data, indent=2, default=float) + "\n")
+        sys.path.insert(0, str(HERE))
+        from readme_table import update_readme
+
+        print(f"wrote {', '.join(rows)} of {path}; updated the speed table in {update_readme(path)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
