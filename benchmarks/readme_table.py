@@ -119,6 +119,50 @@ def _igrf_lines(g: dict | None) -> list[str]:
     return lines
 
 
+def _job_lines(j: dict | None) -> list[str]:
+    """The whole-job rows (``jobs`` of results.json, :mod:`job_bench`): validate --quick and the
+    10^4-member sweep, each target met or the measured reason it is not."""
+    if not j:
+        return []
+    lines = ["", "Whole jobs (`benchmarks/job_bench.py`; wall time of a fresh process, CPU of it and its children):", "",
+             "| target | measured | met |", "|---|---:|---|"]
+    v, sw = j.get("validate"), j.get("sweep")
+    if v:
+        w2, w1 = v["workers_2"], v["workers_1"]
+        lines.append(f"| `magstab validate --quick` <= 120 s on 2 cores, same verdicts: wall, 2 workers | "
+                     f"{w2['wall_s']:.0f} s | {'yes' if v['target']['met'] else 'no'} |")
+    if sw:
+        loc, dk = sw["local"], sw["dask"]
+        lines.append(f"| {sw['members']:,}-member sweep of a 10-orbit -Bdot case end to end <= 120 s: `magstab sweep`, "
+                     f"2 local processes | {loc['wall_s']:.0f} s | {'yes' if sw['targets']['local']['met'] else 'no'} |")
+        lines.append(f"| the same sweep on a Dask LocalCluster of 2 workers no slower: dask / local | "
+                     f"{sw['targets']['dask no slower']['value']:.2f} | {'yes' if sw['targets']['dask no slower']['met'] else 'no'} |")
+    if v:
+        la = ", ".join(f"{x:.1f}" for x in v["load_average_at_start"])
+        lines += ["", f"`validate --quick` (load average {la} at the start): {w2['wall_s']:.0f} s wall, {w2['cpu_s']:.0f} s CPU on "
+                  f"2 workers; {w1['wall_s']:.0f} s wall, {w1['cpu_s']:.0f} s CPU on 1 (the serial job); verdicts "
+                  f"{'the same, claim by claim' if v['same_verdicts'] else 'DIFFERENT'}: "
+                  + ", ".join(f"{k} {n}" for k, n in w2["counts"].items() if n) + "."]
+        if not v["target"]["met"]:
+            lines.append(f"*validate (not met)*: the serial job's {w1['wall_s']:.0f} s on 2 workers give "
+                         f"{w2['wall_s']:.0f} s, {w1['wall_s'] / w2['wall_s']:.2f}x; on the shared machine of this run the two "
+                         "workers had less than the two cores (load above).")
+    if sw:
+        la = ", ".join(f"{x:.1f}" for x in sw["load_average_at_start"])
+        lines += ["", f"Sweep (load average {la} at the start): {sw['members']:,} members x {loc.get('steps_per_member', 0):,} "
+                  f"RK4 steps = {sw['trajectory_steps']:.3g} trajectory-steps; local {loc['wall_s']:.0f} s wall "
+                  f"({loc['cpu_s']:.0f} s CPU; the batches {loc.get('batches_elapsed_s', float('nan')):.0f} s of it, the "
+                  f"rest the plan, process start and the table and summary), {loc.get('ok', 0):,} of {loc.get('rows', 0):,} "
+                  f"runs ok; Dask {dk['wall_s']:.0f} s wall."]
+        if not sw["targets"]["local"]["met"]:
+            per = 1e9 * loc["cpu_s"] / max(1, sw["trajectory_steps"])
+            lines.append(f"*Sweep (not met)*: {per:.0f} CPU ns per trajectory-step in all (integration, judging every "
+                         "logged sample, the plan's validation of every case), against the ~100-190 ns of the "
+                         "integration alone in the batch rows above; 120 s on 2 cores allow "
+                         f"{2e9 * 120 / max(1, sw['trajectory_steps']):.0f} ns.")
+    return lines
+
+
 def render(res: dict) -> str:
     """Markdown for one ``results.json``."""
     r, cr, s = res["ratios"], res.get("cpu_ratios", {}), res["seconds"]
@@ -165,6 +209,7 @@ def render(res: dict) -> str:
               f"batch {b['n_traj']} × {b['orbits']:g} orbits on {b['threads']} threads: "
               + ", ".join(f"`{k}` {v:.3g} s" for k, v in b["seconds"].items()) + "."]
     lines += _igrf_lines(res.get("igrf"))
+    lines += _job_lines(res.get("jobs"))
     reasons = _reasons(res)
     if reasons:
         lines += ["", "Targets not met, and what this run measured about why:", "", *reasons]

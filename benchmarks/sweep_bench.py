@@ -102,7 +102,7 @@ def _fresh(plan, n: int, workers: int, folder: Path) -> dict:
     tasks = []
     for rid in range(n):
         p = folder / f"task{rid}.json"
-        t = batch_task(plan, rid)  # plan with batch_size=1: batch rid is run rid
+        t = batch_task(plan, rid, configs=False)  # plan with batch_size=1: batch rid is run rid; JSON
         p.write_text(json.dumps(t))
         tasks.append(p)
 

@@ -6,12 +6,15 @@ Steps (progress on stderr):
    reuses a passing check of the same inputs, :func:`derivation_fingerprint`, ``--full`` always runs it);
 2. every shipped scenario through :func:`magstab.validation.runs.simulate.simulate_case` -- each run
    folder ``DIR/runs/<case>/`` holds ``run.rrd``, ``run.mcap``, ``summary.json``;
-3. the inclination scan and the eps scan (:mod:`magstab.validation.sweeps.scan`, batched);
+3. the registered experiments (:mod:`magstab.validation.experiments`), among them the inclination scan
+   and the eps scan (:mod:`magstab.validation.sweeps.scan`, batched) -- steps 2 and 3 are independent
+   steps on a pool of processes (``workers``, :mod:`magstab.validation.job_pool`), gathered back in this
+   order;
 4. ``DIR/summary.json`` (``claims``: ``{"name", "case", "prediction", "simulation", "tolerance",
    "verdict", ...}``), ``DIR/report.md`` and ``DIR/report.html`` (claim tables, plots of the runs
    with the predictions overlaid, the scans).
 
-``--quick`` shortens the runs (the -Bdot cases keep their 40 orbits, the Munin cases run one
+``--quick`` draws no rerun-viewer pictures (``pictures``; the plots stay) and shortens the runs (the -Bdot cases keep their 40 orbits, the Munin cases run one
 orbit each, the inclination scan 300 orbits, the eps scan 160) and never calls a claim on an unsettled statistic
 (:mod:`magstab.validation.claims`); ``--full`` runs every case to its own length and the
 inclination scan for 1500 orbits (near-equatorial settling is O(eps i^2)).

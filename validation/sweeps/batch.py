@@ -304,9 +304,11 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
     ----------
     task : mapping
         ``{"runs": [(run_id, values, case_dict), ...], "settle_deg": float, "n_threads": int,
-        "reuse_models": bool}``; ``reuse_models`` (default True) lets members that differ from an
-        already-built member only in model parameters use its model with their own parameter
-        vector (see the module docstring); False builds every member's model.
+        "reuse_models": bool, "configs": [CaseConfig, ...]}``; ``reuse_models`` (default True) lets
+        members that differ from an already-built member only in model parameters use its model
+        with their own parameter vector (see the module docstring); False builds every member's
+        model; ``configs`` (optional, one per run) are the cases already validated from
+        ``case_dict`` by the plan, used instead of validating them again.
 
     Returns
     -------
@@ -323,10 +325,11 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
     ready: dict[tuple, list] = {}
     reps: dict[str, case_model.ReusableModel] = {}
     memo: dict = {}
-    for rid, values, raw in task["runs"]:
+    configs = task.get("configs") or [None] * len(task["runs"])
+    for (rid, values, raw), given in zip(task["runs"], configs):
         rows[rid] = result_row(rid, values, "ok", "")
         try:
-            cfg = config_from_dict(raw)
+            cfg = config_from_dict(raw) if given is None else given  # the plan's validated case
             mkey = case_model.model_key(cfg)
             rep = reps.get(mkey)
             system = case_model.reuse(rep, cfg) if (rep is not None and reuse) else None

@@ -26,7 +26,7 @@ import json
 import math
 import os
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -123,6 +123,10 @@ class SweepPlan:
         Per run: the varied case file (plain data; validated).
     batches : list of list of int
         Run ids per batch.
+    configs : tuple of CaseConfig
+        Per run: the validated case (what validating ``cases`` built; a batch's worker takes it
+        instead of validating the case again, ~10x cheaper for short runs).  Empty for a plan
+        built without them; not part of the sweep's definition.
     """
 
     base_name: str
@@ -136,6 +140,7 @@ class SweepPlan:
     values: list[dict[str, float]]
     cases: list[dict]
     batches: list[list[int]]
+    configs: tuple = field(default=(), compare=False, repr=False)
 
     @property
     def n_runs(self) -> int:
@@ -316,6 +321,7 @@ def plan_sweep(
         raise InputError(f"the sweep has {n_total} runs: allowed: at most 10,000,000")
 
     cases: list[dict] = []
+    configs: list = []
     for rid, row in enumerate(values):
         c = _plain_copy(raw)
         for v in varies:
@@ -329,7 +335,7 @@ def plan_sweep(
         if isinstance(c.get("magnetometer"), dict) and not any(key_text(v.path) == "magnetometer.seed" for v in varies):
             c["magnetometer"]["seed"] = member_seed(seed, rid)
         try:
-            config_from_dict(c, where="")
+            configs.append(config_from_dict(c, where=""))
         except InputError as exc:
             setting = ", ".join(f"{k} = {val!r}" for k, val in row.items())
             raise InputError(f"--vary: run {rid} ({setting}) makes the case invalid: {exc}") from None
@@ -347,4 +353,5 @@ def plan_sweep(
         size = batch_size or max(1, min(256, math.ceil(len(ids) / (4 * workers))))
         batches += [ids[i : i + size] for i in range(0, len(ids), size)]
     batches.sort(key=lambda b: b[0])
-    return SweepPlan(cfg.name, str(cfg.path), raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches)
+    return SweepPlan(cfg.name, str(cfg.path), raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches,
+                     tuple(configs))

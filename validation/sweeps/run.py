@@ -143,7 +143,7 @@ def failed_rows(plan: SweepPlan, ids: Sequence[int], message: str) -> list[dict]
     return [result_row(rid, plan.values[rid], "failed", message) for rid in ids]
 
 
-def batch_task(plan: SweepPlan, b: int) -> dict:
+def batch_task(plan: SweepPlan, b: int, *, configs: bool = True) -> dict:
     """The task of batch ``b``: what :func:`magstab.validation.sweeps.batch.run_batch` takes.
 
     Parameters
@@ -151,12 +151,18 @@ def batch_task(plan: SweepPlan, b: int) -> dict:
     plan : SweepPlan
     b : int
         The batch's index in ``plan.batches``.
+    configs : bool
+        Send the plan's validated cases too (pickled ``CaseConfig``: the worker need not validate
+        each case again); False for a task that must be plain data (JSON).
     """
-    return {
+    task = {
         "runs": [(rid, plan.values[rid], plan.cases[rid]) for rid in plan.batches[b]],
         "settle_deg": plan.settle_deg,
         "n_threads": 1,
     }
+    if configs and plan.configs:
+        task["configs"] = [plan.configs[rid] for rid in plan.batches[b]]
+    return task
 
 
 def _local(plan: SweepPlan, todo: list[int], workers: int, batch_fn: Callable, emit: Callable[[int, list], None]) -> None:
