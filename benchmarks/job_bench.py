@@ -52,7 +52,7 @@ def _timed(cmd: list[str], **kw) -> dict:
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return {"command": " ".join(cmd[2:] if cmd[:2] == MAGSTAB[:2] else cmd), "wall_s": wall, "cpu_s": cpu,
+    return {"command": " ".join(["magstab"] + cmd[3:] if cmd[:3] == MAGSTAB else cmd), "wall_s": wall, "cpu_s": cpu,
             "returncode": res.returncode, "stderr_tail": res.stderr[-2000:]}
 
 

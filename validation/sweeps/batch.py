@@ -193,35 +193,54 @@ def _series_key(cfg: CaseConfig, system, w0: float) -> tuple:
             None if not cfg.rods else tuple(cfg.rods[0].axis), float(w0))
 
 
-def _member_series(members: list[tuple]) -> list[dict[str, np.ndarray]]:
-    """``case_series`` of every member ``(cfg, system, t, x, y, w0)``, stacked by :func:`_series_key`.
+def _stacks(members: list[tuple]) -> list[list[int]]:
+    """Indices of ``members`` ``(cfg, system, t, x, p, w0)`` in stacks of members judged alike
+    (:func:`_series_key`), each of at most :data:`SERIES_STACK_SAMPLES` samples (or one member)."""
+    groups: dict[tuple, list[int]] = {}
+    for k, (cfg, system, _t, _x, _p, w0) in enumerate(members):
+        groups.setdefault(_series_key(cfg, system, w0), []).append(k)
+    stacks: list[list[int]] = []
+    for ids in groups.values():
+        stack: list[int] = []
+        n = 0
+        for k in ids:
+            if stack and n + members[k][2].size > SERIES_STACK_SAMPLES:
+                stacks.append(stack)
+                stack, n = [], 0
+            stack.append(k)
+            n += members[k][2].size
+        stacks.append(stack)
+    return stacks
 
-    The series are pointwise functions of each sample (angles, norms, rates), so a stack of members
-    gives each member exactly the numbers of its own call.
+
+def _member_series(members: list[tuple]) -> list[tuple[np.ndarray, dict[str, np.ndarray]]]:
+    """The outputs and ``case_series`` of every member ``(cfg, system, t, x, p, w0)``: per member
+    ``(y, series)``.
+
+    Members are judged in stacks (:func:`_stacks`): the outputs are a map over samples and the
+    series pointwise functions of each sample (angles, norms, rates), so a stack gives each member
+    exactly the numbers of its own call; a stack whose members share the parameter vector (a
+    Monte Carlo over the initial state) evaluates its outputs in one pass.
     """
+    from magstab.numeric.integrators import outputs_at
     from magstab.validation.runs.simulate import case_series
 
-    out: list[dict[str, np.ndarray] | None] = [None] * len(members)
-    groups: dict[tuple, list[int]] = {}
-    for k, (cfg, system, _t, _x, _y, w0) in enumerate(members):
-        groups.setdefault(_series_key(cfg, system, w0), []).append(k)
-    for ids in groups.values():
-        start = 0
-        while start < len(ids):
-            stack, n = [], 0
-            while start < len(ids) and (not stack or n + members[ids[start]][2].size <= SERIES_STACK_SAMPLES):
-                stack.append(ids[start])
-                n += members[ids[start]][2].size
-                start += 1
-            cfg, system, _t, _x, _y, w0 = members[stack[0]]
-            t = np.concatenate([members[k][2] for k in stack])
-            x = np.concatenate([members[k][3] for k in stack])
-            y = np.concatenate([members[k][4] for k in stack])
-            series = case_series(cfg, system, t, x, y, w0)[0]
-            edges = np.cumsum([0] + [members[k][2].size for k in stack])
-            for j, k in enumerate(stack):
-                out[k] = {name: v[edges[j]:edges[j + 1]] for name, v in series.items()}
-    return out  # type: ignore[return-value]
+    out: list = [None] * len(members)
+    for stack in _stacks(members):
+        cfg, system, _t, _x, p0, w0 = members[stack[0]]
+        model = _outputs_model(system)
+        t = np.concatenate([members[k][2] for k in stack])
+        x = np.concatenate([members[k][3] for k in stack])
+        if all(np.array_equal(members[k][4], p0) for k in stack):
+            y = outputs_at(model, t, x, p0)
+        else:
+            y = np.concatenate([outputs_at(model, members[k][2], members[k][3], members[k][4]) for k in stack])
+        series = case_series(cfg, system, t, x, y, w0)[0]
+        edges = np.cumsum([0] + [members[k][2].size for k in stack])
+        for j, k in enumerate(stack):
+            sl = slice(edges[j], edges[j + 1])
+            out[k] = (y[sl], {name: v[sl] for name, v in series.items()})
+    return out
 
 
 #: outputs Function id -> (that Function, the first model seen with it), for :func:`_outputs_model`.
@@ -245,30 +264,29 @@ def _fill_rows(rows: Mapping[int, dict], done: list[tuple], settle_deg: float) -
     """Fill the rows of the finished members ``(rid, cfg, system, t, x, p)``: outputs, series,
     window statistics, settling time and the detumble answers (a member whose judging raises is
     a failed row; the others go on)."""
-    from magstab.numeric.integrators import outputs_at
-
-    prepared, ids = [], []
+    members, ids = [], []
     for rid, cfg, system, t, x, p in done:
         try:
             w0 = _numeric_orbit(cfg).omega0  # the rate simulate_case divides by
-            prepared.append((cfg, system, t, x, outputs_at(_outputs_model(system), t, x, p), w0))
+            members.append((cfg, system, t, x, np.asarray(p, dtype=float), w0))
             ids.append(rid)
         except Exception as exc:  # noqa: BLE001
             rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
     try:
-        all_series = _member_series(prepared)
+        judged: list = _member_series(members)
     except Exception:  # noqa: BLE001 -- judge them one by one to find the member that raises
-        all_series = []
-        for m in prepared:
+        judged = []
+        for m in members:
             try:
-                all_series.append(_member_series([m])[0])
+                judged.append(_member_series([m])[0])
             except Exception as exc:  # noqa: BLE001
-                all_series.append(exc)
-    for rid, m, series in zip(ids, prepared, all_series):
+                judged.append(exc)
+    for rid, m, res in zip(ids, members, judged):
         try:
-            if isinstance(series, Exception):
-                raise series
-            _fill(rows[rid], m[0], m[1], m[2], m[3], m[4], series, settle_deg)
+            if isinstance(res, Exception):
+                raise res
+            y, series = res
+            _fill(rows[rid], m[0], m[1], m[2], m[3], y, series, settle_deg)
         except Exception as exc:  # noqa: BLE001
             rows[rid].update(status="failed", message=f"statistics: {type(exc).__name__}: {exc}")
 
