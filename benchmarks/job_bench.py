@@ -42,6 +42,14 @@ SWEEP_SPECS = [
     "initial.rate_orbital[2]=normal:1.1:0.3",
 ]
 TARGET_S = 120.0
+#: Members of the sweep target.
+TARGET_MEMBERS = 10_000
+
+
+def projected_wall_s(row: dict) -> float:
+    """Wall time of the sweep target (:data:`TARGET_MEMBERS` members) on two free cores, projected
+    from a smaller sweep's CPU time (the local run's, process start included: an upper bound)."""
+    return row["local"]["cpu_s"] * TARGET_MEMBERS / row["members"] / 2.0
 
 
 def _timed(cmd: list[str], **kw) -> dict:
@@ -58,20 +66,10 @@ def _timed(cmd: list[str], **kw) -> dict:
 
 def ten_orbit_case(folder: Path) -> Path:
     """``bdot-polar-75-direct`` cut to 10 orbits (analysis window orbits 5..10)."""
-    from magstab.validation.cases.config import scenario_paths
+    sys.path.insert(0, str(HERE))
+    from sweep_bench import cut_case
 
-    out = []
-    for line in scenario_paths()["bdot-polar-75-direct"].read_text().splitlines():
-        if line.startswith("orbits ="):
-            line = "orbits = 10.0"
-        elif line.startswith("window_orbits ="):
-            line = "window_orbits = [5.0, 10.0]"
-        elif line.startswith("name ="):
-            line = 'name = "bdot-polar-75-10-orbits"'
-        out.append(line)
-    p = folder / "bdot-polar-75-10-orbits.toml"
-    p.write_text("\n".join(out) + "\n")
-    return p
+    return cut_case(folder, "bdot-polar-75-direct", 10.0, (5.0, 10.0), "bdot-polar-75-10-orbits")
 
 
 def validate_row(log=print) -> dict:
@@ -126,9 +124,12 @@ def sweep_row(members: int, log=print) -> dict:
     steps = row["local"].get("steps_per_member", 0)
     row["trajectory_steps"] = members * steps
     row["load_average_at_end"] = os.getloadavg()
+    full = members >= TARGET_MEMBERS
+    row["projected_wall_s_2_cores"] = projected_wall_s(row)
     row["targets"] = {
-        "local": {"value": row["local"]["wall_s"], "target": f"<= {TARGET_S:g} s", "met": row["local"]["wall_s"] <= TARGET_S
-                  and row["local"]["returncode"] == 0},
+        # measured at fewer members: not met or missed, only projected (projected_wall_s)
+        "local": {"value": row["local"]["wall_s"], "target": f"<= {TARGET_S:g} s for {TARGET_MEMBERS:,} members",
+                  "met": (row["local"]["wall_s"] <= TARGET_S and row["local"]["returncode"] == 0) if full else None},
         "dask no slower": {"value": row["dask"]["wall_s"] / row["local"]["wall_s"], "target": "<= 1 (dask / local)",
                            "met": row["dask"]["wall_s"] <= row["local"]["wall_s"] and row["dask"]["returncode"] == 0},
     }

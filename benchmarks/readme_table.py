@@ -133,8 +133,12 @@ def _job_lines(j: dict | None) -> list[str]:
                      f"{w2['wall_s']:.0f} s | {'yes' if v['target']['met'] else 'no'} |")
     if sw:
         loc, dk = sw["local"], sw["dask"]
-        lines.append(f"| {sw['members']:,}-member sweep of a 10-orbit -Bdot case end to end <= 120 s: `magstab sweep`, "
-                     f"2 local processes | {loc['wall_s']:.0f} s | {'yes' if sw['targets']['local']['met'] else 'no'} |")
+        full = sw["members"] >= 10_000
+        proj = loc["cpu_s"] * 10_000 / sw["members"] / 2.0  # job_bench.projected_wall_s
+        lines.append(f"| 10,000-member sweep of a 10-orbit -Bdot case end to end <= 120 s: `magstab sweep`, "
+                     f"2 local processes | " + (f"{loc['wall_s']:.0f} s | {'yes' if loc['wall_s'] <= 120 else 'no'} |" if full else
+                     f"not run at 10,000; {sw['members']:,} members took {loc['wall_s']:.0f} s wall, {loc['cpu_s']:.0f} s CPU: "
+                     f"{proj:.0f} s projected on 2 free cores | {'no' if proj > 120 else 'not measured'} |"))
         lines.append(f"| the same sweep on a Dask LocalCluster of 2 workers no slower: dask / local | "
                      f"{sw['targets']['dask no slower']['value']:.2f} | {'yes' if sw['targets']['dask no slower']['met'] else 'no'} |")
     if v:
@@ -144,9 +148,13 @@ def _job_lines(j: dict | None) -> list[str]:
                   f"{'the same, claim by claim' if v['same_verdicts'] else 'DIFFERENT'}: "
                   + ", ".join(f"{k} {n}" for k, n in w2["counts"].items() if n) + "."]
         if not v["target"]["met"]:
-            lines.append(f"*validate (not met)*: the serial job's {w1['wall_s']:.0f} s on 2 workers give "
-                         f"{w2['wall_s']:.0f} s, {w1['wall_s'] / w2['wall_s']:.2f}x; on the shared machine of this run the two "
-                         "workers had less than the two cores (load above).")
+            la_end = ", ".join(f"{x:.1f}" for x in v["load_average_at_end"])
+            lines += ["", f"*validate (not met in this run)*: the serial job's {w1['wall_s']:.0f} s became {w2['wall_s']:.0f} s on "
+                      f"2 workers ({w1['wall_s'] / w2['wall_s']:.2f}x), while the job used {w2['cpu_s']:.0f} s of CPU in "
+                      f"{w2['wall_s']:.0f} s: {w2['cpu_s'] / w2['wall_s']:.2f} of the 2 cores, the rest taken by other work "
+                      f"(load average {la_end} at the end). On two free cores the pooled job would need at least "
+                      f"{w2['cpu_s'] / 2:.0f} s (its CPU over 2 cores), and at least its longest step, the Section 5 "
+                      "transients (one process, six runs in turn); this run does not show that it stays under 120 s."]
     if sw:
         la = ", ".join(f"{x:.1f}" for x in sw["load_average_at_start"])
         lines += ["", f"Sweep (load average {la} at the start): {sw['members']:,} members x {loc.get('steps_per_member', 0):,} "
@@ -154,7 +162,7 @@ def _job_lines(j: dict | None) -> list[str]:
                   f"({loc['cpu_s']:.0f} s CPU; the batches {loc.get('batches_elapsed_s', float('nan')):.0f} s of it, the "
                   f"rest the plan, process start and the table and summary), {loc.get('ok', 0):,} of {loc.get('rows', 0):,} "
                   f"runs ok; Dask {dk['wall_s']:.0f} s wall."]
-        if not sw["targets"]["local"]["met"]:
+        if not full or loc["wall_s"] > 120:
             per = 1e9 * loc["cpu_s"] / max(1, sw["trajectory_steps"])
             lines.append(f"*Sweep (not met)*: {per:.0f} CPU ns per trajectory-step in all (integration, judging every "
                          "logged sample, the plan's validation of every case), against the ~100-190 ns of the "

@@ -67,23 +67,28 @@ print(json.dumps([r["status"] for r in rows]))
 """
 
 
-def short_case(folder: Path) -> Path:
-    """``bdot-60-direct`` cut to a quarter orbit (window: its second half)."""
+def cut_case(folder: Path, scenario: str, orbits: float, window_orbits: tuple[float, float], name: str) -> Path:
+    """A shipped scenario cut to ``orbits`` with its analysis window moved, written to ``folder``."""
     from magstab.validation.cases.config import scenario_paths
 
     out = []
-    for line in scenario_paths()["bdot-60-direct"].read_text().splitlines():
+    for line in scenario_paths()[scenario].read_text().splitlines():
         if line.startswith("orbits ="):
-            line = "orbits = 0.25"
+            line = f"orbits = {orbits!r}"
         elif line.startswith("window_orbits ="):
-            line = "window_orbits = [0.125, 0.25]"
+            line = f"window_orbits = [{window_orbits[0]!r}, {window_orbits[1]!r}]"
         elif line.startswith("name ="):
-            line = 'name = "bdot-60-quarter-orbit"'
+            line = f'name = "{name}"'
         out.append(line)
-    p = folder / "bdot-60-quarter-orbit.toml"
+    p = folder / f"{name}.toml"
     p.write_text("\n".join(out) + "\n")
     tomllib.loads(p.read_text())
     return p
+
+
+def short_case(folder: Path) -> Path:
+    """``bdot-60-direct`` cut to a quarter orbit (window: its second half)."""
+    return cut_case(folder, "bdot-60-direct", 0.25, (0.125, 0.25), "bdot-60-quarter-orbit")
 
 
 def _sweep(plan, folder: Path, **kw) -> dict:

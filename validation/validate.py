@@ -14,8 +14,8 @@ Steps (progress on stderr):
    "verdict", ...}``), ``DIR/report.md`` and ``DIR/report.html`` (claim tables, plots of the runs
    with the predictions overlaid, the scans).
 
-``--quick`` draws no rerun-viewer pictures (``pictures``; the plots stay) and shortens the runs (the -Bdot cases keep their 40 orbits, the Munin cases run one
-orbit each, the inclination scan 300 orbits, the eps scan 160) and never calls a claim on an unsettled statistic
+``--quick`` draws no rerun-viewer pictures (``pictures``; the plots stay) and shortens the runs
+(the -Bdot cases keep their 40 orbits, the Munin cases run one orbit each, the inclination scan 300 orbits, the eps scan 160) and never calls a claim on an unsettled statistic
 (:mod:`magstab.validation.claims`); ``--full`` runs every case to its own length and the
 inclination scan for 1500 orbits (near-equatorial settling is O(eps i^2)).
 
