@@ -124,16 +124,22 @@ def sweep_row(members: int, log=print) -> dict:
     steps = row["local"].get("steps_per_member", 0)
     row["trajectory_steps"] = members * steps
     row["load_average_at_end"] = os.getloadavg()
-    full = members >= TARGET_MEMBERS
     row["projected_wall_s_2_cores"] = projected_wall_s(row)
-    row["targets"] = {
-        # measured at fewer members: not met or missed, only projected (projected_wall_s)
-        "local": {"value": row["local"]["wall_s"], "target": f"<= {TARGET_S:g} s for {TARGET_MEMBERS:,} members",
-                  "met": (row["local"]["wall_s"] <= TARGET_S and row["local"]["returncode"] == 0) if full else None},
-        "dask no slower": {"value": row["dask"]["wall_s"] / row["local"]["wall_s"], "target": "<= 1 (dask / local)",
-                           "met": row["dask"]["wall_s"] <= row["local"]["wall_s"] and row["dask"]["returncode"] == 0},
-    }
+    row["targets"] = sweep_targets(row)
     return row
+
+
+def sweep_targets(row: dict) -> dict:
+    """The sweep's targets from its measurements (a sweep of fewer than :data:`TARGET_MEMBERS`
+    members neither meets nor misses the local target: ``met`` None, see ``projected_wall_s_2_cores``)."""
+    full = row["members"] >= TARGET_MEMBERS
+    loc, dk = row["local"], row["dask"]
+    return {
+        "local": {"value": loc["wall_s"], "target": f"<= {TARGET_S:g} s for {TARGET_MEMBERS:,} members",
+                  "met": (loc["wall_s"] <= TARGET_S and loc["returncode"] == 0) if full else None},
+        "dask no slower": {"value": dk["wall_s"] / loc["wall_s"], "target": "<= 1 (dask / local)",
+                           "met": dk["wall_s"] <= loc["wall_s"] and dk["returncode"] == 0},
+    }
 
 
 def _table_facts(out: Path) -> dict:
@@ -162,7 +168,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", choices=("validate", "sweep"))
     ap.add_argument("--members", type=int, default=10_000)
     ap.add_argument("--no-write", action="store_true", help="print, do not update results.json")
+    ap.add_argument("--retarget", action="store_true",
+                    help="recompute the stored sweep row's targets and projection (no run) and the speed table")
     args = ap.parse_args(argv)
+    if args.retarget:
+        path = HERE / "results.json"
+        data = json.loads(path.read_text())
+        sw = data["jobs"]["sweep"]
+        sw["projected_wall_s_2_cores"], sw["targets"] = projected_wall_s(sw), sweep_targets(sw)
+        path.write_text(json.dumps(data, indent=2, default=float) + "\n")
+        sys.path.insert(0, str(HERE))
+        from readme_table import update_readme
+
+        print(f"retargeted the sweep row; updated the speed table in {update_readme(path)}")
+        return 0
     rows = {}
     if args.only in (None, "validate"):
         rows["validate"] = validate_row()

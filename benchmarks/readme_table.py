@@ -119,11 +119,15 @@ def _igrf_lines(g: dict | None) -> list[str]:
     return lines
 
 
-def _job_lines(j: dict | None) -> list[str]:
+def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
     """The whole-job rows (``jobs`` of results.json, :mod:`job_bench`): validate --quick and the
-    10^4-member sweep, each target met or the measured reason it is not."""
+    10^4-member sweep, each target met or the measured reason it is not; ``batch`` (the batch rows)
+    gives the integration's own CPU per trajectory-step."""
     if not j:
         return []
+    kernel_ns = None
+    if batch and "magstab-serial" in batch.get("cpu_seconds", {}):
+        kernel_ns = 1e9 * batch["cpu_seconds"]["magstab-serial"] / (batch["n_traj"] * batch["steps_per_trajectory"])
     lines = ["", "Whole jobs (`benchmarks/job_bench.py`; wall time of a fresh process, CPU of it and its children):", "",
              "| target | measured | met |", "|---|---:|---|"]
     v, sw = j.get("validate"), j.get("sweep")
@@ -158,16 +162,22 @@ def _job_lines(j: dict | None) -> list[str]:
     if sw:
         la = ", ".join(f"{x:.1f}" for x in sw["load_average_at_start"])
         lines += ["", f"Sweep (load average {la} at the start): {sw['members']:,} members x {loc.get('steps_per_member', 0):,} "
-                  f"RK4 steps = {sw['trajectory_steps']:.3g} trajectory-steps; local {loc['wall_s']:.0f} s wall "
-                  f"({loc['cpu_s']:.0f} s CPU; the batches {loc.get('batches_elapsed_s', float('nan')):.0f} s of it, the "
-                  f"rest the plan, process start and the table and summary), {loc.get('ok', 0):,} of {loc.get('rows', 0):,} "
-                  f"runs ok; Dask {dk['wall_s']:.0f} s wall."]
+                  f"RK4 steps = {sw['trajectory_steps']:.3g} trajectory-steps; local {loc['wall_s']:.0f} s wall, of which "
+                  f"{loc.get('batches_elapsed_s', float('nan')):.0f} s running the batches (the rest: the plan, process "
+                  f"start, the table and the summary), {loc['cpu_s']:.0f} s CPU in all; {loc.get('ok', 0):,} of "
+                  f"{loc.get('rows', 0):,} runs ok; Dask {dk['wall_s']:.0f} s wall."]
         if not full or loc["wall_s"] > 120:
             per = 1e9 * loc["cpu_s"] / max(1, sw["trajectory_steps"])
-            lines.append(f"*Sweep (not met)*: {per:.0f} CPU ns per trajectory-step in all (integration, judging every "
-                         "logged sample, the plan's validation of every case), against the ~100-190 ns of the "
-                         "integration alone in the batch rows above; 120 s on 2 cores allow "
-                         f"{2e9 * 120 / max(1, sw['trajectory_steps']):.0f} ns.")
+            target_steps = 10_000 * loc.get("steps_per_member", 0)
+            lanes = f"{kernel_ns:.0f} CPU ns of the integration alone (`magstab-serial` above)" if kernel_ns else "the integration alone"
+            lines += ["", f"*Sweep (not met)*: {per:.0f} CPU ns per trajectory-step in all in this run (integration, "
+                      f"judging every logged sample, the plan's validation of every case, process start), against {lanes}; "
+                      f"120 s on 2 cores for 10,000 members ({target_steps:.3g} trajectory-steps) allow "
+                      f"{2e9 * 120 / max(1, target_steps):.0f} ns. CPU time under this load is itself inflated (the "
+                      "batch rows above were measured in another run); the projection is an estimate, not a measurement."]
+        if not sw["targets"]["dask no slower"]["met"]:
+            lines += ["", f"*Dask (not met)*: {dk['wall_s']:.0f} s against {loc['wall_s']:.0f} s local in this run "
+                      "(run after the local one, at the load above); the cause is not established."]
     return lines
 
 
@@ -217,7 +227,7 @@ def render(res: dict) -> str:
               f"batch {b['n_traj']} × {b['orbits']:g} orbits on {b['threads']} threads: "
               + ", ".join(f"`{k}` {v:.3g} s" for k, v in b["seconds"].items()) + "."]
     lines += _igrf_lines(res.get("igrf"))
-    lines += _job_lines(res.get("jobs"))
+    lines += _job_lines(res.get("jobs"), res.get("batch"))
     reasons = _reasons(res)
     if reasons:
         lines += ["", "Targets not met, and what this run measured about why:", "", *reasons]
