@@ -163,6 +163,14 @@ def _period_s(case: dict) -> float:
     return config_from_dict(case).orbit.period_s
 
 
+def run(*, quick: bool = False, log=print) -> dict:
+    """Both rows, as ``benchmarks/run.py`` (``make bench``) records them under ``jobs``; ``quick``:
+    a 16-member sweep and no validate (a smoke run)."""
+    rows = {} if quick else {"validate": validate_row(log)}
+    rows["sweep"] = sweep_row(16 if quick else TARGET_MEMBERS, log)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=("validate", "sweep"))

@@ -712,6 +712,10 @@ def main(argv: list[str] | None = None) -> int:
     import igrf_bench  # noqa: E402
 
     results["igrf"] = igrf_bench.run(quick=quick, log=log)
+    # issue 25: the whole jobs, validate --quick and a 10^4-member sweep (benchmarks/job_bench.py)
+    import job_bench  # noqa: E402
+
+    results["jobs"] = job_bench.run(quick=quick, log=log)
     print_tables(results)
     log("")
     log("final states agree: " + ("yes" if not failed else "NO -- " + "; ".join(failed))
