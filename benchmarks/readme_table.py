@@ -121,6 +121,68 @@ def _igrf_lines(g: dict | None) -> list[str]:
     return lines
 
 
+def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
+    """The whole-job rows (``jobs`` of results.json, :mod:`job_bench`): validate --quick and the
+    10^4-member sweep, each target met or the measured reason it is not; ``batch`` (the batch rows)
+    gives the integration's own CPU per trajectory-step."""
+    if not j:
+        return []
+    kernel_ns = None
+    if batch and "magstab-serial" in batch.get("cpu_seconds", {}):
+        kernel_ns = 1e9 * batch["cpu_seconds"]["magstab-serial"] / (batch["n_traj"] * batch["steps_per_trajectory"])
+    lines = ["", "Whole jobs (`benchmarks/job_bench.py`; wall time of a fresh process, CPU of it and its children):", "",
+             "| target | measured | met |", "|---|---:|---|"]
+    v, sw = j.get("validate"), j.get("sweep")
+    if v:
+        w2, w1 = v["workers_2"], v["workers_1"]
+        lines.append(f"| `magstab validate --quick` <= 120 s on 2 cores, same verdicts: wall, 2 workers | "
+                     f"{w2['wall_s']:.0f} s | {'yes' if v['target']['met'] else 'no'} |")
+    if sw:
+        loc, dk = sw["local"], sw["dask"]
+        full = sw["members"] >= 10_000
+        proj = loc["cpu_s"] * 10_000 / sw["members"] / 2.0  # job_bench.projected_wall_s
+        lines.append(f"| 10,000-member sweep of a 10-orbit -Bdot case end to end <= 120 s: `magstab sweep`, "
+                     f"2 local processes | " + (f"{loc['wall_s']:.0f} s | {'yes' if loc['wall_s'] <= 120 else 'no'} |" if full else
+                     f"not run at 10,000; {sw['members']:,} members took {loc['wall_s']:.0f} s wall, {loc['cpu_s']:.0f} s CPU: "
+                     f"{proj:.0f} s projected on 2 free cores | {'no' if proj > 120 else 'not measured'} |"))
+        lines.append(f"| the same sweep on a Dask LocalCluster of 2 workers no slower: dask / local | "
+                     f"{sw['targets']['dask no slower']['value']:.2f} | {'yes' if sw['targets']['dask no slower']['met'] else 'no'} |")
+    if v:
+        la = ", ".join(f"{x:.1f}" for x in v["load_average_at_start"])
+        lines += ["", f"`validate --quick` (load average {la} at the start): {w2['wall_s']:.0f} s wall, {w2['cpu_s']:.0f} s CPU on "
+                  f"2 workers; {w1['wall_s']:.0f} s wall, {w1['cpu_s']:.0f} s CPU on 1 (the serial job); verdicts "
+                  f"{'the same, claim by claim' if v['same_verdicts'] else 'DIFFERENT'}: "
+                  + ", ".join(f"{k} {n}" for k, n in w2["counts"].items() if n) + "."]
+        if not v["target"]["met"]:
+            la_end = ", ".join(f"{x:.1f}" for x in v["load_average_at_end"])
+            lines += ["", f"*validate (not met in this run)*: the serial job's {w1['wall_s']:.0f} s became {w2['wall_s']:.0f} s on "
+                      f"2 workers ({w1['wall_s'] / w2['wall_s']:.2f}x), while the job used {w2['cpu_s']:.0f} s of CPU in "
+                      f"{w2['wall_s']:.0f} s: {w2['cpu_s'] / w2['wall_s']:.2f} of the 2 cores, the rest taken by other work "
+                      f"(load average {la_end} at the end). On two free cores the pooled job would need at least "
+                      f"{w2['cpu_s'] / 2:.0f} s (its CPU over 2 cores), and at least its longest step, the Section 5 "
+                      "transients (one process, six runs in turn); this run does not show that it stays under 120 s."]
+    if sw:
+        la = ", ".join(f"{x:.1f}" for x in sw["load_average_at_start"])
+        lines += ["", f"Sweep (load average {la} at the start): {sw['members']:,} members x {loc.get('steps_per_member', 0):,} "
+                  f"RK4 steps = {sw['trajectory_steps']:.3g} trajectory-steps; local {loc['wall_s']:.0f} s wall, of which "
+                  f"{loc.get('batches_elapsed_s', float('nan')):.0f} s running the batches (the rest: the plan, process "
+                  f"start, the table and the summary), {loc['cpu_s']:.0f} s CPU in all; {loc.get('ok', 0):,} of "
+                  f"{loc.get('rows', 0):,} runs ok; Dask {dk['wall_s']:.0f} s wall."]
+        if not full or loc["wall_s"] > 120:
+            per = 1e9 * loc["cpu_s"] / max(1, sw["trajectory_steps"])
+            target_steps = 10_000 * loc.get("steps_per_member", 0)
+            lanes = f"{kernel_ns:.0f} CPU ns of the integration alone (`magstab-serial` above)" if kernel_ns else "the integration alone"
+            lines += ["", f"*Sweep (not met)*: {per:.0f} CPU ns per trajectory-step in all in this run (integration, "
+                      f"judging every logged sample, the plan's validation of every case, process start), against {lanes}; "
+                      f"120 s on 2 cores for 10,000 members ({target_steps:.3g} trajectory-steps) allow "
+                      f"{2e9 * 120 / max(1, target_steps):.0f} ns. CPU time under this load is itself inflated (the "
+                      "batch rows above were measured in another run); the projection is an estimate, not a measurement."]
+        if not sw["targets"]["dask no slower"]["met"]:
+            lines += ["", f"*Dask (not met)*: {dk['wall_s']:.0f} s against {loc['wall_s']:.0f} s local in this run "
+                      "(run after the local one, at the load above); the cause is not established."]
+    return lines
+
+
 def render(res: dict) -> str:
     """Markdown for one ``results.json``."""
     r, cr, s = res["ratios"], res.get("cpu_ratios", {}), res["seconds"]
@@ -174,6 +236,7 @@ def render(res: dict) -> str:
               f"batch {b['n_traj']} × {b['orbits']:g} orbits on {b['threads']} threads: "
               + ", ".join(f"`{k}` {v:.3g} s" for k, v in b["seconds"].items()) + "."]
     lines += _igrf_lines(res.get("igrf"))
+    lines += _job_lines(res.get("jobs"), res.get("batch"))
     reasons = _reasons(res)
     if reasons:
         lines += ["", "Targets not met, and what this run measured about why:", "", *reasons]

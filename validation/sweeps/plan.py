@@ -26,7 +26,7 @@ import json
 import math
 import os
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -123,6 +123,10 @@ class SweepPlan:
         Per run: the varied case file (plain data; validated).
     batches : list of list of int
         Run ids per batch.
+    configs : tuple of CaseConfig
+        Per run: the validated case (what validating ``cases`` built; a batch's worker takes it
+        instead of validating the case again, ~10x cheaper for short runs).  Empty for a plan
+        built without them; not part of the sweep's definition.
     """
 
     base_name: str
@@ -136,6 +140,7 @@ class SweepPlan:
     values: list[dict[str, float]]
     cases: list[dict]
     batches: list[list[int]]
+    configs: tuple = field(default=(), compare=False, repr=False)
 
     @property
     def n_runs(self) -> int:
@@ -204,9 +209,19 @@ def member_seed(seed: int, rid: int) -> int:
     return 1 + (int(seed) * 1_000_003 + 7919 * int(rid)) % (2**31 - 3)
 
 
-def _batch_key(raw: Mapping[str, Any], varies: Sequence[Vary]) -> str:
-    masked = copy.deepcopy(dict(raw))
-    like = _parameter_like()
+def _plain_copy(obj: Any) -> Any:
+    """A deep copy of parsed TOML (dicts, lists, scalars): ~20x cheaper than ``copy.deepcopy``,
+    which a sweep of 10^4 runs pays twice per run."""
+    if isinstance(obj, dict):
+        return {k: _plain_copy(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_plain_copy(v) for v in obj]
+    return copy.deepcopy(obj) if not isinstance(obj, (str, int, float, bool, type(None))) else obj
+
+
+def _batch_key(raw: Mapping[str, Any], varies: Sequence[Vary], like: tuple[str, ...] | None = None) -> str:
+    masked = _plain_copy(dict(raw))
+    like = _parameter_like() if like is None else like
     if isinstance(masked.get("magnetometer"), dict):
         masked["magnetometer"] = {k: v for k, v in masked["magnetometer"].items() if k != "seed"}
     for v in varies:
@@ -306,8 +321,9 @@ def plan_sweep(
         raise InputError(f"the sweep has {n_total} runs: allowed: at most 10,000,000")
 
     cases: list[dict] = []
+    configs: list = []
     for rid, row in enumerate(values):
-        c = copy.deepcopy(raw)
+        c = _plain_copy(raw)
         for v in varies:
             if v.width > 1:
                 set_vector(c, v.path, [row[col] for col in v.columns])
@@ -319,7 +335,7 @@ def plan_sweep(
         if isinstance(c.get("magnetometer"), dict) and not any(key_text(v.path) == "magnetometer.seed" for v in varies):
             c["magnetometer"]["seed"] = member_seed(seed, rid)
         try:
-            config_from_dict(c, where="")
+            configs.append(config_from_dict(c, where=""))
         except InputError as exc:
             setting = ", ".join(f"{k} = {val!r}" for k, val in row.items())
             raise InputError(f"--vary: run {rid} ({setting}) makes the case invalid: {exc}") from None
@@ -329,11 +345,13 @@ def plan_sweep(
     if batch_size is not None:
         batch_size = checked_int("--batch-size", batch_size, 1)
     groups: dict[str, list[int]] = {}
+    like = _parameter_like()
     for rid, c in enumerate(cases):
-        groups.setdefault(_batch_key(c, varies), []).append(rid)
+        groups.setdefault(_batch_key(c, varies, like), []).append(rid)
     batches: list[list[int]] = []
     for ids in groups.values():
         size = batch_size or max(1, min(256, math.ceil(len(ids) / (4 * workers))))
         batches += [ids[i : i + size] for i in range(0, len(ids), size)]
     batches.sort(key=lambda b: b[0])
-    return SweepPlan(cfg.name, str(cfg.path), raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches)
+    return SweepPlan(cfg.name, str(cfg.path), raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches,
+                     tuple(configs))
