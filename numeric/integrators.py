@@ -74,6 +74,8 @@ __all__ = [
     "checked_params",
     "checked_positive",
     "checked_state",
+    "MAX_SEGMENTS",
+    "step_segments",
 ]
 
 #: Minimum output samples returned by one compiled call (``mapaccum`` length); with short
@@ -191,7 +193,7 @@ def _check_name(system: OdeSystem) -> None:
         )
 
 
-def rk4_step_function(system: OdeSystem, *, prepared: bool = False) -> ca.Function:
+def rk4_step_function(system: OdeSystem, *, prepared: bool = False, segments: int = 1) -> ca.Function:
     """One classical RK4 step plus ``post_step``: ``(z=[t;x], p, h) -> z_next``.
 
     Parameters
@@ -201,17 +203,22 @@ def rk4_step_function(system: OdeSystem, *, prepared: bool = False) -> ca.Functi
         Build the step on the preprocessed parameters, ``(z, pd, h) -> z_next`` with
         ``pd = system.prepare(p)`` (from ``rhs_prepared`` / ``post_step_prepared``); only for
         systems that carry the split (``system.has_prepared``).  Default: the step on ``p``.
+    segments : int
+        For a system with switching instants (``system.has_events``): the most pieces a step may
+        be split into (:func:`step_segments`); ignored otherwise.
 
     Returns
     -------
     casadi.Function
         SX when the system's Functions are SX (so the step inlines into straight-line C), MX
-        otherwise.
+        otherwise (and for a system with switching instants: see :func:`_split_step_function`).
     """
     _check_name(system)
     if prepared and not system.has_prepared:
         raise InputError(f"prepared: True, but system {system.name!r} has no parameter preprocessing "
                          "(system.prepare is None)")
+    if system.has_events:
+        return _split_step_function(system, prepared, segments)
     f = system.rhs_prepared if prepared else system.rhs
     post = system.post_step_prepared if prepared else system.post_step
     S = ca.SX if all(g.is_a("SXFunction") for g in [f] + ([post] if post is not None else [])) else ca.MX
@@ -231,6 +238,118 @@ def rk4_step_function(system: OdeSystem, *, prepared: bool = False) -> ca.Functi
     name = f"{system.name}_rk4" + ("_prepared" if prepared else "")
     return ca.Function(name, [z, p, h], [ca.vertcat(t + h, x_new)], ["z", "pd" if prepared else "p", "h"],
                        ["z_next"])
+
+
+#: Most pieces one RK4 step may be split into at switching instants; a longer step is refused
+#: (its instants would cost one piece each, whatever the step).
+MAX_SEGMENTS = 16
+
+
+def step_segments(system: OdeSystem, h: float, P: np.ndarray | None = None) -> int:
+    """How many pieces a step of ``h`` may need at ``system``'s switching instants (1: none).
+
+    A step is cut at every instant more than ``tol`` inside it; instants are at least
+    ``event_gap(p)`` apart, so at most ``floor(h / gap) + 1`` of them lie inside: that many cuts
+    plus the final piece, for the member (row of ``P``, default the system's parameters) with the
+    shortest gap.
+
+    Raises
+    ------
+    InputError
+        More than :data:`MAX_SEGMENTS` pieces (a step much longer than the control period).
+    """
+    if not system.has_events:
+        return 1
+    rows = np.atleast_2d(system.default_params if P is None else P)
+    gaps = np.array([float(system.event_gap(r)) for r in np.unique(rows, axis=0)])
+    gap = float(np.min(gaps))
+    if not gap > 0:
+        raise InputError(f"system {system.name!r}: its switching instants are {gap!r} s apart; they must be > 0 s apart")
+    n = int(math.floor(h / gap)) + 2
+    if n > MAX_SEGMENTS:
+        raise InputError(f"dt = {h:g} s: allowed: at most {(MAX_SEGMENTS - 2) * gap:g} s, i.e. {MAX_SEGMENTS - 2} times the "
+                         f"shortest time between switching instants ({gap:g} s; a sampled law's phase): each instant "
+                         "inside a step splits it, so a longer step saves no work")
+    return n
+
+
+def _segment_functions(system: OdeSystem, prepared: bool) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """The pieces of a split step, each ``(z, p, hs, tn) -> z'``: unchanged, one RK4 piece of length
+    ``hs`` ending at ``tn`` (+ ``post_step``), and the same piece followed by ``at_event`` at ``tn``."""
+    f = system.rhs_prepared if prepared else system.rhs
+    post = system.post_step_prepared if prepared else system.post_step
+    npar = system.prepare.nnz_out(0) if prepared else system.np
+    z = ca.SX.sym("z", system.nx + 1)
+    p = ca.SX.sym("pd" if prepared else "p", npar)
+    hs, tn = ca.SX.sym("hs"), ca.SX.sym("tn")
+    t, x = z[0], z[1:]
+    k1 = f(t, x, p)
+    k2 = f(t + hs / 2, x + hs / 2 * k1, p)
+    k3 = f(t + hs / 2, x + hs / 2 * k2, p)
+    k4 = f(t + hs, x + hs * k3, p)
+    x_new = x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    if post is not None:
+        x_new = post(tn, x, x_new, p)
+    x_ev = system.at_event(tn, x_new, p[: system.np])  # pd starts with p itself
+    io = dict(name_in=["z", "p", "hs", "tn"], name_out=["z_next"])
+    base = f"{system.name}_seg" + ("_prepared" if prepared else "")
+    return (ca.Function(f"{base}_none", [z, p, hs, tn], [z], io["name_in"], io["name_out"]),
+            ca.Function(f"{base}_rk4", [z, p, hs, tn], [ca.vertcat(tn, x_new)], io["name_in"], io["name_out"]),
+            ca.Function(f"{base}_rk4_event", [z, p, hs, tn], [ca.vertcat(tn, x_ev)], io["name_in"], io["name_out"]))
+
+
+def _segment_plan(system: OdeSystem, npar: int, first: bool, last: bool) -> ca.Function:
+    """``(z, p, h, t_end) -> [case; hs; tn]``: what the next piece of a split step is.
+
+    ``case`` 0: the step is done (a later piece after the end); 1: RK4 to the step's end, no instant
+    there; 2: RK4 to the next instant ``tn`` and its switch (the instant is inside the step, or
+    within ``tol`` of its end, which then is the instant).  The first piece of a step with no
+    instant inside is the whole step with ``hs = h`` itself, so a step that ends on an instant
+    computes exactly what the unsplit step computed.  The ``last`` piece goes to the end
+    (:func:`step_segments` leaves no instant inside for it).
+    """
+    z, p = ca.SX.sym("z", system.nx + 1), ca.SX.sym("p", npar)
+    h, t_end = ca.SX.sym("h"), ca.SX.sym("t_end")
+    tau = z[0]
+    te_tol = system.event_time(tau, p[: system.np])
+    te, tol = te_tol[0], te_tol[1]
+    at_end = te <= t_end + tol
+    hs_end = h if first else t_end - tau
+    case = ca.if_else(at_end, 2, 1)
+    hs, tn = hs_end, t_end
+    if not last:
+        inside = te < t_end - tol
+        case = ca.if_else(inside, 2, case)
+        hs = ca.if_else(inside, te - tau, hs)
+        tn = ca.if_else(inside, te, tn)
+    if not first:
+        case = ca.if_else(tau == t_end, 0, case)
+    label = ("first" if first else "next") + ("_last" if last else "")
+    return ca.Function(f"{system.name}_plan_{label}", [z, p, h, t_end], [ca.vertcat(case, hs, tn)])
+
+
+def _split_step_function(system: OdeSystem, prepared: bool, segments: int) -> ca.Function:
+    """One step of ``h`` for a system with switching instants: ``(z, p, h) -> z_next`` (MX).
+
+    Up to ``segments`` pieces, each chosen by :func:`_segment_plan` and run through a casadi
+    ``conditional`` (a C ``switch``: only the chosen piece is computed): RK4 to each instant inside
+    the step, ``post_step`` and ``at_event`` there, then RK4 to the step's end (with ``at_event``
+    when the end is an instant).  The step ends at ``t + h`` exactly, so the output grid is that
+    of an unsplit run.
+    """
+    if not isinstance(segments, (int, np.integer)) or not 1 <= segments <= MAX_SEGMENTS:
+        raise InputError(f"segments: {segments!r} must be an integer in [1, {MAX_SEGMENTS}]")
+    none, plain, event = _segment_functions(system, prepared)
+    piece = ca.Function.conditional(f"{system.name}_piece" + ("_prepared" if prepared else ""), [none, plain], event)
+    npar = system.prepare.nnz_out(0) if prepared else system.np
+    z, p, h = ca.MX.sym("z", system.nx + 1), ca.MX.sym("pd" if prepared else "p", npar), ca.MX.sym("h")
+    t_end = z[0] + h
+    zz = z
+    for j in range(int(segments)):
+        plan = _segment_plan(system, npar, j == 0, j == segments - 1)(zz, p, h, t_end)
+        zz = piece(plan[0], zz, p, plan[1], plan[2])
+    name = f"{system.name}_rk4_split{int(segments)}" + ("_prepared" if prepared else "")
+    return ca.Function(name, [z, p, h], [zz], ["z", "pd" if prepared else "p", "h"], ["z_next"])
 
 
 #: Longest ``fold`` in one level.  casadi's ``fold(n)`` is a ``mapaccum``: it copies its
@@ -340,7 +459,7 @@ def _cached(system: OdeSystem, key: tuple, build) -> ca.Function:
     return fn
 
 
-def rk4_chunk_function(system: OdeSystem, n_steps: int, *, compiled: bool = True) -> ca.Function:
+def rk4_chunk_function(system: OdeSystem, n_steps: int, *, compiled: bool = True, segments: int = 1) -> ca.Function:
     """``n_steps`` RK4 steps rolled with ``fold``: ``(z, p, h) -> z after n_steps``.
 
     Parameters
@@ -350,19 +469,30 @@ def rk4_chunk_function(system: OdeSystem, n_steps: int, *, compiled: bool = True
         Steps per call (>= 1).
     compiled : bool
         Compile to C (cached) or return the casadi VM Function.
+    segments : int
+        Pieces per step at switching instants (:func:`step_segments`; systems with instants only).
     """
     if n_steps < 1:
         raise InputError(f"n_steps: {n_steps} must be >= 1")
+    segments = _segments_of(system, segments)
 
     def build() -> ca.Function:
-        fn = ca.Function(f"{system.name}_rk4_chunk{n_steps}", *_chunk_graph(system, n_steps, 1),
+        fn = ca.Function(f"{system.name}_rk4_chunk{n_steps}{_seg_tag(segments)}", *_chunk_graph(system, n_steps, 1, segments),
                          ["z", "p", "h"], ["z_next"])
         return compile_function(fn) if compiled else fn
 
-    return _cached(system, ("chunk", n_steps, compiled), build)
+    return _cached(system, ("chunk", n_steps, compiled, segments), build)
 
 
-def _chunk_graph(system: OdeSystem, n_steps: int, n_samples: int) -> tuple[list, list]:
+def _segments_of(system: OdeSystem, segments: int) -> int:
+    return int(segments) if system.has_events else 1
+
+
+def _seg_tag(segments: int) -> str:
+    return "" if segments == 1 else f"_seg{segments}"
+
+
+def _chunk_graph(system: OdeSystem, n_steps: int, n_samples: int, segments: int = 1) -> tuple[list, list]:
     """Inputs and output of ``n_samples`` consecutive chunks of ``n_steps`` steps.
 
     With parameter preprocessing the step runs on ``pd = prepare(p)``, computed once here per
@@ -370,7 +500,7 @@ def _chunk_graph(system: OdeSystem, n_steps: int, n_samples: int) -> tuple[list,
     iteration, nested folds of <= :data:`MAX_FOLD`), the samples with ``mapaccum``.
     """
     prepared = system.has_prepared
-    step = rk4_step_function(system, prepared=prepared)
+    step = rk4_step_function(system, prepared=prepared, segments=segments)
     z = ca.MX.sym("z", system.nx + 1)
     p = ca.MX.sym("p", system.np)
     h = ca.MX.sym("h")
@@ -405,15 +535,17 @@ def _sampled_steps(step: ca.Function, k: int) -> ca.Function:
     return ca.Function(f"{step.name()}_s{k}", [z, p, h], [last, every], ["z", "p", "h"], ["z_next", "Z"])
 
 
-def _rk4_block_function(system: OdeSystem, n_steps: int, n_samples: int, compiled: bool) -> ca.Function:
+def _rk4_block_function(system: OdeSystem, n_steps: int, n_samples: int, compiled: bool,
+                        segments: int = 1) -> ca.Function:
     """``n_samples`` consecutive chunk end states from one call: ``(z, p, h) -> Z[nz x n_samples]``."""
+    segments = _segments_of(system, segments)
 
     def build() -> ca.Function:
-        fn = ca.Function(f"{system.name}_rk4_block{n_steps}x{n_samples}", *_chunk_graph(system, n_steps, n_samples),
-                         ["z", "p", "h"], ["Z"])
+        fn = ca.Function(f"{system.name}_rk4_block{n_steps}x{n_samples}{_seg_tag(segments)}",
+                         *_chunk_graph(system, n_steps, n_samples, segments), ["z", "p", "h"], ["Z"])
         return compile_function(fn) if compiled else fn
 
-    return _cached(system, ("block", n_steps, n_samples, compiled), build)
+    return _cached(system, ("block", n_steps, n_samples, compiled, segments), build)
 
 
 #: Members of a batch advanced together by one compiled step when they share the parameter
@@ -428,6 +560,8 @@ BATCH_LANES = 4
 
 
 def _lanes_possible(system: OdeSystem) -> bool:
+    if system.has_events:  # a split step is MX (its pieces are chosen per step)
+        return False
     funcs = [system.rhs_prepared if system.has_prepared else system.rhs]
     post = system.post_step_prepared if system.has_prepared else system.post_step
     return all(f.is_a("SXFunction") for f in funcs + ([post] if post is not None else []))
@@ -764,7 +898,7 @@ def simulate(
         max_abs = checked_positive("max_abs", max_abs)
     stop = should_stop if should_stop is not None else (lambda: False)
     if method == "rk4":
-        t, x = _simulate_rk4(system, x0, p, grid, max_abs, compiled, stop)
+        t, x = _simulate_rk4(system, x0, p, grid, max_abs, compiled, stop, step_segments(system, grid.dt, p))
     elif method == "adaptive":
         if not system.smooth:
             raise InputError(
@@ -853,7 +987,8 @@ class _BufferedMap:
         self._eval()
 
 
-def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: False) -> tuple[np.ndarray, np.ndarray]:
+def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: False,
+                  segments: int = 1) -> tuple[np.ndarray, np.ndarray]:
     times = grid.times
     nz = system.nx + 1
     Z = np.empty((len(times), nz))  # row j: [t, x] at sample j; compiled calls write rows in place
@@ -877,14 +1012,14 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
     n_per_call = samples_per_call(grid.k)
     n_blocks, n_rest = divmod(grid.n_samples_full, n_per_call)
     if n_blocks:
-        block = _Buffered(_rk4_block_function(system, grid.k, n_per_call, compiled), p)
+        block = _Buffered(_rk4_block_function(system, grid.k, n_per_call, compiled, segments), p)
         for _ in range(n_blocks):
             if stop():
                 raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
             block(z, grid.dt, Z[n_done : n_done + n_per_call])
             z = accept(n_per_call)
     if n_rest:
-        chunk = _Buffered(rk4_chunk_function(system, grid.k, compiled=compiled), p)
+        chunk = _Buffered(rk4_chunk_function(system, grid.k, compiled=compiled, segments=segments), p)
         for j in range(n_rest):
             if j % 64 == 0 and stop():
                 raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
@@ -893,10 +1028,10 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
     if grid.r_steps or grid.h_last:
         last = Z[n_done : n_done + 1]
         if grid.r_steps:
-            _Buffered(rk4_chunk_function(system, grid.r_steps, compiled=compiled), p)(z, grid.dt, last)
+            _Buffered(rk4_chunk_function(system, grid.r_steps, compiled=compiled, segments=segments), p)(z, grid.dt, last)
             z = last[0].copy()
         if grid.h_last:
-            _Buffered(rk4_chunk_function(system, 1, compiled=compiled), p)(z, grid.h_last, last)
+            _Buffered(rk4_chunk_function(system, 1, compiled=compiled, segments=segments), p)(z, grid.h_last, last)
         accept(1)
     Z[:, 0] = times
     return times, Z[:, 1:].copy()
@@ -1051,6 +1186,7 @@ def simulate_batch(
     n_done = 1
 
     # Members sharing one parameter vector run in lanes (see BATCH_LANES): same numbers, less work.
+    segments = step_segments(system, grid.dt, P)
     lanes = BATCH_LANES if nb > 1 and bool(np.all(P == P[0])) and _lanes_possible(system) else 1
 
     use_omp = backend == "omp" or (backend == "auto" and compiled and _omp_works())
@@ -1062,8 +1198,8 @@ def simulate_batch(
                 return _LaneMap(raw, nb, lanes, system.nx, np.asarray(P[0], dtype=float), int(n_threads), omp=True)
             fn = _lane_block_function(system, lanes, n_steps, n_samples, compiled)
             return _LaneMap(fn, nb, lanes, system.nx, np.asarray(P[0], dtype=float), int(n_threads))
-        fn = (_rk4_block_function(system, n_steps, n_samples, compiled) if n_samples > 1
-              else rk4_chunk_function(system, n_steps, compiled=compiled))
+        fn = (_rk4_block_function(system, n_steps, n_samples, compiled, segments) if n_samples > 1
+              else rk4_chunk_function(system, n_steps, compiled=compiled, segments=segments))
         return _BufferedMap(fn.map(nb, "thread", int(n_threads)) if nb > 1 else fn, nb, P)
 
     def take(C: np.ndarray) -> None:

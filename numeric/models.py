@@ -81,7 +81,7 @@ sampled law's measurement phase); ``m_rods1..3`` [A m^2] with rods.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -424,6 +424,7 @@ def build_model(
     if clock:
         fixed.append(xn[nx - 1])
     post = ca.Function(f"{label}_post", [t, xp, xn, p], [ca.vertcat(*fixed)], ["t", "x_prev", "x_new", "p"], ["x"])
+    events = _event_functions(label, terms, slices, t, p, P, B_fn, nx)
 
     # outputs: the base signals, then the terms' in list order
     n_body = A @ orb.e_n_Y
@@ -452,7 +453,41 @@ def build_model(
         outputs=outputs,
         output_names=tuple(out_names),
         default_params=np.array(values, dtype=float),
+        **events,
     ))
+
+
+def _event_functions(label: str, terms: Sequence[TorqueTerm], slices: Sequence[slice], t: ca.SX, p: ca.SX,
+                     P: Mapping[str, ca.SX], B_fn: ca.Function, nx: int) -> dict[str, ca.Function]:
+    """The switching instants of the terms that have them (``OdeSystem.event_time``, ``event_gap``,
+    ``at_event``), or {} when no term has any.
+
+    ``event_time(t, p) -> [t_e; tol]`` is the earliest of the terms' next instants (with the
+    smallest tolerance), ``event_gap(p)`` the shortest gap of any term, and ``at_event(t, x, p)``
+    applies every term's switch at ``t`` (each term tells its own instants from ``t``).
+    """
+    timed = [(term.event_time(t, P), term.event_gap(P)) for term in terms]
+    timed = [(te, gap) for te, gap in timed if te is not None]
+    if not timed:
+        return {}
+    te, tol = timed[0][0]
+    gap = timed[0][1]
+    for (te_j, tol_j), gap_j in timed[1:]:
+        te, tol, gap = ca.fmin(te, te_j), ca.fmin(tol, tol_j), ca.fmin(gap, gap_j)
+    x = ca.SX.sym("x", nx)
+    B = B_fn(t, x, p)
+    fixed = []
+    for term, sl in zip(terms, slices):
+        new = term.at_event(StepContext(t=t, state_prev=x[sl], state_new=x[sl], B_prev=None, B_new=B, params=P))
+        fixed.append(x[sl] if new is None else new)
+    first = slices[0].start if slices else nx
+    last = slices[-1].stop if slices else nx
+    x_ev = ca.vertcat(x[0:first], *fixed, x[last:])
+    return {
+        "event_time": ca.Function(f"{label}_event_time", [t, p], [ca.vertcat(te, tol)], ["t", "p"], ["te_tol"]),
+        "event_gap": ca.Function(f"{label}_event_gap", [p], [gap], ["p"], ["gap"]),
+        "at_event": ca.Function(f"{label}_at_event", [t, x, p], [x_ev], ["t", "x", "p"], ["x_after"]),
+    }
 
 
 def direct_dipole_model(inertia, orbit: CircularOrbit, *, mu_e: float | None = None, **terms) -> OdeSystem:

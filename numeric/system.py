@@ -15,6 +15,12 @@ Conventions
   quaternion is renormalised.  Systems with ``post_step is None`` need no bookkeeping.
 - ``smooth`` tells whether the right-hand side is smooth enough for the adaptive (CVODES)
   path; systems with hysteresis switches are not.
+- Switching instants (a sampled control law's sample and actuation instants) are given by
+  ``event_time(t, p) -> [t_e; tol]`` (the first instant after ``t + tol``; ``tol`` is how close a
+  step end must be to take it), ``event_gap(p)`` (the shortest time between instants) and
+  ``at_event(t, x, p) -> x`` (the switch).  The fixed-step integrator lands on every instant: a
+  step with an instant inside is split there (RK4 to the instant, ``post_step``, ``at_event``, then
+  on to the step's end), so the step need not divide the control period.
 
 Parameter preprocessing (optional)
 ----------------------------------
@@ -74,6 +80,13 @@ class OdeSystem:
         ``(t[1], x_prev[nx], x_new[nx], pd[nd]) -> x[nx]``, equal to ``post_step`` likewise.
         Construction checks the split against ``rhs``/``post_step`` at one state (so a copy with a
         replaced ``rhs`` and the old split is refused).
+    event_time : casadi.Function or None
+        ``(t[1], p[np]) -> [t_e; tol]``: the first switching instant after ``t + tol`` [s] and the
+        tolerance [s] within which a step end is that instant (see the module notes).
+    event_gap : casadi.Function or None
+        ``p[np] -> gap``: the shortest time between two instants [s] (> 0).
+    at_event : casadi.Function or None
+        ``(t[1], x[nx], p[np]) -> x[nx]``: the state after the switch at the instant ``t``.
     """
 
     name: str
@@ -88,6 +101,9 @@ class OdeSystem:
     prepare: ca.Function | None = None
     rhs_prepared: ca.Function | None = None
     post_step_prepared: ca.Function | None = None
+    event_time: ca.Function | None = None
+    event_gap: ca.Function | None = None
+    at_event: ca.Function | None = None
 
     def __post_init__(self) -> None:
         nx, npar = len(self.state_names), len(self.param_names)
@@ -99,6 +115,11 @@ class OdeSystem:
         if self.post_step is not None and self.post_step.n_in() != 4:
             raise ValueError(f"{self.name}: post_step must be (t, x_prev, x_new, p) -> x")
         self._check_prepared(nx, npar)
+        events = (self.event_time, self.event_gap, self.at_event)
+        if any(f is not None for f in events) and not all(f is not None for f in events):
+            raise ValueError(f"{self.name}: event_time, event_gap and at_event go together")
+        if self.event_time is not None and self.smooth:
+            raise ValueError(f"{self.name}: a system with switching instants is not smooth (smooth=False)")
 
     def _check_prepared(self, nx: int, npar: int) -> None:
         """The preprocessing split is all-or-nothing and its sizes fit together."""
@@ -140,6 +161,11 @@ class OdeSystem:
     def has_prepared(self) -> bool:
         """True when the system carries the parameter-preprocessing split."""
         return self.prepare is not None
+
+    @property
+    def has_events(self) -> bool:
+        """True when the system has switching instants (``event_time``)."""
+        return self.event_time is not None
 
     @property
     def nx(self) -> int:

@@ -25,7 +25,8 @@ from magstab.numeric.system import OdeSystem
 
 __all__ = ["cached_arrays", "cached_function", "cached_system", "source_digest"]
 
-_FUNCS = ("rhs", "post_step", "outputs", "prepare", "rhs_prepared", "post_step_prepared")
+_FUNCS = ("rhs", "post_step", "outputs", "prepare", "rhs_prepared", "post_step_prepared", "event_time",
+          "event_gap", "at_event")
 _digest: list[str] = []
 
 

@@ -33,10 +33,12 @@ each period ``[t_k, t_k + T_s)``, ``t_k = k T_s``, the magnetometer reads ``B_k 
 the rate estimate is ``D_k = (B_k - B_{k-1}) / T_s`` (none at ``k = 0``: dipole 0 in the first
 period), the dipole ``m_k = law(D_k)`` (saturated) is 0 during the measurement phase
 ``[t_k, t_k + (1 - d) T_s)`` and held during the actuation phase ``[t_k + (1 - d) T_s, t_{k+1})``.
-The sample, the held dipole and the on/off flag are states; their rates are 0 and ``post_step``
+The sample, the held dipole and the on/off flag are states; their rates are 0 and ``at_event``
 changes them at the sample and actuation instants, so the right-hand side stays a pure function
-of ``(t, x, p)``.  The step must divide ``T_s`` and ``(1 - d) T_s`` (the config checks it), and
-a sampled model is non-smooth (fixed-step RK4 only).
+of ``(t, x, p)``.  The law gives its instants (``event_time``, ``event_gap``) and the fixed-step
+integrator lands on each of them, splitting a step that has one inside (RK4 to the instant, the
+switch, RK4 on to the step's end): the step need not divide ``T_s`` or ``(1 - d) T_s``.  A sampled
+model is non-smooth (fixed-step RK4 only).
 """
 
 from __future__ import annotations
@@ -80,13 +82,13 @@ __all__ = [
     "sampling_from",
 ]
 
-#: A sampled law recognises a sample (actuation) instant when ``t / T_s`` is within this many
-#: periods of an integer.  The batch integrator's time accumulates ``t += h`` within a compiled
-#: block: at t ~ 3e4 s (6 orbits) that drifted past the earlier 1e-7 periods (2.5e-8 s at 4 Hz),
-#: and batch members missed sample instants that a single run caught (measured: a 1U at 4 Hz
-#: not detumbled in 20 of 20 sweep members, detumbled at 2.9 h by `simulate`).  Grid points that
-#: are not instants are at least one step away (the step divides T_s and (1 - d) T_s), and the
-#: config keeps the step above 1e-3 T_s, so 1e-4 periods cannot take a neighbour for an instant.
+#: A step end within this many periods of a sample (actuation) instant is that instant (the
+#: integrator splits a step only at instants farther inside it).  The batch integrator's time
+#: accumulates ``t += h`` within a compiled block: at t ~ 3e4 s (6 orbits) that drifted past the
+#: earlier 1e-7 periods (2.5e-8 s at 4 Hz), and batch members missed sample instants that a single
+#: run caught (measured: a 1U at 4 Hz not detumbled in 20 of 20 sweep members, detumbled at 2.9 h
+#: by `simulate`).  The config keeps the step above 1e-3 T_s, so no two step ends are within
+#: 1e-4 periods of one instant.
 _INSTANT_TOL = 1e-4
 
 
@@ -211,6 +213,24 @@ class TorqueTerm:
 
     def post_step(self, step: StepContext) -> ca.SX | None:
         """The term's states after bookkeeping (None: unchanged)."""
+        return None
+
+    # Switching instants (a sampled law's sample and actuation): the fixed-step integrator lands
+    # on them, splitting a step there, and applies ``at_event`` at each (see numeric/system.py).
+    def event_time(self, t: ca.SX, params: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX] | None:
+        """``(t_e, tol)``: the term's first switching instant after ``t + tol`` [s], and ``tol`` [s],
+        within which a step end counts as that instant.  None: the term has no instants."""
+        return None
+
+    def event_gap(self, params: Mapping[str, ca.SX]) -> ca.SX | None:
+        """The shortest time between two of the term's instants [s] (None: no instants)."""
+        return None
+
+    def at_event(self, step: StepContext) -> ca.SX | None:
+        """The term's states after the switch at an instant ``step.t`` (None: unchanged).
+
+        Called by the integrator only where it landed on an instant of some term (within the
+        term's ``tol``); ``state_prev`` is ``state_new`` there."""
         return None
 
     def initial_state(self, B0_body: np.ndarray, params: Mapping[str, float]) -> np.ndarray:
@@ -505,10 +525,11 @@ MAX_DIPOLE_KEY = ConfigKey(
 SAMPLING_KEYS: tuple[ConfigKey, ...] = (
     ConfigKey("sample_period_s", "number", unit="s", lo=0.0, lo_open=True, hi=1e4,
               meaning="Sampled law: magnetometer period T_s; dB/dt from the difference of consecutive samples, the "
-                      "dipole held until the next sample. Omit for the continuous law. run.step_s must divide it."),
+                      "dipole held until the next sample. Omit for the continuous law. The integrator lands on every sample and "
+                      "actuation instant (a step is split there), so run.step_s need not divide it."),
     ConfigKey("duty_cycle", "number", lo=0.0, lo_open=True, hi=1.0,
               meaning="Sampled law: fraction d of each period the torquers are on (1 when omitted), after a "
-                      "measurement phase of (1 - d) T_s with the torquers off; run.step_s must divide (1 - d) T_s."),
+                      "measurement phase of (1 - d) T_s with the torquers off."),
 )
 
 
@@ -691,7 +712,24 @@ class ControlLaw(TorqueTerm):
         m = s[3:6] * s[6]
         return TermParts(dipole=m, state_rhs=ca.SX.zeros(s.numel()), outputs=_outputs3("m_ctrl", m))
 
-    def post_step(self, step: StepContext) -> ca.SX | None:
+    def event_time(self, t: ca.SX, params: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX] | None:
+        if not self.sampled:
+            return None
+        T, d = params["T_sample"], params["duty_cycle"]
+        # the next sample k T and actuation (k + 1 - d) T after t + tol (an instant within tol of
+        # t was taken at t by the step that ended there)
+        te_sample = (ca.floor(t / T + _INSTANT_TOL) + 1) * T
+        a = (1 - d) * T
+        te_act = a + (ca.floor((t - a) / T + _INSTANT_TOL) + 1) * T
+        return ca.fmin(te_sample, te_act), _INSTANT_TOL * T
+
+    def event_gap(self, params: Mapping[str, ca.SX]) -> ca.SX | None:
+        if not self.sampled:
+            return None
+        T, d = params["T_sample"], params["duty_cycle"]
+        return ca.if_else(d >= 1, T, ca.fmin(d, 1 - d) * T)
+
+    def at_event(self, step: StepContext) -> ca.SX | None:
         if not self.sampled:
             return None
         P = step.params

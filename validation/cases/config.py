@@ -48,6 +48,7 @@ import numpy as np
 from magstab.errors import InputError
 from magstab.numeric.attitude import dcm_312, dcm_from_quaternion, quaternion_from_dcm
 from magstab.numeric.inertia import transverse_moment
+from magstab.numeric.integrators import MAX_SEGMENTS
 from magstab.validation.cases.config_table import Table, check_number, did_you_mean
 from magstab.validation.runs.answers import DetumbleCriterion
 from magstab.symbolic import constants as C
@@ -996,20 +997,25 @@ def _sensor_tables(top: Table, raw: Mapping[str, Any], control: ControlConfig | 
 
 
 def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
-    """The run step must divide the sampling period and the measurement phase (1 - d) T_s."""
+    """The run step against the sampled law's instants (the integrator lands on them, splitting steps).
+
+    A step end within 1e-4 of a period of an instant is taken as that instant, so two step ends
+    must not both be that close to one instant: the step is at least 1e-3 of the period.  A step
+    longer than the phases is split at every instant inside it (no work saved); more than
+    :data:`~magstab.numeric.integrators.MAX_SEGMENTS` pieces per step is refused.
+    """
     if not control.sampled:
         return
     T_s, d, h = control.sample_period_s, control.duty_cycle, run.step_s
     if h < 1e-3 * T_s:
         raise InputError(f"{where}run.step_s = {h:g} s: allowed: at least 1e-3 of control.sample_period_s = {T_s:g} s "
-                         "(the sampled law tells its instants from the time to 1e-4 of a period)")
-    for what, span in (("control.sample_period_s", T_s), ("(1 - control.duty_cycle) * control.sample_period_s", (1.0 - d) * T_s)):
-        n = span / h
-        if abs(n - round(n)) > 1e-9 * max(1.0, n):
-            raise InputError(
-                f"{where}run.step_s = {h:g} s must divide {what} = {span:g} s (control.sample_period_s = {T_s:g} s, "
-                f"control.duty_cycle = {d:g}): the torquers switch at step boundaries only"
-            )
+                         "(a step end within 1e-4 of a period of a sample or actuation instant is taken as that instant)")
+    gap = T_s if d >= 1 else min(d, 1.0 - d) * T_s
+    if math.floor(h / gap) + 2 > MAX_SEGMENTS:
+        raise InputError(f"{where}run.step_s = {h:g} s: allowed: at most {(MAX_SEGMENTS - 2) * gap:g} s "
+                         f"({MAX_SEGMENTS - 2} times the shortest phase of the sampled law, {gap:g} s with "
+                         f"control.sample_period_s = {T_s:g} s, control.duty_cycle = {d:g}): the step is split at every "
+                         "sample and actuation instant inside it, so a longer step saves no work")
 
 
 def _unit_vector(t: Table, k: str, v: tuple[float, ...]) -> tuple[float, float, float]:
