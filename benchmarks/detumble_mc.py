@@ -1,8 +1,8 @@
 """Speed of a detumbling Monte Carlo (issue 23): the team's 500-member study, end to end.
 
 The case is the shipped ``cubesat-1u-bdot-normalized-noisy`` (J ~ 1e-3 kg m^2, a 180 deg/s tumble, the
-normalised -Bdot law at 4 Hz with duty 0.6, magnetometer noise, bias and LSB, a residual dipole; RK4 at
-0.05 s, the largest step that divides the 0.1 s measurement phase) with the dispersions of
+normalised -Bdot law at 4 Hz with duty 0.6, magnetometer noise, bias and LSB, a residual dipole) with the
+dispersions of
 ``docs/detumbling.md``: ±5 % 3 sigma on each moment, ±15 % 3 sigma on the torquer limit, a uniform
 attitude on SO(3), 180 deg/s in a uniform direction.  Target (issue 23): 500 members over 20 orbits in
 under 3 minutes on 2 cores.
@@ -12,10 +12,18 @@ report, timed end to end (process start, imports, compiled code, Parquet).  ``--
 runs: the member-steps per second then extrapolate to the target (the integration is linear in the run
 length; process start and model builds are not, so a short run understates the rate slightly).
 
+The RK4 step is chosen for the tumble's accuracy, not tied to the control period (the integrator
+lands on the sample and actuation instants, splitting a step there): ``--step`` (default
+:data:`STEP_S` = 0.25 s, one control period, so each 0.1 s measurement and 0.15 s actuation phase
+is one RK4 piece).  At 180 deg/s that is h |w| = 0.79 rad, 0.28 of RK4's imaginary-axis stability
+limit (2.83); the nominal member's detumble time moves by 0.3 % between 0.25 s and 0.01 s
+(``docs/detumbling.md``).
+
 Usage::
 
     python benchmarks/detumble_mc.py                     # the target itself: 500 x 20 orbits
     python benchmarks/detumble_mc.py --orbits 0.5        # a shorter run, extrapolated
+    python benchmarks/run.py                             # make bench: this is its row "detumble_mc"
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import tempfile
 import time
 import tomllib
@@ -40,6 +49,70 @@ SPECS = (
 TARGET_S = 180.0
 TARGET_MEMBERS = 500
 TARGET_ORBITS = 20.0
+#: RK4 step [s] of the benchmark (see the module notes).
+STEP_S = 0.25
+
+
+def run(*, members: int = TARGET_MEMBERS, orbits: float = TARGET_ORBITS, step_s: float = STEP_S,
+        quick: bool = False, log=print) -> dict:
+    """Time the Monte Carlo through ``run_sweep`` (fresh worker processes); the JSON row.
+
+    Parameters
+    ----------
+    members, orbits : int, float
+        The sweep (the target: 500 x 20 orbits); a shorter one is extrapolated to the target by its
+        member-seconds per second.
+    step_s : float
+        The RK4 step [s].
+    quick : bool
+        40 members x 0.2 orbits (a smoke run; the target is then extrapolated from little work).
+    log : callable
+        Progress lines.
+    """
+    from magstab.validation.cases.config import scenario_paths
+    from magstab.validation.sweeps.plan import plan_sweep
+    from magstab.validation.sweeps.run import run_sweep
+
+    if quick:
+        members, orbits = 40, 0.2
+    log(f"detumble Monte Carlo: {members} members x {orbits:g} orbits, RK4 {step_s:g} s (target "
+        f"{TARGET_MEMBERS} x {TARGET_ORBITS:g} orbits in {TARGET_S:g} s)")
+    with tempfile.TemporaryDirectory() as tmp:
+        text = scenario_paths()["cubesat-1u-bdot-normalized-noisy"].read_text()
+        raw = tomllib.loads(text)
+        text = text.replace("orbits = 6.0", f"orbits = {orbits}").replace(
+            "window_orbits = [5.0, 6.0]", f"window_orbits = [{orbits / 2}, {orbits}]").replace(
+            f"step_s = {raw['run']['step_s']}", f"step_s = {step_s}")
+        case = Path(tmp) / "case.toml"
+        case.write_text(text)
+        plan = plan_sweep(case, list(SPECS), runs=members, seed=1)
+        ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        run_sweep(plan, Path(tmp) / "out", report=False, progress=None)
+        wall = time.perf_counter() - t0
+        ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        import pandas as pd
+
+        res = pd.read_parquet(Path(tmp) / "out" / "results.parquet")
+    cpu = (ru1.ru_utime + ru1.ru_stime) - (ru0.ru_utime + ru0.ru_stime)
+    period = 2 * math.pi / math.sqrt(3.986004418e14 / ((6371.2 + raw["orbit"]["altitude_km"]) * 1e3) ** 3)
+    member_s = members * orbits * period
+    target_member_s = TARGET_MEMBERS * TARGET_ORBITS * period
+    rate = member_s / wall
+    detumbled = res["detumble_time_h"].notna()
+    out = {
+        "members": members, "orbits": orbits, "step_s": step_s, "wall_s": wall, "cpu_s_workers": cpu,
+        "member_simulated_s_per_s": rate, "cpu_us_per_member_simulated_s": cpu / member_s * 1e6,
+        "cores": os.cpu_count(), "load_average": os.getloadavg(),
+        "ok": int((res["status"] == "ok").sum()), "detumbled": int(detumbled.sum()),
+        "detumble_time_h_median": float(res.loc[detumbled, "detumble_time_h"].median()) if detumbled.any() else None,
+        "target": {"members": TARGET_MEMBERS, "orbits": TARGET_ORBITS, "seconds": TARGET_S,
+                   "extrapolated_s": target_member_s / rate, "met": target_member_s / rate <= TARGET_S,
+                   "cpu_s_extrapolated": cpu / member_s * target_member_s},
+    }
+    log(f"  {wall:.1f} s wall, {cpu:.1f} s CPU in the workers, {out['ok']} ok, {out['detumbled']} detumbled; "
+        f"target extrapolated {out['target']['extrapolated_s']:.0f} s ({'met' if out['target']['met'] else 'not met'})")
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,35 +120,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--members", type=int, default=TARGET_MEMBERS)
     ap.add_argument("--orbits", type=float, default=TARGET_ORBITS)
+    ap.add_argument("--step", type=float, default=STEP_S, help="RK4 step [s]")
     ap.add_argument("--output", default=str(Path(__file__).with_name("detumble_results.json")))
     args = ap.parse_args(argv)
-
-    from magstab.validation.cases.config import scenario_paths
-    from magstab.validation.sweeps.plan import plan_sweep
-    from magstab.validation.sweeps.run import run_sweep
-
-    with tempfile.TemporaryDirectory() as tmp:
-        text = scenario_paths()["cubesat-1u-bdot-normalized-noisy"].read_text()
-        raw = tomllib.loads(text)
-        text = text.replace("orbits = 6.0", f"orbits = {args.orbits}").replace(
-            "window_orbits = [5.0, 6.0]", f"window_orbits = [{args.orbits / 2}, {args.orbits}]")
-        case = Path(tmp) / "case.toml"
-        case.write_text(text)
-        plan = plan_sweep(case, list(SPECS), runs=args.members, seed=1)
-        t0 = time.perf_counter()
-        run_sweep(plan, Path(tmp) / "out", report=False, progress=None)
-        wall = time.perf_counter() - t0
-    step = float(raw["run"]["step_s"])
-    period = 2 * math.pi / math.sqrt(3.986004418e14 / ((6371.2 + raw["orbit"]["altitude_km"]) * 1e3) ** 3)
-    steps = args.members * args.orbits * period / step
-    target_steps = TARGET_MEMBERS * TARGET_ORBITS * period / step
-    rate = steps / wall
-    out = {
-        "members": args.members, "orbits": args.orbits, "step_s": step, "wall_s": wall,
-        "member_steps_per_s": rate, "cores": os.cpu_count(), "load_average": os.getloadavg(),
-        "target": {"members": TARGET_MEMBERS, "orbits": TARGET_ORBITS, "seconds": TARGET_S,
-                   "extrapolated_s": target_steps / rate, "met": target_steps / rate <= TARGET_S},
-    }
+    out = run(members=args.members, orbits=args.orbits, step_s=args.step)
     print(json.dumps(out, indent=2))
     Path(args.output).write_text(json.dumps(out, indent=2) + "\n")
     return 0

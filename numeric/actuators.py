@@ -8,8 +8,13 @@ body dipole the law neither commands nor sees (electronics, harness, magnetised 
 ``m_res x B`` acts on the dynamics all the time, through :class:`ResidualDipole`, a torque term of
 its own (parameters ``m_res1..3``, output-free).
 
-Not yet modelled: the coils' first-order rise time (a command reaches its value after a lag);
-the case file refuses the key rather than ignoring it.
+and the coils' first-order *rise time* ``tau``: the dipole follows the command through
+``m' = (m_cmd - m) / tau``.  With a sampled law the command is piecewise constant between the
+instants the integrator lands on, so the dipole is the exact solution
+``m(t) = c + (m_act - c) exp(-(t - t_act) / tau)`` from the dipole ``m_act`` at the last instant
+``t_act`` (states of the law), for any tau and any step; with a continuous law ``m`` is an ODE state
+(RK4 is stable for ``h < 2.785 tau``; the step check sets it against the step).  The law's term carries
+it (:attr:`~magstab.numeric.torques.ControlLaw.rise_time_s`, parameter ``tau_torquer``).
 """
 
 from __future__ import annotations
@@ -59,13 +64,16 @@ class Torquers:
         ``control.max_dipole_A_m2``, or ideal torquers).
     residual_dipole_A_m2 : 3 floats
         Constant body dipole of the satellite [A m^2].
+    rise_time_s : float, optional
+        First-order time constant of the coils [s] (None: the dipole is the command at once).
     """
 
     max_dipole_A_m2: tuple[float, float, float] | None = None
     residual_dipole_A_m2: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rise_time_s: float | None = None
 
     name: ClassVar[str] = "torquers"
-    title: ClassVar[str] = "magnetorquers (per-axis limit, residual dipole)"
+    title: ClassVar[str] = "magnetorquers (per-axis limit, residual dipole, rise time)"
     unit: ClassVar[str] = "A m^2"
     KEYS: ClassVar[tuple[ConfigKey, ...]] = (
         ConfigKey("max_dipole_A_m2", "vector3", unit="A m^2", lo=0.0, lo_open=True, hi=1e4,
@@ -73,6 +81,10 @@ class Torquers:
                           "not with control.max_dipole_A_m2"),
         ConfigKey("residual_dipole_A_m2", "vector3", unit="A m^2", default=(0.0, 0.0, 0.0), lo=-1e3, hi=1e3,
                   meaning="the satellite's own constant body dipole, which the law neither commands nor sees"),
+        ConfigKey("rise_time_s", "number", unit="s", lo=0.0, lo_open=True, hi=1e4,
+                  meaning="first-order time constant of the coils: the dipole follows the command through "
+                          "m' = (m_cmd - m)/tau (exactly between a sampled law's instants). Omit: the dipole is the "
+                          "command at once"),
     )
 
     @classmethod
@@ -80,7 +92,8 @@ class Torquers:
         """The part from the validated ``[torquers]`` values (``Table.read_all(KEYS)``)."""
         lim = values.get("max_dipole_A_m2")
         return cls(max_dipole_A_m2=None if lim is None else tuple(float(x) for x in lim),  # type: ignore[arg-type]
-                   residual_dipole_A_m2=tuple(float(x) for x in values["residual_dipole_A_m2"]))  # type: ignore[arg-type]
+                   residual_dipole_A_m2=tuple(float(x) for x in values["residual_dipole_A_m2"]),  # type: ignore[arg-type]
+                   rise_time_s=None if values.get("rise_time_s") is None else float(values["rise_time_s"]))
 
     def terms(self) -> tuple[TorqueTerm, ...]:
         """The torque terms this part adds to a model (the residual dipole when it is not zero)."""

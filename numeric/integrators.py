@@ -75,6 +75,7 @@ __all__ = [
     "checked_positive",
     "checked_state",
     "MAX_SEGMENTS",
+    "outputs_at",
     "step_segments",
 ]
 
@@ -248,10 +249,9 @@ MAX_SEGMENTS = 16
 def step_segments(system: OdeSystem, h: float, P: np.ndarray | None = None) -> int:
     """How many pieces a step of ``h`` may need at ``system``'s switching instants (1: none).
 
-    A step is cut at every instant more than ``tol`` inside it; instants are at least
-    ``event_gap(p)`` apart, so at most ``floor(h / gap) + 1`` of them lie inside: that many cuts
-    plus the final piece, for the member (row of ``P``, default the system's parameters) with the
-    shortest gap.
+    A step is cut at every instant more than ``tol`` inside it: at most ``events_within(h, p)``
+    of them, for the member (row of ``P``, default the system's parameters) with the most; that
+    many cuts plus the final piece.
 
     Raises
     ------
@@ -261,15 +261,12 @@ def step_segments(system: OdeSystem, h: float, P: np.ndarray | None = None) -> i
     if not system.has_events:
         return 1
     rows = np.atleast_2d(system.default_params if P is None else P)
-    gaps = np.array([float(system.event_gap(r)) for r in np.unique(rows, axis=0)])
-    gap = float(np.min(gaps))
-    if not gap > 0:
-        raise InputError(f"system {system.name!r}: its switching instants are {gap!r} s apart; they must be > 0 s apart")
-    n = int(math.floor(h / gap)) + 2
+    n = max(int(float(system.events_within(h, r))) for r in np.unique(rows, axis=0)) + 1
     if n > MAX_SEGMENTS:
-        raise InputError(f"dt = {h:g} s: allowed: at most {(MAX_SEGMENTS - 2) * gap:g} s, i.e. {MAX_SEGMENTS - 2} times the "
-                         f"shortest time between switching instants ({gap:g} s; a sampled law's phase): each instant "
-                         "inside a step splits it, so a longer step saves no work")
+        raise InputError(f"dt = {h:g} s: allowed: a step that holds at most {MAX_SEGMENTS - 1} switching instants "
+                         f"(this one holds up to {n - 1}: a sampled law's sample and actuation instants, and a "
+                         "magnetometer's own readings); each instant inside a step splits it, so a longer step "
+                         "saves no work")
     return n
 
 
@@ -286,7 +283,9 @@ def _segment_functions(system: OdeSystem, prepared: bool) -> tuple[ca.Function, 
     k1 = f(t, x, p)
     k2 = f(t + hs / 2, x + hs / 2 * k1, p)
     k3 = f(t + hs / 2, x + hs / 2 * k2, p)
-    k4 = f(t + hs, x + hs * k3, p)
+    # k4 at tn, the piece's end (t + hs itself for a whole step, the instant for a cut: within an
+    # ulp of t + hs), so that the field at the instant is computed once for k4 and the switch
+    k4 = f(tn, x + hs * k3, p)
     x_new = x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     if post is not None:
         x_new = post(tn, x, x_new, p)
@@ -790,6 +789,15 @@ def _outputs_map(system: OdeSystem, n: int, compiled: bool) -> ca.Function:
         return compile_function(fn) if compiled else fn
 
     return _cached(system, ("outputs", n, compiled), build)
+
+
+def outputs_at(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``system.outputs`` at the samples ``t`` (M,), states ``x`` (M, nx): ``(M, ny)``, compiled for
+    long runs (as :func:`simulate` computes its trajectory's outputs)."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    if system.outputs is None or t.size == 0:
+        return np.zeros((t.size, len(system.output_names)))
+    return _eval_outputs(system, t, np.asarray(x, dtype=float), np.asarray(p, dtype=float))
 
 
 def _eval_outputs(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray,

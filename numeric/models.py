@@ -459,21 +459,22 @@ def build_model(
 
 def _event_functions(label: str, terms: Sequence[TorqueTerm], slices: Sequence[slice], t: ca.SX, p: ca.SX,
                      P: Mapping[str, ca.SX], B_fn: ca.Function, nx: int) -> dict[str, ca.Function]:
-    """The switching instants of the terms that have them (``OdeSystem.event_time``, ``event_gap``,
-    ``at_event``), or {} when no term has any.
+    """The switching instants of the terms that have them (``OdeSystem.event_time``,
+    ``events_within``, ``at_event``), or {} when no term has any.
 
     ``event_time(t, p) -> [t_e; tol]`` is the earliest of the terms' next instants (with the
-    smallest tolerance), ``event_gap(p)`` the shortest gap of any term, and ``at_event(t, x, p)``
-    applies every term's switch at ``t`` (each term tells its own instants from ``t``).
+    smallest tolerance), ``events_within(h, p)`` the sum of the terms' counts, and
+    ``at_event(t, x, p)`` applies every term's switch at ``t`` (each term tells its own instants
+    from ``t``).
     """
-    timed = [(term.event_time(t, P), term.event_gap(P)) for term in terms]
-    timed = [(te, gap) for te, gap in timed if te is not None]
+    h = ca.SX.sym("h")
+    timed = [(term.event_time(t, P), term.events_within(h, P)) for term in terms]
+    timed = [(te, n) for te, n in timed if te is not None]
     if not timed:
         return {}
-    te, tol = timed[0][0]
-    gap = timed[0][1]
-    for (te_j, tol_j), gap_j in timed[1:]:
-        te, tol, gap = ca.fmin(te, te_j), ca.fmin(tol, tol_j), ca.fmin(gap, gap_j)
+    (te, tol), count = timed[0]
+    for (te_j, tol_j), n_j in timed[1:]:
+        te, tol, count = ca.fmin(te, te_j), ca.fmin(tol, tol_j), count + n_j
     x = ca.SX.sym("x", nx)
     B = B_fn(t, x, p)
     fixed = []
@@ -485,7 +486,7 @@ def _event_functions(label: str, terms: Sequence[TorqueTerm], slices: Sequence[s
     x_ev = ca.vertcat(x[0:first], *fixed, x[last:])
     return {
         "event_time": ca.Function(f"{label}_event_time", [t, p], [ca.vertcat(te, tol)], ["t", "p"], ["te_tol"]),
-        "event_gap": ca.Function(f"{label}_event_gap", [p], [gap], ["p"], ["gap"]),
+        "events_within": ca.Function(f"{label}_events_within", [h, p], [count], ["h", "p"], ["n"]),
         "at_event": ca.Function(f"{label}_at_event", [t, x, p], [x_ev], ["t", "x", "p"], ["x_after"]),
     }
 

@@ -34,7 +34,8 @@ import numpy as np
 
 from magstab.errors import InputError
 from magstab.numeric.codegen import compile_function
-from magstab.numeric.integrators import checked_params, checked_positive, checked_state, rk4_step_function
+from magstab.numeric.integrators import (checked_params, checked_positive, checked_state, rk4_step_function,
+                                        step_segments)
 from magstab.numeric.system import OdeSystem
 
 __all__ = [
@@ -136,7 +137,13 @@ def flow_map(
     p = ca.MX.sym("p", system.np)
     T = _period_expr(period, p)
     if method == "rk4":
-        step = rk4_step_function(system)
+        segments = 1
+        if system.has_events:  # a sampled law: split the steps at its instants (a period known in seconds)
+            if callable(period):
+                raise InputError(f"period: a function of the parameters, refused for system {system.name!r} with "
+                                 "switching instants (give the period in seconds)")
+            segments = step_segments(system, float(period) / n_steps)
+        step = rk4_step_function(system, segments=segments)
         z0 = ca.vertcat(float(t0), x0)
         h = T / n_steps
         zT = step.fold(n_steps)(z0, p, h) if n_steps > 1 else step(z0, p, h)

@@ -4,9 +4,12 @@
 
 ``"magnetometer"``  :class:`Magnetometer`: the field the law sees is
 ``B_meas = Q(B_true + bias + sigma * n_k)`` per body axis, ``n_k`` standard normal draws, one
-triple per reading, and ``Q`` rounding to the LSB (none when ``lsb = 0``).  It is read at the
-sampled law's sample instants (the start of each control period: :class:`~magstab.numeric.torques.Sampling`),
-so its sample period is the control's ``sample_period_s``; the dynamics keep the true field.
+triple per reading, and ``Q`` rounding to the LSB (none when ``lsb = 0``).  By default it is read at
+the sampled law's sample instants (the start of each control period:
+:class:`~magstab.numeric.torques.Sampling`); with a ``sample_period_s`` of its own it reads at
+``j T_mag`` and holds the reading (states ``magnetometer.B1..3``), and at each control sample instant
+the law uses the last reading at or before it.  The integrator lands on those instants too.  The
+dynamics keep the true field.
 
 Random numbers, reproducibly and inside the compiled model
 ----------------------------------------------------------
@@ -80,15 +83,20 @@ class Magnetometer:
         Quantisation step [T] (0: none).
     seed : int
         Seed of the generator, 1 .. 2^31 - 2.
+    sample_period_s : float, optional
+        The magnetometer's own sample period [s] (parameter ``T_mag``): it reads at ``j T_mag`` and
+        holds the reading, and the law uses the reading of the last sample instant at or before each
+        of its control instants (sample-and-hold).  None: it reads at the control's sample instants.
     """
 
     noise_rms_T: tuple[float, float, float] = (0.0, 0.0, 0.0)
     bias_T: tuple[float, float, float] = (0.0, 0.0, 0.0)
     lsb_T: float = 0.0
     seed: int = 1
+    sample_period_s: float | None = None
 
     name: ClassVar[str] = "magnetometer"
-    title: ClassVar[str] = "magnetometer (white noise, bias, LSB quantisation; read at the control's sample instants)"
+    title: ClassVar[str] = "magnetometer (white noise, bias, LSB quantisation, sample-and-hold)"
     unit: ClassVar[str] = "T"
     KEYS: ClassVar[tuple[ConfigKey, ...]] = (
         ConfigKey("noise_rms_uT", "vector3", unit="uT", default=(0.0, 0.0, 0.0), lo=0.0, hi=1e3,
@@ -99,6 +107,10 @@ class Magnetometer:
                   meaning="quantisation step (0: none); each reading is rounded to a multiple of it"),
         ConfigKey("seed", "integer", default=1, lo=1, hi=2**31 - 2,
                   meaning="seed of the noise (the same seed gives the same readings on every machine)"),
+        ConfigKey("sample_period_s", "number", unit="s", lo=0.0, lo_open=True, hi=1e4,
+                  meaning="the magnetometer's own sample period: it reads at multiples of it and holds the "
+                          "reading; at each control sample instant the law uses the last reading (at or before "
+                          "that instant). Omit: it reads at the control's sample instants"),
     )
 
     def __post_init__(self) -> None:
@@ -110,13 +122,16 @@ class Magnetometer:
             raise InputError(f"magnetometer.lsb: {self.lsb_T!r} must be a finite number >= 0")
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or not 1 <= int(self.seed) <= 2**31 - 2:
             raise InputError(f"magnetometer.seed: {self.seed!r} must be an integer in 1 .. {2**31 - 2}")
+        if self.sample_period_s is not None and not (math.isfinite(self.sample_period_s) and self.sample_period_s > 0):
+            raise InputError(f"magnetometer.sample_period_s: {self.sample_period_s!r} must be a finite number > 0 [s]")
 
     @classmethod
     def from_config(cls, values: Mapping[str, Any]) -> "Magnetometer":
         """The part from the validated ``[magnetometer]`` values (``Table.read_all(KEYS)``, in uT)."""
         return cls(noise_rms_T=tuple(1e-6 * float(x) for x in values["noise_rms_uT"]),  # type: ignore[arg-type]
                    bias_T=tuple(1e-6 * float(x) for x in values["bias_uT"]),  # type: ignore[arg-type]
-                   lsb_T=1e-6 * float(values["lsb_uT"]), seed=int(values["seed"]))
+                   lsb_T=1e-6 * float(values["lsb_uT"]), seed=int(values["seed"]),
+                   sample_period_s=None if values.get("sample_period_s") is None else float(values["sample_period_s"]))
 
     def parameters(self) -> dict[str, float]:
         """Model parameters: ``mag_noise1..3``, ``mag_bias1..3`` [T], ``mag_lsb`` [T], ``mag_seed``."""
@@ -124,9 +139,18 @@ class Magnetometer:
         out.update({f"mag_bias{j + 1}": v for j, v in enumerate(self.bias_T)})
         out["mag_lsb"] = self.lsb_T
         out["mag_seed"] = float(self.seed)  # read only by the initial state (a member's own seed in a batch)
+        if self.sample_period_s is not None:
+            out["T_mag"] = float(self.sample_period_s)
         return out
 
     state_names: ClassVar[tuple[str, ...]] = ("magnetometer.rng",)
+    #: The held reading's states, with a sample period of its own.
+    held_names: ClassVar[tuple[str, ...]] = ("magnetometer.B1", "magnetometer.B2", "magnetometer.B3")
+
+    def states(self) -> tuple[str, ...]:
+        """The states the magnetometer adds to the law's: the generator, and the held reading when it
+        has a sample period of its own."""
+        return self.state_names + (self.held_names if self.sample_period_s is not None else ())
 
     def measure(self, B: ca.SX, rng: ca.SX, params: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
         """The reading of the true body field ``B`` and the generator's next state (casadi)."""

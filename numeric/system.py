@@ -17,7 +17,8 @@ Conventions
   path; systems with hysteresis switches are not.
 - Switching instants (a sampled control law's sample and actuation instants) are given by
   ``event_time(t, p) -> [t_e; tol]`` (the first instant after ``t + tol``; ``tol`` is how close a
-  step end must be to take it), ``event_gap(p)`` (the shortest time between instants) and
+  step end must be to take it), ``events_within(h, p)`` (the most instants in any interval of length
+  ``h``) and
   ``at_event(t, x, p) -> x`` (the switch).  The fixed-step integrator lands on every instant: a
   step with an instant inside is split there (RK4 to the instant, ``post_step``, ``at_event``, then
   on to the step's end), so the step need not divide the control period.
@@ -83,8 +84,8 @@ class OdeSystem:
     event_time : casadi.Function or None
         ``(t[1], p[np]) -> [t_e; tol]``: the first switching instant after ``t + tol`` [s] and the
         tolerance [s] within which a step end is that instant (see the module notes).
-    event_gap : casadi.Function or None
-        ``p[np] -> gap``: the shortest time between two instants [s] (> 0).
+    events_within : casadi.Function or None
+        ``(h, p[np]) -> n``: the most instants any time interval of length ``h`` [s] holds.
     at_event : casadi.Function or None
         ``(t[1], x[nx], p[np]) -> x[nx]``: the state after the switch at the instant ``t``.
     """
@@ -102,7 +103,7 @@ class OdeSystem:
     rhs_prepared: ca.Function | None = None
     post_step_prepared: ca.Function | None = None
     event_time: ca.Function | None = None
-    event_gap: ca.Function | None = None
+    events_within: ca.Function | None = None
     at_event: ca.Function | None = None
 
     def __post_init__(self) -> None:
@@ -115,9 +116,9 @@ class OdeSystem:
         if self.post_step is not None and self.post_step.n_in() != 4:
             raise ValueError(f"{self.name}: post_step must be (t, x_prev, x_new, p) -> x")
         self._check_prepared(nx, npar)
-        events = (self.event_time, self.event_gap, self.at_event)
+        events = (self.event_time, self.events_within, self.at_event)
         if any(f is not None for f in events) and not all(f is not None for f in events):
-            raise ValueError(f"{self.name}: event_time, event_gap and at_event go together")
+            raise ValueError(f"{self.name}: event_time, events_within and at_event go together")
         if self.event_time is not None and self.smooth:
             raise ValueError(f"{self.name}: a system with switching instants is not smooth (smooth=False)")
 

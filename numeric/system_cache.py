@@ -26,7 +26,7 @@ from magstab.numeric.system import OdeSystem
 __all__ = ["cached_arrays", "cached_function", "cached_system", "source_digest"]
 
 _FUNCS = ("rhs", "post_step", "outputs", "prepare", "rhs_prepared", "post_step_prepared", "event_time",
-          "event_gap", "at_event")
+          "events_within", "at_event")
 _digest: list[str] = []
 
 

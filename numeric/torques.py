@@ -35,7 +35,7 @@ period), the dipole ``m_k = law(D_k)`` (saturated) is 0 during the measurement p
 ``[t_k, t_k + (1 - d) T_s)`` and held during the actuation phase ``[t_k + (1 - d) T_s, t_{k+1})``.
 The sample, the held dipole and the on/off flag are states; their rates are 0 and ``at_event``
 changes them at the sample and actuation instants, so the right-hand side stays a pure function
-of ``(t, x, p)``.  The law gives its instants (``event_time``, ``event_gap``) and the fixed-step
+of ``(t, x, p)``.  The law gives its instants (``event_time``, ``events_within``) and the fixed-step
 integrator lands on each of them, splitting a step that has one inside (RK4 to the instant, the
 switch, RK4 on to the step's end): the step need not divide ``T_s`` or ``(1 - d) T_s``.  A sampled
 model is non-smooth (fixed-step RK4 only).
@@ -222,8 +222,9 @@ class TorqueTerm:
         within which a step end counts as that instant.  None: the term has no instants."""
         return None
 
-    def event_gap(self, params: Mapping[str, ca.SX]) -> ca.SX | None:
-        """The shortest time between two of the term's instants [s] (None: no instants)."""
+    def events_within(self, h: ca.SX, params: Mapping[str, ca.SX]) -> ca.SX | None:
+        """The most of the term's instants that any time interval of length ``h`` [s] holds
+        (None: no instants); the integrator splits a step into at most that many + 1 pieces."""
         return None
 
     def at_event(self, step: StepContext) -> ca.SX | None:
@@ -596,6 +597,9 @@ class ControlLaw(TorqueTerm):
     #: the adaptive integrator does not take).
     switching: ClassVar[bool] = False
     label: ClassVar[str] = "control"
+    #: The torquers' first-order rise time tau [s] (``[torquers] rise_time_s``; None: they make the
+    #: command at once).  Keyword-only, so that the laws' own fields keep their order.
+    rise_time_s: float | None = field(default=None, kw_only=True)
 
     @classmethod
     def from_config(cls, values: Mapping[str, Any]) -> "ControlLaw":
@@ -688,46 +692,97 @@ class ControlLaw(TorqueTerm):
             out.update(T_sample=s.period_s, duty_cycle=s.duty_cycle)
             if s.magnetometer is not None:
                 out.update(s.magnetometer.parameters())
+        if self.rise_time_s is not None:
+            out["tau_torquer"] = float(self.rise_time_s)
         return out
+
+    # The sampled law's states: B_sample1..3, m_held1..3, on, then the magnetometer's (generator,
+    # held reading), then with a rise time the torquers' dipole m_act1..3 at the last instant t_act.
+    # The continuous law's, with a rise time: the torquers' dipole m_lag1..3 (an ODE state).
+    def _magnetometer(self) -> Magnetometer | None:
+        s = self.sampling_spec
+        return None if s is None else s.magnetometer
+
+    def _lag_names(self) -> tuple[str, ...]:
+        if self.rise_time_s is None:
+            return ()
+        if not self.sampled:
+            return tuple(f"{self.stem}.m_lag{j}" for j in (1, 2, 3))
+        return tuple(f"{self.stem}.m_act{j}" for j in (1, 2, 3)) + (f"{self.stem}.t_act",)
 
     def state_names(self) -> tuple[str, ...]:
         if not self.sampled:
-            return ()
+            return self._lag_names()
         stem = self.stem
-        mag = () if self.sampling_spec.magnetometer is None else Magnetometer.state_names  # type: ignore[union-attr]
+        mag = self._magnetometer()
         return (tuple(f"{stem}.B_sample{j}" for j in (1, 2, 3)) + tuple(f"{stem}.m_held{j}" for j in (1, 2, 3))
-                + (f"{stem}.on",) + mag)
+                + (f"{stem}.on",) + (() if mag is None else mag.states()) + self._lag_names())
+
+    def _lag_offset(self) -> int:
+        return len(self.state_names()) - len(self._lag_names())
 
     def _law(self, params: Mapping[str, ca.SX], w, B, A_dB, D) -> ca.SX:
         sat = self._saturation() is not None and self.clips
-        names = tuple(self.parameters())
+        names = tuple(n for n in self.parameters() if n != "tau_torquer")
         f = _law_function(type(self), names, not self.sampled, sat)
         return f(ca.vertcat(*[params[n] for n in names]) if names else ca.SX(0, 1), w, B, A_dB, D)
+
+    def _lagged(self, s: ca.SX, t: ca.SX, tau: ca.SX) -> ca.SX:
+        """The torquers' dipole at ``t`` of a sampled law with a rise time: the exact first-order
+        response to the command held since the last instant, ``c + (m_act - c) exp(-(t - t_act)/tau)``."""
+        i = self._lag_offset()
+        c = s[3:6] * s[6]
+        return c + (s[i : i + 3] - c) * ca.exp(-(t - s[i + 3]) / tau)
 
     def parts(self, ctx: TermContext) -> TermParts:
         if not self.sampled:
             m = self._law(ctx.params, ctx.w, ctx.B_body, ctx.A_dB_Y, ctx.dB_body_dt)
-            return TermParts(dipole=m, outputs=_outputs3("m_ctrl", m))
+            if self.rise_time_s is None:
+                return TermParts(dipole=m, outputs=_outputs3("m_ctrl", m))
+            # the torquers follow the command m' = (m_cmd - m) / tau (RK4 needs h < 2.785 tau: the step check)
+            m_act = ctx.state
+            return TermParts(dipole=m_act, state_rhs=(m - m_act) / ctx.params["tau_torquer"],
+                             outputs=_outputs3("m_ctrl", m_act))
         s = ctx.state
-        m = s[3:6] * s[6]
+        m = s[3:6] * s[6] if self.rise_time_s is None else self._lagged(s, ctx.t, ctx.params["tau_torquer"])
         return TermParts(dipole=m, state_rhs=ca.SX.zeros(s.numel()), outputs=_outputs3("m_ctrl", m))
 
     def event_time(self, t: ca.SX, params: Mapping[str, ca.SX]) -> tuple[ca.SX, ca.SX] | None:
         if not self.sampled:
             return None
         T, d = params["T_sample"], params["duty_cycle"]
+        mag = self._magnetometer()
+        own = mag is not None and mag.sample_period_s is not None
+        # one tolerance for every family of instants, 1e-4 of the shortest period, in each period's units
+        tol = _INSTANT_TOL * (ca.fmin(T, params["T_mag"]) if own else T)
+        tol_T = tol / T if own else _INSTANT_TOL
         # the next sample k T and actuation (k + 1 - d) T after t + tol (an instant within tol of
         # t was taken at t by the step that ended there)
-        te_sample = (ca.floor(t / T + _INSTANT_TOL) + 1) * T
+        te_sample = (ca.floor(t / T + tol_T) + 1) * T
         a = (1 - d) * T
-        te_act = a + (ca.floor((t - a) / T + _INSTANT_TOL) + 1) * T
-        return ca.fmin(te_sample, te_act), _INSTANT_TOL * T
+        te_act = a + (ca.floor((t - a) / T + tol_T) + 1) * T
+        te = ca.fmin(te_sample, te_act)
+        if own:  # the magnetometer's own readings j T_mag
+            Tm = params["T_mag"]
+            te = ca.fmin(te, (ca.floor(t / Tm + tol / Tm) + 1) * Tm)
+        return te, tol
 
-    def event_gap(self, params: Mapping[str, ca.SX]) -> ca.SX | None:
+    def events_within(self, h: ca.SX, params: Mapping[str, ca.SX]) -> ca.SX | None:
         if not self.sampled:
             return None
         T, d = params["T_sample"], params["duty_cycle"]
-        return ca.if_else(d >= 1, T, ca.fmin(d, 1 - d) * T)
+        # samples and actuations alternate, the shorter phase apart (one lattice when d = 1)
+        gap = ca.if_else(d >= 1, T, ca.fmin(d, 1 - d) * T)
+        n = ca.floor(h / gap) + 1
+        mag = self._magnetometer()
+        if mag is not None and mag.sample_period_s is not None:  # the readings: a lattice of their own
+            n = n + ca.floor(h / params["T_mag"]) + 1
+        return n
+
+    def _at(self, t: ca.SX, period: ca.SX, offset: ca.SX, tol: ca.SX) -> ca.SX:
+        """Whether ``t`` is within ``tol`` [s] of an instant ``offset + k period``."""
+        n = (t - offset) / period
+        return ca.fabs(n - ca.floor(n + 0.5)) * period < tol
 
     def at_event(self, step: StepContext) -> ca.SX | None:
         if not self.sampled:
@@ -736,35 +791,53 @@ class ControlLaw(TorqueTerm):
         T, d = P["T_sample"], P["duty_cycle"]
         s = step.state_new
         B_last, m_held, on = s[0:3], s[3:6], s[6]
-        n = step.t / T
-        at_sample = ca.fabs(n - ca.floor(n + 0.5)) < _INSTANT_TOL
-        a = (step.t - (1 - d) * T) / T
-        at_actuation = ca.fabs(a - ca.floor(a + 0.5)) < _INSTANT_TOL
-        mag = self.sampling_spec.magnetometer  # type: ignore[union-attr]
-        B_read, rng_tail = step.B_new, []
-        if mag is not None:  # the law reads the magnetometer; the generator advances only at a sample
+        mag = self._magnetometer()
+        own = mag is not None and mag.sample_period_s is not None
+        if own:
+            tol = _INSTANT_TOL * ca.fmin(T, P["T_mag"])
+            at_sample = self._at(step.t, T, 0, tol)
+            at_actuation = self._at(step.t, T, (1 - d) * T, tol)
+        else:  # as before the magnetometer had a period of its own (the same numbers)
+            n = step.t / T
+            at_sample = ca.fabs(n - ca.floor(n + 0.5)) < _INSTANT_TOL
+            a = (step.t - (1 - d) * T) / T
+            at_actuation = ca.fabs(a - ca.floor(a + 0.5)) < _INSTANT_TOL
+        B_read, mag_tail = step.B_new, []
+        if mag is not None and not own:  # read at the control's samples; the generator advances only there
             B_read, rng_new = mag.measure(step.B_new, s[7], P)
-            rng_tail = [ca.if_else(at_sample, rng_new, s[7])]
+            mag_tail = [ca.if_else(at_sample, rng_new, s[7])]
+        elif own:  # a reading at each j T_mag, held; the law takes the last one (this instant's first)
+            at_read = self._at(step.t, P["T_mag"], 0, tol)
+            reading, rng_new = mag.measure(step.B_new, s[7], P)
+            B_read = ca.if_else(at_read, reading, s[8:11])
+            mag_tail = [ca.if_else(at_read, rng_new, s[7]), B_read]
         D = (B_read - B_last) / T
         zero3 = ca.SX.zeros(3)
         m_new = self._law(P, zero3, B_read, zero3, D)
         on_at_sample = ca.if_else(d >= 1, 1, 0)
+        lag_tail = []
+        if self.rise_time_s is not None:  # the torquers' dipole at this instant, under the command held till now
+            lag_tail = [self._lagged(s, step.t, P["tau_torquer"]), step.t]
         return ca.vertcat(
             ca.if_else(at_sample, B_read, B_last),
             ca.if_else(at_sample, m_new, m_held),
             ca.if_else(at_sample, on_at_sample, ca.if_else(at_actuation, 1, on)),
-            *rng_tail,
+            *mag_tail,
+            *lag_tail,
         )
 
     def initial_state(self, B0_body: np.ndarray, params: Mapping[str, float]) -> np.ndarray:
+        lag = np.zeros(len(self._lag_names()))  # the torquers start at zero dipole (t_act = 0)
         if not self.sampled:
-            return np.zeros(0)
+            return lag
         # the sample at t = 0; no rate estimate yet, so no dipole in the first period
         B0 = np.asarray(B0_body, dtype=float).reshape(3)
-        if self.sampling_spec.magnetometer is None:  # type: ignore[union-attr]
-            return np.concatenate([B0, np.zeros(4)])
+        mag = self._magnetometer()
+        if mag is None:
+            return np.concatenate([B0, np.zeros(4), lag])
         B_read, rng = Magnetometer.first_reading(B0, params)
-        return np.concatenate([B_read, np.zeros(4), [rng]])
+        held = B_read if mag.sample_period_s is not None else np.zeros(0)  # the reading at t = 0, held
+        return np.concatenate([B_read, np.zeros(4), [rng], held, lag])
 
 
 #: The control laws by their case-file name (``[control] law``); a law registers itself.

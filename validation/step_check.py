@@ -19,7 +19,10 @@ The rates each part brings (the faster of them sets the step):
 - a permanent magnet: the libration about the field at ``sqrt(m |B| / J_min)``;
 - hysteresis rods: at most their saturated dipole ``N V B_s / mu0`` acts as a magnet, the same
   libration bound;
-- the sign law has no rate (a bang-bang torque): the tumble bound of ``run.step_s`` covers it.
+- the sign law has no rate (a bang-bang torque): the tumble bound of ``run.step_s`` covers it;
+- the torquers' rise time ``tau`` of a continuous law (the dipole an ODE state,
+  ``m' = (m_cmd - m)/tau``): rate ``1/tau``, never bounded by saturation.  A sampled law's lag is the
+  exact exponential between its instants: no rate.
 
 The largest field of an orbit is the direct dipole's ``(mu_e/r^3) sqrt(1 + 3 sin^2 i)`` on that
 field; for the inclined dipole and IGRF the dipole's polar value ``2 mu_e/r^3`` bounds it (IGRF's
@@ -53,12 +56,15 @@ class RateLimit:
         A real (damping) or imaginary (oscillation) eigenvalue.
     max_step_s : float
         RK4's stability limit for it [s].
+    saturable : bool
+        The law's own linear rate, which saturated torquers bound (then listed, not checked).
     """
 
     source: str
     rate_1_s: float
     kind: str
     max_step_s: float
+    saturable: bool = False
 
 
 @lru_cache(maxsize=1)
@@ -115,7 +121,10 @@ def fastest_rates(cfg) -> list[RateLimit]:
     rate = None if c is None or c.gain is None else c.part.damping_rate(float(c.gain), B, J_min)
     if rate is not None:  # the law's own linear rate (ControlLaw.damping_rate)
         lam, how = rate
-        out.append(RateLimit(how, lam, "damping", real / lam))
+        out.append(RateLimit(how, lam, "damping", real / lam, saturable=True))
+    tau = None if cfg.torquers is None or c is None or c.sampled else cfg.torquers.get("rise_time_s")
+    if tau is not None:  # the coils' lag m' = (m_cmd - m)/tau, an ODE state of a continuous law
+        out.append(RateLimit(f"torquers' rise 1/tau (torquers.rise_time_s = {tau:g} s)", 1.0 / tau, "damping", real * tau))
     if cfg.magnet is not None:
         m = float(np.linalg.norm(cfg.magnet.dipole_A_m2))
         om = math.sqrt(m * B / J_min)
@@ -145,7 +154,7 @@ def check_step(cfg, where: str = "") -> None:
     """
     if cfg.run.integrator != "rk4" or not cfg.run.check_step:
         return  # the adaptive integrator picks its own step; run.check_step = false opts out
-    rates = [r for r in fastest_rates(cfg) if not (r.kind == "damping" and cfg.control.max_dipole_A_m2 is not None)]
+    rates = [r for r in fastest_rates(cfg) if not (r.saturable and cfg.control.max_dipole_A_m2 is not None)]
     if not rates or cfg.run.step_s <= rates[0].max_step_s:
         return
     fast = rates[0]

@@ -48,7 +48,7 @@ def _unsplit(system: OdeSystem) -> OdeSystem:
                     ca.SX.sym("p", system.np))
     post = ca.Function("old_post", [t, xp, xn, p], [system.at_event(t, system.post_step(t, xp, xn, p), p)])
     return dataclasses.replace(system, name=system.name + "_unsplit", post_step=post, prepare=None,
-                               rhs_prepared=None, post_step_prepared=None, event_time=None, event_gap=None,
+                               rhs_prepared=None, post_step_prepared=None, event_time=None, events_within=None,
                                at_event=None)
 
 
@@ -125,7 +125,7 @@ def test_a_batch_splits_each_member_at_its_own_instants():
 
 def test_the_pieces_per_step_follow_the_shortest_phase_and_a_too_long_step_is_refused():
     _cfg, system, _x0 = _model(_raw(0.01, 0.05))
-    assert step_segments(system, 0.05) == 2  # 0.1 s phases: at most one instant inside
+    assert step_segments(system, 0.05) == 2  # 0.1 s phases: at most one instant in 0.05 s
     assert step_segments(system, 0.25) == 4
-    with pytest.raises(InputError, match=r"dt = 2 s: allowed: at most 1\.4 s"):
+    with pytest.raises(InputError, match=r"dt = 2 s: allowed: a step that holds at most 15 switching instants"):
         step_segments(system, 2.0)

@@ -121,7 +121,8 @@ def test_residual_dipole_torque_obeys_eulers_equation():
     ("magnetometer", {"seed": 0}, "magnetometer.seed"),
     ("magnetometer", {"noise": 1}, "unknown key.*magnetometer.noise"),
     ("torquers", {"max_dipole_A_m2": [0.1, 0.1, 0.1]}, "give the torquers' limit once"),
-    ("torquers", {"rise_time_s": 0.1}, "torquers.rise_time_s"),
+    ("torquers", {"rise_time_s": -0.1}, "torquers.rise_time_s = -0.1"),
+    ("magnetometer", {"sample_period_s": 0.0}, "magnetometer.sample_period_s = 0"),
 ])
 def test_bad_sensor_and_torquer_tables_name_the_key(table, value, match):
     raw = _raw()

@@ -148,6 +148,9 @@ def control_term_for(cfg: CaseConfig):
     if cfg.torquers is not None and cfg.torquers.get("max_dipole_A_m2") is not None:
         # the torquers' per-axis limit is the law's saturation (config refuses it twice)
         term = c.part.from_config({**c.values, "max_dipole_A_m2": tuple(cfg.torquers["max_dipole_A_m2"])})
+    if cfg.torquers is not None and cfg.torquers.get("rise_time_s") is not None:
+        # the coils' lag acts on the law's dipole (the law's term integrates it)
+        term = dataclasses.replace(term, rise_time_s=float(cfg.torquers["rise_time_s"]))
     if cfg.magnetometer is not None:  # the law reads it at its sample instants (config: a sampled law)
         from magstab.numeric.sensors import SENSORS
 
@@ -347,11 +350,13 @@ def model_key(cfg: CaseConfig) -> str:
     if d["magnet"] is not None:
         d["magnet"] = True
     if d.get("magnetometer") is not None:
-        d["magnetometer"] = True  # noise, bias, LSB and seed are parameters
+        # noise, bias, LSB, seed and the period are parameters; a period of its own adds states
+        d["magnetometer"] = {"own_period": d["magnetometer"].get("sample_period_s") is not None}
     if d.get("torquers") is not None:
         t = d["torquers"]
         d["torquers"] = {"max_dipole_A_m2": t.get("max_dipole_A_m2") is not None,
-                         "residual": any(t.get("residual_dipole_A_m2") or ())}
+                         "residual": any(t.get("residual_dipole_A_m2") or ()),
+                         "rise_time": t.get("rise_time_s") is not None}
     for k in cfg.field.part.param_keys + ("earth_dipole", "earth_dipole_T_m3"):
         d["field"][k] = None
     return json.dumps(d, sort_keys=True, default=str)

@@ -996,26 +996,31 @@ def _sensor_tables(top: Table, raw: Mapping[str, Any], control: ControlConfig | 
     return mag, tq
 
 
-def _check_sampling(where: str, control: ControlConfig, run: RunConfig) -> None:
+def _check_sampling(where: str, control: ControlConfig, run: RunConfig, mag: Mapping[str, Any] | None = None) -> None:
     """The run step against the sampled law's instants (the integrator lands on them, splitting steps).
 
-    A step end within 1e-4 of a period of an instant is taken as that instant, so two step ends
-    must not both be that close to one instant: the step is at least 1e-3 of the period.  A step
-    longer than the phases is split at every instant inside it (no work saved); more than
+    A step end within 1e-4 of the shortest period of an instant is taken as that instant, so two
+    step ends must not both be that close to one instant: the step is at least 1e-3 of that
+    period.  A step is split at every sample, actuation and magnetometer-reading instant inside it
+    (no work saved by a longer step); more than
     :data:`~magstab.numeric.integrators.MAX_SEGMENTS` pieces per step is refused.
     """
     if not control.sampled:
         return
     T_s, d, h = control.sample_period_s, control.duty_cycle, run.step_s
-    if h < 1e-3 * T_s:
-        raise InputError(f"{where}run.step_s = {h:g} s: allowed: at least 1e-3 of control.sample_period_s = {T_s:g} s "
+    T_m = None if mag is None else mag.get("sample_period_s")
+    shortest = T_s if T_m is None else min(T_s, T_m)
+    if h < 1e-3 * shortest:
+        which = ("control.sample_period_s" if T_m is None or T_s <= T_m else "magnetometer.sample_period_s")
+        raise InputError(f"{where}run.step_s = {h:g} s: allowed: at least 1e-3 of {which} = {shortest:g} s "
                          "(a step end within 1e-4 of a period of a sample or actuation instant is taken as that instant)")
     gap = T_s if d >= 1 else min(d, 1.0 - d) * T_s
-    if math.floor(h / gap) + 2 > MAX_SEGMENTS:
-        raise InputError(f"{where}run.step_s = {h:g} s: allowed: at most {(MAX_SEGMENTS - 2) * gap:g} s "
-                         f"({MAX_SEGMENTS - 2} times the shortest phase of the sampled law, {gap:g} s with "
-                         f"control.sample_period_s = {T_s:g} s, control.duty_cycle = {d:g}): the step is split at every "
-                         "sample and actuation instant inside it, so a longer step saves no work")
+    n = math.floor(h / gap) + 1 + (0 if T_m is None else math.floor(h / T_m) + 1)
+    if n + 1 > MAX_SEGMENTS:
+        raise InputError(f"{where}run.step_s = {h:g} s: allowed: a step that holds at most {MAX_SEGMENTS - 1} switching "
+                         f"instants; this one holds up to {n} (control.sample_period_s = {T_s:g} s, "
+                         f"control.duty_cycle = {d:g}" + ("" if T_m is None else f", magnetometer.sample_period_s = {T_m:g} s")
+                         + "): the step is split at every instant inside it, so a longer step saves no work")
 
 
 def _unit_vector(t: Table, k: str, v: tuple[float, ...]) -> tuple[float, float, float]:
@@ -1377,7 +1382,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         why_not=why_not,
     )
     if control is not None:
-        _check_sampling(where, control, run)
+        _check_sampling(where, control, run, magnetometer)
     analysis = _analysis(top.table("analysis", ("window_orbits",)), run, orbit)
     cfg = CaseConfig(
         name=name,

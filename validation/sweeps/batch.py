@@ -173,10 +173,11 @@ def _detumble_answers(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.n
 
 
 def _outputs(system, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
-    if t.size == 0:
-        return np.zeros((0, len(system.output_names)))
-    f = system.outputs.map(t.size)
-    return np.asarray(f(t.reshape(1, -1), x.T, np.repeat(p.reshape(-1, 1), t.size, axis=1)), dtype=float).T
+    from magstab.numeric.integrators import outputs_at
+
+    # compiled (the casadi VM map took ~8 us a sample: 80 ms of a 10,000-sample member, the
+    # integration of a 20-orbit detumbling member being ~1 s)
+    return outputs_at(system, t, x, p)
 
 
 def _numeric_orbit(cfg: CaseConfig):
