@@ -53,6 +53,45 @@ TARGET_ORBITS = 20.0
 STEP_S = 0.25
 
 
+#: Steps [s] of the accuracy check: the fine one divides both phases, the others need not.
+ACCURACY_STEPS = (0.01, 0.05, 0.125, 0.25)
+
+
+def step_accuracy(steps=ACCURACY_STEPS, log=print) -> dict:
+    """The nominal member of the shipped case (6 orbits, noise on) at each RK4 step: its detumble time
+    and last-orbit rate, and the detumble time's change against the finest step (the step the
+    benchmark takes is one of them)."""
+    import copy
+
+    import numpy as np
+
+    from magstab.numeric.integrators import simulate
+    from magstab.validation.cases import case_model
+    from magstab.validation.cases.config import config_from_dict, scenario_paths
+
+    raw = tomllib.loads(scenario_paths()["cubesat-1u-bdot-normalized-noisy"].read_text())
+    rows = {}
+    for h in steps:
+        r = copy.deepcopy(raw)
+        r["run"]["step_s"] = h
+        cfg = config_from_dict(r)
+        system, _orbit, torques = case_model.build_system(cfg)
+        x0 = case_model.initial_state_for(cfg, system, torques)
+        tr = simulate(system, x0, t_end=cfg.run.duration_s, dt=h, output_every=max(1, int(round(1.0 / h))))
+        w = np.asarray(tr.x)[:, 4:7]
+        ts = cfg.detumble.time_s(np.asarray(tr.t), w, cfg.orbit.period_s)
+        last = tr.t >= tr.t[-1] - cfg.orbit.period_s
+        rows[h] = {"detumble_time_h": None if ts is None else ts / 3600.0,
+                   "last_orbit_rate_deg_s": float(np.degrees(np.linalg.norm(w[last], axis=1)).mean())}
+    ref = rows[min(steps)]["detumble_time_h"]
+    for h, row in rows.items():
+        row["detumble_time_change"] = (None if ref is None or row["detumble_time_h"] is None
+                                       else row["detumble_time_h"] / ref - 1.0)
+        log(f"  step {h:g} s: detumble {row['detumble_time_h']:.4f} h ({100 * (row['detumble_time_change'] or 0):+.2f} %), "
+            f"last-orbit rate {row['last_orbit_rate_deg_s']:.4f} deg/s")
+    return {str(h): row for h, row in rows.items()}
+
+
 def run(*, members: int = TARGET_MEMBERS, orbits: float = TARGET_ORBITS, step_s: float = STEP_S,
         quick: bool = False, log=print) -> dict:
     """Time the Monte Carlo through ``run_sweep`` (fresh worker processes); the JSON row.
@@ -110,6 +149,8 @@ def run(*, members: int = TARGET_MEMBERS, orbits: float = TARGET_ORBITS, step_s:
                    "extrapolated_s": target_member_s / rate, "met": target_member_s / rate <= TARGET_S,
                    "cpu_s_extrapolated": cpu / member_s * target_member_s},
     }
+    log("detumble Monte Carlo: the nominal member at each step (accuracy of the step taken)")
+    out["step_accuracy"] = step_accuracy(log=log)
     log(f"  {wall:.1f} s wall, {cpu:.1f} s CPU in the workers, {out['ok']} ok, {out['detumbled']} detumbled; "
         f"target extrapolated {out['target']['extrapolated_s']:.0f} s ({'met' if out['target']['met'] else 'not met'})")
     return out

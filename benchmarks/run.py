@@ -712,6 +712,10 @@ def main(argv: list[str] | None = None) -> int:
     import igrf_bench  # noqa: E402
 
     results["igrf"] = igrf_bench.run(quick=quick, log=log)
+    # issue 23: the 500-member detumbling Monte Carlo through the sweep (benchmarks/detumble_mc.py)
+    import detumble_mc  # noqa: E402
+
+    results["detumble_mc"] = detumble_mc.run(quick=quick, log=log)
     print_tables(results)
     log("")
     log("final states agree: " + ("yes" if not failed else "NO -- " + "; ".join(failed))

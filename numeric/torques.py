@@ -78,6 +78,7 @@ __all__ = [
     "TorqueTerm",
     "control_law",
     "gain_key",
+    "instants_within",
     "sampled_laws",
     "sampling_from",
 ]
@@ -534,6 +535,21 @@ SAMPLING_KEYS: tuple[ConfigKey, ...] = (
 )
 
 
+def instants_within(h: float, period_s: float, duty_cycle: float, magnetometer_period_s: float | None = None) -> int:
+    """The most sample, actuation (and magnetometer-reading) instants a time interval of ``h`` [s]
+    holds: what :meth:`ControlLaw.events_within` computes in the model, in Python (the config's check)."""
+    q = math.floor(h / period_s)
+    r = h - q * period_s
+    more = 1 if r > 0 else 0
+    if duty_cycle >= 1:
+        n = q + more
+    else:
+        n = 2 * q + more + (1 if r > min(duty_cycle, 1 - duty_cycle) * period_s * (1 - 1e-9) else 0)
+    if magnetometer_period_s is not None:
+        n += math.floor(h / magnetometer_period_s) + 1
+    return int(n)
+
+
 def sampling_from(values: Mapping[str, Any]) -> Sampling | None:
     """The :class:`Sampling` of validated ``[control]`` values (None: the continuous law).
 
@@ -771,9 +787,13 @@ class ControlLaw(TorqueTerm):
         if not self.sampled:
             return None
         T, d = params["T_sample"], params["duty_cycle"]
-        # samples and actuations alternate, the shorter phase apart (one lattice when d = 1)
-        gap = ca.if_else(d >= 1, T, ca.fmin(d, 1 - d) * T)
-        n = ca.floor(h / gap) + 1
+        # q = floor(h/T) whole periods hold 2 q instants (a sample and an actuation each; q when d = 1);
+        # the remainder r holds one more if r > 0, and a second if r exceeds the shorter phase
+        q = ca.floor(h / T)
+        r = h - q * T
+        g_min = ca.fmin(d, 1 - d) * T
+        more = ca.if_else(r > 0, 1, 0)
+        n = ca.if_else(d >= 1, q + more, 2 * q + more + ca.if_else(r > g_min * (1 - 1e-9), 1, 0))
         mag = self._magnetometer()
         if mag is not None and mag.sample_period_s is not None:  # the readings: a lattice of their own
             n = n + ca.floor(h / params["T_mag"]) + 1

@@ -22,6 +22,7 @@ import pytest
 from magstab.errors import InputError
 from magstab.numeric.integrators import simulate, simulate_batch, step_segments
 from magstab.numeric.system import OdeSystem
+from magstab.numeric.torques import instants_within
 from magstab.validation.cases import case_model
 from magstab.validation.cases.config import config_from_dict, scenario_paths
 
@@ -125,7 +126,18 @@ def test_a_batch_splits_each_member_at_its_own_instants():
 
 def test_the_pieces_per_step_follow_the_shortest_phase_and_a_too_long_step_is_refused():
     _cfg, system, _x0 = _model(_raw(0.01, 0.05))
-    assert step_segments(system, 0.05) == 2  # 0.1 s phases: at most one instant in 0.05 s
-    assert step_segments(system, 0.25) == 4
+    # 4 Hz at duty 0.6: instants alternate 0.1 s and 0.15 s apart
+    assert step_segments(system, 0.05) == 2  # at most one instant in 0.05 s
+    assert step_segments(system, 0.1) == 3  # conservative where h equals a phase
+    assert step_segments(system, 0.12) == 3  # 0.1 s fits: two
+    assert step_segments(system, 0.25) == 3  # one period: a sample and an actuation
+    assert step_segments(system, 0.3) == 4
+    # the count against a direct count of the instants in sliding windows
+    inst = np.sort(np.concatenate([0.25 * np.arange(40), 0.1 + 0.25 * np.arange(40)]))
+    for h in (0.05, 0.1, 0.12, 0.2, 0.25, 0.3, 0.37, 0.5):
+        starts = np.concatenate([inst, inst + 1e-6, inst - 1e-6])
+        most = max(int(np.sum((inst > s0) & (inst < s0 + h))) for s0 in starts if 0 < s0 < 5)
+        assert step_segments(system, h) >= most + 1, h
+        assert step_segments(system, h) == instants_within(h, 0.25, 0.6) + 1  # the config's count
     with pytest.raises(InputError, match=r"dt = 2 s: allowed: a step that holds at most 15 switching instants"):
-        step_segments(system, 2.0)
+        step_segments(system, 2.0)  # 16 instants

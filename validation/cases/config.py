@@ -49,6 +49,7 @@ from magstab.errors import InputError
 from magstab.numeric.attitude import dcm_312, dcm_from_quaternion, quaternion_from_dcm
 from magstab.numeric.inertia import transverse_moment
 from magstab.numeric.integrators import MAX_SEGMENTS
+from magstab.numeric.torques import instants_within
 from magstab.validation.cases.config_table import Table, check_number, did_you_mean
 from magstab.validation.runs.answers import DetumbleCriterion
 from magstab.symbolic import constants as C
@@ -1014,8 +1015,7 @@ def _check_sampling(where: str, control: ControlConfig, run: RunConfig, mag: Map
         which = ("control.sample_period_s" if T_m is None or T_s <= T_m else "magnetometer.sample_period_s")
         raise InputError(f"{where}run.step_s = {h:g} s: allowed: at least 1e-3 of {which} = {shortest:g} s "
                          "(a step end within 1e-4 of a period of a sample or actuation instant is taken as that instant)")
-    gap = T_s if d >= 1 else min(d, 1.0 - d) * T_s
-    n = math.floor(h / gap) + 1 + (0 if T_m is None else math.floor(h / T_m) + 1)
+    n = instants_within(h, T_s, d, T_m)
     if n + 1 > MAX_SEGMENTS:
         raise InputError(f"{where}run.step_s = {h:g} s: allowed: a step that holds at most {MAX_SEGMENTS - 1} switching "
                          f"instants; this one holds up to {n} (control.sample_period_s = {T_s:g} s, "

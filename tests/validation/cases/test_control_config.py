@@ -55,7 +55,7 @@ def test_each_law_loads() -> None:
         ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.0}, {"step_s": 0.1}, r"control\.duty_cycle"),
         ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 1.5}, {"step_s": 0.1}, r"control\.duty_cycle"),
         ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0}, {"step_s": 0.0005}, r"run\.step_s = 0\.0005 s: allowed: at least 1e-3 of control\.sample_period_s"),
-        ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0, "duty_cycle": 0.75}, {"step_s": 4.0}, r"run\.step_s = 4 s: allowed: a step that holds at most 15 switching instants; this one holds up to 17.*duty_cycle = 0\.75"),
+        ({"law": "bdot", "gain": 1e4, "sample_period_s": 0.5, "duty_cycle": 0.75}, {"step_s": 4.0}, r"run\.step_s = 4 s: allowed: a step that holds at most 15 switching instants; this one holds up to 16.*duty_cycle = 0\.75"),
         ({"law": "bdot-sign", "max_dipole_A_m2": 0.2}, {"integrator": "adaptive"}, r"run\.integrator.*bdot-sign"),
         ({"law": "bdot", "gain": 1e4, "sample_period_s": 1.0}, {"integrator": "adaptive", "step_s": 0.5}, r"run\.integrator.*sampled"),
     ],
