@@ -20,6 +20,16 @@ inside cost nanoseconds).
 
 Sign switches of hysteresis are handled by ``post_step`` per step; there are no integrator events.
 
+Switching instants (a sampled control law)
+------------------------------------------
+A system with ``event_time`` (see :mod:`magstab.numeric.system`) is stepped by
+:func:`_split_step_function`: each step of ``h`` is up to :func:`step_segments` pieces, RK4 to each
+instant inside the step, ``post_step`` and ``at_event`` there, then RK4 on to ``t + h`` (with
+``at_event`` when the step ends on an instant).  The pieces are chosen per step by a casadi
+``conditional`` (a ``switch`` in the C), so a step computes the pieces it uses and no more, and the
+law's update (its field reading, noise draw, dipole) only at the instants.  A step that ends on the
+instants computes what the unsplit step computed, bit for bit; the output grid is unchanged.
+
 Adaptive (CVODES)
 -----------------
 ``casadi.integrator("cvodes")`` with Adams-Moulton and functional iteration (these problems are
