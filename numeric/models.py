@@ -81,7 +81,7 @@ sampled law's measurement phase); ``m_rods1..3`` [A m^2] with rods.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -424,6 +424,7 @@ def build_model(
     if clock:
         fixed.append(xn[nx - 1])
     post = ca.Function(f"{label}_post", [t, xp, xn, p], [ca.vertcat(*fixed)], ["t", "x_prev", "x_new", "p"], ["x"])
+    events = _event_functions(label, terms, slices, t, p, P, B_fn, nx)
 
     # outputs: the base signals, then the terms' in list order
     n_body = A @ orb.e_n_Y
@@ -452,7 +453,42 @@ def build_model(
         outputs=outputs,
         output_names=tuple(out_names),
         default_params=np.array(values, dtype=float),
+        **events,
     ))
+
+
+def _event_functions(label: str, terms: Sequence[TorqueTerm], slices: Sequence[slice], t: ca.SX, p: ca.SX,
+                     P: Mapping[str, ca.SX], B_fn: ca.Function, nx: int) -> dict[str, ca.Function]:
+    """The switching instants of the terms that have them (``OdeSystem.event_time``,
+    ``events_within``, ``at_event``), or {} when no term has any.
+
+    ``event_time(t, p) -> [t_e; tol]`` is the earliest of the terms' next instants (with the
+    smallest tolerance), ``events_within(h, p)`` the sum of the terms' counts, and
+    ``at_event(t, x, p)`` applies every term's switch at ``t`` (each term tells its own instants
+    from ``t``).
+    """
+    h = ca.SX.sym("h")
+    timed = [(term.event_time(t, P), term.events_within(h, P)) for term in terms]
+    timed = [(te, n) for te, n in timed if te is not None]
+    if not timed:
+        return {}
+    (te, tol), count = timed[0]
+    for (te_j, tol_j), n_j in timed[1:]:
+        te, tol, count = ca.fmin(te, te_j), ca.fmin(tol, tol_j), count + n_j
+    x = ca.SX.sym("x", nx)
+    B = B_fn(t, x, p)
+    fixed = []
+    for term, sl in zip(terms, slices):
+        new = term.at_event(StepContext(t=t, state_prev=x[sl], state_new=x[sl], B_prev=None, B_new=B, params=P))
+        fixed.append(x[sl] if new is None else new)
+    first = slices[0].start if slices else nx
+    last = slices[-1].stop if slices else nx
+    x_ev = ca.vertcat(x[0:first], *fixed, x[last:])
+    return {
+        "event_time": ca.Function(f"{label}_event_time", [t, p], [ca.vertcat(te, tol)], ["t", "p"], ["te_tol"]),
+        "events_within": ca.Function(f"{label}_events_within", [h, p], [count], ["h", "p"], ["n"]),
+        "at_event": ca.Function(f"{label}_at_event", [t, x, p], [x_ev], ["t", "x", "p"], ["x_after"]),
+    }
 
 
 def direct_dipole_model(inertia, orbit: CircularOrbit, *, mu_e: float | None = None, **terms) -> OdeSystem:
