@@ -386,11 +386,14 @@ def build_model(
     A, B_b, A_dB, dB_b, e_r_b = _body_field_function()(x[0:4], x[4:7], B_Y, dB_Y, orb.e_r_Y)
 
     dipole, torque = ca.SX.zeros(3), ca.SX.zeros(3)
-    state_rhs, term_outputs = [], {}
+    state_rhs, term_outputs, built = [], {}, []
+    n_b = A @ orb.e_n_Y
     for term, sl in zip(terms, slices):
         ctx = TermContext(t=t, q=x[0:4], w=x[4:7], J=Jm, B_body=B_b, dB_body_dt=dB_b, A_dB_Y=A_dB,
-                          e_r_body=e_r_b, omega0=orb.omega0, params=P, state=x[sl])
+                          e_r_body=e_r_b, omega0=orb.omega0, params=P, state=x[sl], e_n_body=n_b,
+                          prior=tuple(built))
         parts = term.parts(ctx)
+        built.append((term, parts))
         if parts.dipole is not None:
             dipole += parts.dipole
         if parts.torque is not None:

@@ -117,6 +117,11 @@ class TermContext:
         Every parameter of the model by name (the term reads its own).
     state : SX
         The term's own states (in the order of its ``state_names``).
+    e_n_body : SX (3) or None
+        Unit orbit normal in body axes (the radius turns about it at ``omega0``).
+    prior : tuple of (TorqueTerm, TermParts)
+        The terms built before this one with their parts, in list order (a term that books the
+        others' power, :class:`magstab.numeric.energy_ledger.EnergyLedger`, reads them).
     """
 
     t: ca.SX
@@ -130,6 +135,8 @@ class TermContext:
     omega0: ca.SX
     params: Mapping[str, ca.SX]
     state: ca.SX
+    e_n_body: ca.SX | None = None
+    prior: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -216,6 +223,17 @@ class TorqueTerm:
     def initial_state(self, B0_body: np.ndarray, params: Mapping[str, float]) -> np.ndarray:
         """The term's states at ``t = 0`` with the body field ``B0_body`` [T]."""
         return np.zeros(len(self.state_names()))
+
+    def potential(self, ctx: TermContext) -> tuple[ca.SX, ca.SX] | None:
+        """``(U, dU/dt at fixed attitude)`` [J, W] of a conservative term, or None.
+
+        A term whose torque is ``-dU/d(attitude)`` returns its potential energy ``U`` and ``U``'s
+        explicit time rate (the field or the radius turning as the orbit goes on, attitude and
+        rate held): its work on the satellite is then ``-dU + (dU/dt)_explicit dt``, and the energy
+        budget books the explicit part as the work the orbit does.  None (the default): the
+        term's torque power ``w . tau`` is booked as non-conservative work.
+        """
+        return None
 
     def name_part(self) -> str:
         """This term's part of the default system name."""
@@ -400,6 +418,11 @@ class Magnet(TorqueTerm):
         angle = ca.atan2(ca.norm_2(ca.cross(m, B)), ca.dot(m, B))
         return TermParts(dipole=m, outputs={"angle_magnet_field": angle})
 
+    def potential(self, ctx: TermContext) -> tuple[ca.SX, ca.SX]:
+        """``U = -m . B_body``; its explicit rate ``-m . A dB_Y/dt`` (the field turning in inertial axes)."""
+        m = _vec(ctx.params, "m_mag")
+        return -ca.dot(m, ctx.B_body), -ca.dot(m, ctx.A_dB_Y)
+
 
 @dataclass(frozen=True)
 class GravityGradient(TorqueTerm):
@@ -411,6 +434,14 @@ class GravityGradient(TorqueTerm):
         J = ctx.J
         J6 = ca.vertcat(J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2])
         return TermParts(torque=_gravity_function()(J6, ctx.e_r_body, ctx.omega0))
+
+    def potential(self, ctx: TermContext) -> tuple[ca.SX, ca.SX] | None:
+        """``U = (3/2) omega0^2 e_r.J e_r``; explicit rate ``3 omega0^3 (J e_r).(e_n x e_r)`` (the radius turning)."""
+        if ctx.e_n_body is None:
+            return None
+        Je = ctx.J @ ctx.e_r_body
+        U = 1.5 * ctx.omega0 ** 2 * ca.dot(ctx.e_r_body, Je)
+        return U, 3.0 * ctx.omega0 ** 3 * ca.dot(Je, ca.cross(ctx.e_n_body, ctx.e_r_body))
 
 
 @dataclass(frozen=True)

@@ -124,6 +124,14 @@ def _settling_section(cfg: Any, n: PassiveNumbers) -> Section | None:
         ["rate about the magnet axis, last orbit [deg/s]", full["final_orbit_rate_about_magnet_deg_s"]],
         ["full simulation wall time [s]", full["wall_s"]],
     ]))
+    if full.get("energy"):
+        s.add(_energy_table(full["energy"]))
+        c = full["energy"]
+        if c.get("closes") is False:
+            s.add(Callout("warn", f"The energy budget does not close: its residual is "
+                                  f"{100 * c['residual_over_dissipation']:.3g} % of the rods' dissipation per day "
+                                  f"({c['criterion']}); the run's step measures the answer as much as the rods: "
+                                  "halve run.step_s and compare."))
     if any(full["acquisition"].get(f"{thr:g}_deg", {}).get("hours") is None for thr in st["thresholds_deg"]):
         s.add(Callout("warn", f"The full simulation ({full['days']:.3g} days, the case's run.orbits) ends before the magnet "
                               "has acquired the field within every threshold: lengthen run.orbits for the full model's answer."))
@@ -198,6 +206,28 @@ def _ensemble_table(ens: dict[str, Any]) -> Table:
     note = "" if ens["converged"] else " (the median's interval is not within +-10 %)"
     return Table([f"ensemble of {ens['members']} members{note}", "median", "median's 90 % interval", "p10 .. p90",
                   f"settled by the end ({ens['run_end_days']:.3g} days)"], rows)
+
+
+def _energy_table(c: dict[str, Any]) -> Table:
+    """The energy budget of the full run: where the energy went, and the closure residual."""
+
+    def per_day(j: float) -> str:
+        return f"{j / c['days']:.4g} J/day" if c["days"] > 0 else "-"
+
+    rows = [["change of E (kinetic + magnet's -m.B + gravity gradient)", per_day(c["energy_change_J"])]]
+    meaning = {"W.rods": "rods' torque work (w.tau)", "Wt.magnet": "the orbiting field's work on the magnet (-m.dB/dt)",
+               "Wt.gg": "the turning radius's work on the gravity gradient"}
+    for k, v in c["works_J"].items():
+        rows.append([meaning.get(k, f"{k} (work)"), per_day(v)])
+    ax = c.get("axial") or {}
+    if ax.get("defined"):
+        rows.append(["of the rods' work: about the magnet axis (the axial spin's energy)",
+                     per_day(sum(ax["axial_works_J"].values()))])
+        rows.append(["of the rods' work: transverse", per_day(sum(ax["transverse_works_J"].values()))])
+    rows.append(["closure residual E(t) - E(0) - works", f"{c['residual_J_per_day']:.3g} J/day"])
+    ratio = c.get("residual_over_dissipation")
+    rows.append(["residual / rods' dissipation", "undefined (no dissipation)" if ratio is None else f"{100 * ratio:.3g} %"])
+    return Table([f"energy budget of the full run ({c['days']:.3g} days)", "mean per day"], rows)
 
 
 def _magnet_section(cfg: Any, n: PassiveNumbers) -> Section:

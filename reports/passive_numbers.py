@@ -364,6 +364,8 @@ def _settling_numbers(cfg: Any) -> dict[str, Any] | None:
             "final_orbit_max_magnet_to_field_deg": float(np.nanmax(ang[last])),
             "final_orbit_rate_about_magnet_deg_s": float(np.mean(full["axial_omega0"][last]) * math.degrees(cfg.orbit.omega0_rad_s)),
             "wall_s": float(full["wall_s"]),
+            # the energy budget over the run: its closure residual against the rods' dissipation
+            "energy": full["energy"],
             # the whole run, orbit by orbit (the report's figure)
             **_per_orbit_angle(t, ang, period),
         },

@@ -348,6 +348,10 @@ def _simulate_cmd(args: argparse.Namespace) -> int:
     if en and en.get("integrator_drift_per_day") is not None and en.get("rods_loss_per_day") is not None:
         print(f"  energy: rods take {100 * en['rods_loss_per_day']:.3g} %/day of the initial kinetic energy; RK4's own "
               f"torque-free drift at {en['step_s']:g} s is {100 * en['integrator_drift_per_day']:+.2g} %/day")
+    cl = (en or {}).get("closure")
+    if cl and cl.get("residual_over_dissipation") is not None:
+        print(f"  energy budget: the rods take in {cl['rods_dissipation_J_per_day']:.3g} J/day; closure residual "
+              f"{cl['residual_J_per_day']:.2g} J/day ({100 * cl['residual_over_dissipation']:.2g} % of it)")
     if en and en.get("warning"):
         print(f"{cfg.name}: warning: {en['warning']}", file=sys.stderr)
     print(f"  window {win[0] / cfg.orbit.period_s:g}..{win[1] / cfg.orbit.period_s:g} orbits "

@@ -11,7 +11,12 @@ for a case with rods):
   first orbit and the orbit that ends one day later (or at the end of a shorter run), each an
   orbit's mean so that the field's own variation along the orbit averages out;
 - ``warning`` when the drift is not small (over :data:`DRIFT_FRACTION`) against the rods' loss:
-  the settling time then measures the step as much as the rods.
+  the settling time then measures the step as much as the rods;
+- ``closure`` (:func:`energy_closure`, when the run carried the energy ledger,
+  :mod:`magstab.numeric.energy_ledger`): the budget ``E(t) - E(0) - sum of the works`` with every
+  term measured (the rods' work, the orbiting field's work on the magnet, the gravity gradient's),
+  its residual per day against the rods' dissipation, and the split between the spin about the
+  magnet axis and the rest.
 """
 
 from __future__ import annotations
@@ -21,13 +26,17 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["DRIFT_FRACTION", "energy_budget"]
+__all__ = ["CLOSURE_FRACTION", "DRIFT_FRACTION", "axial_energy_flow", "energy_budget", "energy_closure",
+           "ledger_series"]
 
 #: The integrator's drift counts as not small above this fraction of the rods' loss.
 DRIFT_FRACTION = 0.1
+#: The budget closes when its residual per day is within this fraction of the rods' dissipation.
+CLOSURE_FRACTION = 0.01
 
 
-def energy_budget(cfg, t: np.ndarray, w: np.ndarray, b_body: np.ndarray) -> dict[str, Any]:
+def energy_budget(cfg, t: np.ndarray, w: np.ndarray, b_body: np.ndarray,
+                  closure: dict[str, Any] | None = None) -> dict[str, Any]:
     """The ``energy`` block of ``summary.json`` for a run with rods (see the module docstring).
 
     Parameters
@@ -39,6 +48,8 @@ def energy_budget(cfg, t: np.ndarray, w: np.ndarray, b_body: np.ndarray) -> dict
         Body rates [rad/s].
     b_body : ndarray, shape (M, 3)
         Field in body axes [T].
+    closure : dict, optional
+        :func:`energy_closure` of the run (kept as ``closure``; a budget that does not close warns).
     """
     from magstab.numeric.energy_drift import torque_free_drift
 
@@ -78,6 +89,15 @@ def energy_budget(cfg, t: np.ndarray, w: np.ndarray, b_body: np.ndarray) -> dict
                           f"({100 * loss:.3g} %/day): halve run.step_s and compare")
     elif drift is not None and loss is not None and not math.isfinite(loss):
         out["warning"] = None
+    if closure is not None:
+        out["closure"] = closure
+        if closure.get("closes") is False:
+            whole, last = closure["residual_over_dissipation"], closure["last_day"]["residual_over_dissipation"]
+            text = (f"the energy budget does not close at step {step:g} s: its residual is {100 * whole:.3g} % of the "
+                    f"rods' dissipation over the run" + (f", {100 * last:.3g} % over its last day" if last is not None
+                                                           else "") +
+                    f" (allowed {100 * CLOSURE_FRACTION:g} %): halve run.step_s and compare")
+            out["warning"] = text if out["warning"] is None else out["warning"] + "; " + text
     return out
 
 
@@ -130,3 +150,251 @@ def axial_energy_flow(cfg, days: float, sample_s: float = 10.0) -> dict[str, Any
     return {"case": cfg.name, "days": days, "per_day": rows,
             "meaning": "means over each day of the rods' torque power tau.w [W], its part about the magnet axis "
                        "(tau.e)(w.e), and the rest; the magnet's torque has no axial component"}
+
+
+def ledger_series(system, x: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
+    """The energy ledger's columns of a run, by name (states ``W.*``/``Wt.*``, outputs ``energy.*``) [J].
+
+    Parameters
+    ----------
+    system : OdeSystem
+        Built with the ledger (:func:`magstab.validation.cases.case_model.build_system`
+        ``energy_ledger=True``).
+    x, y : ndarray, shape (M, nx), (M, ny)
+        States and outputs at the logged samples.
+    """
+    out = {n: x[:, k] for k, n in enumerate(system.state_names) if n.startswith(("W.", "Wt.", "Wf."))}
+    out.update({n: y[:, k] for k, n in enumerate(system.output_names) if n.startswith("energy.")})
+    return out
+
+
+def _axisymmetric_about(J: np.ndarray, e: np.ndarray) -> bool:
+    """True when ``e`` is a symmetry axis of ``J`` (``J e`` along ``e``, the two other moments equal)."""
+    Je = J @ e
+    if np.linalg.norm(Je - (e @ Je) * e) > 1e-9 * np.linalg.norm(J):
+        return False
+    P = np.eye(3) - np.outer(e, e)
+    Jt = P @ J @ P
+    moments = np.sort(np.linalg.eigvalsh(Jt))[1:]  # the zero eigenvalue along e dropped
+    return abs(moments[1] - moments[0]) <= 1e-9 * np.linalg.norm(J)
+
+
+def energy_closure(cfg, t: np.ndarray, series: dict[str, np.ndarray], signs: dict[str, float] | None = None
+                   ) -> dict[str, Any]:
+    """The energy budget's closure from the ledger's columns (see :mod:`magstab.numeric.energy_ledger`).
+
+    ``residual(t) = E(t) - E(0) - sum_k W_k(t)`` with ``E`` the kinetic energy plus every
+    conservative term's potential and ``W_k`` every term's booked work; along an exact solution
+    it is zero, so what is left is the integrator's (and the per-step bookkeeping's) error.
+    It closes when ``|residual per day|`` is within :data:`CLOSURE_FRACTION` of the rods'
+    dissipation per day: what their material takes in, ``int B . dm`` (:func:`_rods_intake`; the
+    stored part is bounded, so over days it is the dissipation), which is not the rods' torque work
+    on the satellite ``W.rods``: the orbiting field also works on the rods directly.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    t : ndarray, shape (M,)
+        Sample times [s] (the first at the run's start).
+    series : dict of str to ndarray
+        :func:`ledger_series` of the run.
+    signs : dict of str to float, optional
+        A sign per work column (default +1 each): only to show that a wrong sign breaks closure.
+
+    Returns
+    -------
+    dict
+        ``residual_J_per_day``, ``residual_max_J``, ``rods_dissipation_J_per_day``,
+        ``residual_over_dissipation``, ``closes``, the works and energy changes over the run [J],
+        ``axial`` (the split about the magnet axis, or the reason it is undefined) and ``meaning``.
+    """
+    signs = dict(signs or {})
+    days = (t[-1] - t[0]) / 86400.0
+    U = sum((v for n, v in series.items() if n.startswith("energy.U.")), np.zeros_like(t))
+    E = series["energy.kinetic"] + U
+    works = {n: v for n, v in series.items() if n.startswith(("W.", "Wt.")) and not n.endswith(".axial")}  # on the satellite
+    W = sum((signs.get(n, 1.0) * v for n, v in works.items()), np.zeros_like(t))
+    residual = E - E[0] - W
+    intake = _rods_intake(series)
+    dissipation = None if intake is None or days <= 0 else float((intake[-1] - intake[0]) / days)
+    per_day = float(residual[-1] / days) if days > 0 else None
+    ratio = None
+    if dissipation is not None and dissipation != 0 and per_day is not None:
+        ratio = abs(per_day) / abs(dissipation)
+    last = _last_day(t, residual, intake)
+    out: dict[str, Any] = {
+        "days": days,
+        "energy_change_J": float(E[-1] - E[0]),
+        "works_J": {n: float(v[-1] - v[0]) for n, v in works.items()},
+        "residual_J_per_day": per_day,
+        "residual_max_J": float(np.max(np.abs(residual))),
+        "rods_dissipation_J_per_day": dissipation,
+        "rods_torque_work_J_per_day": None if "W.rods" not in series or days <= 0 else
+        float((series["W.rods"][-1] - series["W.rods"][0]) / days),
+        "field_work_on_rods_J_per_day": None if "Wf.rods" not in series or days <= 0 else
+        float((series["Wf.rods"][-1] - series["Wf.rods"][0]) / days),
+        "residual_over_dissipation": ratio,
+        "last_day": last,
+        "closes": None if ratio is None else bool(ratio <= CLOSURE_FRACTION and (
+            last["residual_over_dissipation"] is None or last["residual_over_dissipation"] <= CLOSURE_FRACTION)),
+        "criterion": (f"|residual per day| <= {CLOSURE_FRACTION:g} x the rods' dissipation per day, over the whole run "
+                      "and over its last day (a settled satellite's rods take in little: the step must be small "
+                      "against that too)"),
+        "axial": _axial_split(cfg, series),
+        "meaning": ("E = kinetic + the conservative terms' potentials (magnet -m.B, gravity gradient); the works "
+                    "are W.<term> = int w.tau dt (non-conservative) and Wt.<term> = int (dU/dt)_explicit dt (the "
+                    "orbiting field's work on the magnet, the turning radius's on the gravity gradient), carried as "
+                    "quadrature states of the compiled model; residual = E(t) - E(0) - sum of the works, the "
+                    "integrator's own error"),
+    }
+    return out
+
+
+def _last_day(t: np.ndarray, residual: np.ndarray, intake: np.ndarray | None) -> dict[str, Any]:
+    """The residual and the rods' intake over the run's last day (the whole run if shorter), per day."""
+    a = int(np.searchsorted(t, t[-1] - 86400.0))
+    span = (t[-1] - t[a]) / 86400.0
+    if span <= 0:
+        return {"from_s": float(t[a]), "residual_J_per_day": None, "rods_dissipation_J_per_day": None,
+                "residual_over_dissipation": None}
+    r = float((residual[-1] - residual[a]) / span)
+    d = None if intake is None else float((intake[-1] - intake[a]) / span)
+    return {"from_s": float(t[a]), "residual_J_per_day": r, "rods_dissipation_J_per_day": d,
+            "residual_over_dissipation": None if not d else abs(r) / abs(d)}
+
+
+def _rods_intake(series: dict[str, np.ndarray]) -> np.ndarray | None:
+    """What the rods' material has taken in since the start, ``int B . dm`` [J] (dissipated or stored).
+
+    ``w.(m x B) = m.dB_body/dt - m.A dB_Y/dt`` gives ``int B.dm = Delta(m.B) - W.rods - Wf.rods``
+    (:mod:`magstab.numeric.energy_ledger`); None without the rods' columns.
+    """
+    need = ("W.rods", "Wf.rods", "energy.mB.rods")
+    if not all(n in series for n in need):
+        return None
+    mB = series["energy.mB.rods"]
+    return (mB - mB[0]) - series["W.rods"] - series["Wf.rods"]
+
+
+def _axial_split(cfg, series: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The spin-up's energy flows about the magnet axis: axial kinetic energy against the rods' axial work."""
+    if "energy.kinetic_axial" not in series or cfg.magnet is None:
+        return {"defined": False, "reason": "no magnet axis"}
+    e = np.asarray(cfg.magnet.dipole_A_m2, dtype=float)
+    e = e / np.linalg.norm(e)
+    J = np.asarray(cfg.satellite.inertia, dtype=float)
+    if not _axisymmetric_about(J, e):
+        return {"defined": False,
+                "reason": "the magnet axis is not a symmetry axis of J: the axial kinetic energy is not "
+                          "changed by the axial torque alone"}
+    Ka, K = series["energy.kinetic_axial"], series["energy.kinetic"]
+    U = sum((v for n, v in series.items() if n.startswith("energy.U.")), np.zeros_like(K))
+    axial_w = {n: float(v[-1] - v[0]) for n, v in series.items() if n.endswith(".axial")}
+    total_w = {n[:-len(".axial")]: float(series[n[:-len(".axial")]][-1] - series[n[:-len(".axial")]][0])
+               for n in axial_w}
+    res = (Ka - Ka[0]) - sum((series[n] - series[n][0] for n in axial_w), np.zeros_like(Ka))
+    return {
+        "defined": True,
+        "axial_kinetic_change_J": float(Ka[-1] - Ka[0]),
+        "axial_works_J": axial_w,
+        "transverse_energy_change_J": float((K - Ka + U)[-1] - (K - Ka + U)[0]),
+        "transverse_works_J": {n: total_w[n] - axial_w[f"{n}.axial"] for n in total_w},
+        "field_work_J": {n: float(v[-1] - v[0]) for n, v in series.items() if n.startswith("Wt.")},
+        "axial_residual_max_J": float(np.max(np.abs(res))),
+        "meaning": "the axial kinetic energy (1/2) J_e (w.e)^2 changes only by the terms' axial work; the "
+                   "transverse energy (kinetic - axial + potentials) by the rest of the works and the field's",
+    }
+
+
+def energy_flows(cfg, days: float, *, sample_s: float = 60.0, bin_days: float | tuple[float, ...] = 1.0
+                 ) -> dict[str, Any]:
+    """Where a passive run's energy goes, bin by bin, from the energy ledger (exact differences).
+
+    One run of the case with :class:`magstab.numeric.energy_ledger.EnergyLedger`; the ledger's
+    sums are read at the bins' ends, so each bin's works are those the integrator carried, not
+    sampled means.  Per bin [J]: the change of the axial kinetic energy (the spin about the
+    magnet axis) and the rods' axial work, the change of the transverse energy (kinetic minus
+    axial, plus the potentials) and the rods' transverse work, the orbiting field's work on the
+    magnet, the orbiting field's direct work on the rods, what the rods' material took in (their
+    dissipation, up to the bounded stored energy), the closure residual; with the axial rate
+    [deg/s] and the per-orbit maximum
+    magnet-to-field angle [deg] at the bin's end.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A passive case (magnet and rods).
+    days : float
+        Run length [days].
+    sample_s : float
+        Output spacing [s] (a multiple of the step is used).
+    bin_days : float or tuple of float
+        Bin width [days], or the bins' edges [days] (increasing, from 0).
+
+    Returns
+    -------
+    dict
+        ``rows`` (one per bin), ``closure`` (:func:`energy_closure` over the whole run),
+        ``acquisition`` (:func:`magstab.validation.runs.answers.field_acquisition`),
+        ``per_orbit`` (end [days], maximum and mean magnet-to-field angle [deg], mean axial rate
+        [deg/s] per orbit), ``wall_s``.
+    """
+    import time
+
+    from magstab.numeric.integrators import simulate
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+
+    t0 = time.perf_counter()
+    system, _orbit, torques = build_system(cfg, energy_ledger=True)
+    x0 = initial_state_for(cfg, system, torques)
+    every = max(1, int(round(sample_s / cfg.run.step_s)))
+    traj = simulate(system, x0, t_end=days * 86400.0, dt=cfg.run.step_s, method="rk4", output_every=every)
+    t, x, y = np.asarray(traj.t), np.asarray(traj.x), np.asarray(traj.outputs)
+    s = ledger_series(system, x, y)
+    e = np.asarray(cfg.magnet.dipole_A_m2, dtype=float)
+    e = e / np.linalg.norm(e)
+    w_ax = np.degrees(x[:, 4:7] @ e)
+    ang = np.degrees(y[:, system.output_names.index("angle_magnet_field")])
+    U = sum((v for n, v in s.items() if n.startswith("energy.U.")), np.zeros_like(t))
+    E = s["energy.kinetic"] + U
+    Ka = s["energy.kinetic_axial"]
+    Wnc = sum((v for n, v in s.items() if n.startswith("W.") and not n.endswith(".axial")), np.zeros_like(t))
+    Wt = sum((v for n, v in s.items() if n.startswith("Wt.")), np.zeros_like(t))
+    intake = _rods_intake(s)
+    T = cfg.orbit.period_s
+    if isinstance(bin_days, (int, float)):
+        edges = [k * float(bin_days) for k in range(int(math.ceil(days / bin_days - 1e-9)) + 1)]
+    else:
+        edges = [float(v) for v in bin_days if v < days] + [days]
+    rows = []
+    for k in range(len(edges) - 1):
+        a = int(np.searchsorted(t, edges[k] * 86400.0 - 1e-6))
+        b = int(np.searchsorted(t, min(edges[k + 1], days) * 86400.0 - 1e-6))
+        b = min(b, t.size - 1)
+        if b <= a:
+            continue
+        last = (t >= t[b] - T) & (t <= t[b])
+
+        def d(v):
+            return float(v[b] - v[a])
+
+        rows.append({"from_days": float(t[a] / 86400.0), "to_days": float(t[b] / 86400.0),
+                     "axial_kinetic_J": d(Ka), "rods_axial_work_J": d(s["W.rods.axial"]),
+                     "transverse_energy_J": d(E - Ka), "rods_transverse_work_J": d(s["W.rods"] - s["W.rods.axial"]),
+                     "field_work_J": d(Wt), "field_work_on_rods_J": d(s["Wf.rods"]), "rods_intake_J": d(intake),
+                     "residual_J": d(E - Wnc - Wt),
+                     "axial_rate_end_deg_s": float(w_ax[b]), "orbit_max_angle_end_deg": float(ang[last].max())})
+    k = np.floor(t / T).astype(int)
+    n_orb = int(k.max()) if t.size else 0  # whole orbits only
+    per_orbit = {"end_days": [], "max_angle_deg": [], "mean_angle_deg": [], "axial_rate_deg_s": []}
+    for j in range(n_orb):
+        m = k == j
+        per_orbit["end_days"].append(float((j + 1) * T / 86400.0))
+        per_orbit["max_angle_deg"].append(float(ang[m].max()))
+        per_orbit["mean_angle_deg"].append(float(ang[m].mean()))
+        per_orbit["axial_rate_deg_s"].append(float(w_ax[m].mean()))
+    from magstab.validation.runs.answers import field_acquisition
+
+    return {"case": cfg.name, "days": days, "step_s": cfg.run.step_s, "rows": rows,
+            "closure": energy_closure(cfg, t, s), "acquisition": field_acquisition(t, ang, T),
+            "per_orbit": per_orbit, "wall_s": time.perf_counter() - t0}

@@ -120,12 +120,13 @@ def _field_rate_Y(cfg: CaseConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return B, np.cross(h, dh)
 
 
-def _full_run(cfg: CaseConfig, t_end_s: float, every: int):
-    """The case's full model from its initial state: ``(system, orbit, t, x, outputs)``."""
+def _full_run(cfg: CaseConfig, t_end_s: float, every: int, energy_ledger: bool = False):
+    """The case's full model from its initial state: ``(system, orbit, t, x, outputs)`` (with the
+    energy ledger's states and outputs when asked, :mod:`magstab.numeric.energy_ledger`)."""
     from magstab.numeric.integrators import simulate
     from magstab.validation.cases.case_model import build_system, initial_state_for
 
-    system, orbit, torques = build_system(cfg)
+    system, orbit, torques = build_system(cfg, energy_ledger=energy_ledger)
     x0 = initial_state_for(cfg, system, torques)
     traj = simulate(system, x0, t_end=t_end_s, dt=cfg.run.step_s, method="rk4", output_every=every)
     return system, orbit, np.asarray(traj.t), np.asarray(traj.x), traj.outputs
@@ -154,13 +155,16 @@ def full_transient(cfg: CaseConfig, *, sample_s: float = 10.0) -> dict[str, np.n
         ``t_s``, ``theta_deg``, ``axial_omega0`` (|rate about the magnet| / omega0),
         ``transverse_omega0``, ``E_J`` (``1/2 J_t |omega_perp|^2 + m |B| (1 - cos Theta)``, with
         ``omega_perp`` the rate relative to the field-following frame at right angles to the magnet),
-        ``wall_s``.
+        ``energy`` (the energy budget's closure over the run,
+        :func:`magstab.validation.passive_energy.energy_closure`), ``wall_s``.
     """
+    from magstab.validation.passive_energy import energy_closure, ledger_series
     from magstab.validation.runs import simulate as S
 
     t0 = time.perf_counter()
     every = max(1, int(round(sample_s / cfg.run.step_s)))
-    system, orbit, t, x, y = _full_run(cfg, cfg.run.orbits * cfg.orbit.period_s, every)
+    system, orbit, t, x, y = _full_run(cfg, cfg.run.orbits * cfg.orbit.period_s, every, energy_ledger=True)
+    y = np.asarray(y)
     series, _, _ = S.case_series(cfg, system, t, x, y, orbit.omega0)
     e = _magnet_axis(cfg)
     w_ax = x[:, 4:7] @ e
@@ -172,7 +176,8 @@ def full_transient(cfg: CaseConfig, *, sample_s: float = 10.0) -> dict[str, np.n
     m = float(np.linalg.norm(cfg.magnet.dipole_A_m2))
     E = 0.5 * _transverse_inertia(cfg) * w_perp**2 + m * B * (1.0 - np.cos(th))
     return {"t_s": t, "theta_deg": series["magnet_axis_to_field_deg"], "axial_omega0": np.abs(w_ax) / orbit.omega0,
-            "transverse_omega0": w_perp / orbit.omega0, "E_J": E, "wall_s": time.perf_counter() - t0}
+            "transverse_omega0": w_perp / orbit.omega0, "E_J": E,
+            "energy": energy_closure(cfg, t, ledger_series(system, x, y)), "wall_s": time.perf_counter() - t0}
 
 
 def averaged_case(cfg: CaseConfig):

@@ -258,6 +258,8 @@ def test_settling_section_answers_for_the_configured_satellite(coarse, tmp_path)
         if a20 is not None and a10 is not None:
             assert a20["hours"] <= a10["hours"]
     assert st["ensemble"]["members"] == 3 and set(st["ensemble"]["thresholds"]) == {"20", "10"}
+    # the full run's energy budget closes (its residual against the rods' dissipation)
+    assert st["full"]["energy"]["closes"] is True
     sections, _ = passive.passive_sections(cfg, m)
     assert sections[0].title == "This satellite: time to acquire the field"
     text = " ".join(str(b) for b in _blocks(sections[:1]))
@@ -279,3 +281,27 @@ def test_settling_figure_draws_the_run_the_band_the_averaged_path_and_the_cdf(tm
 
     assert figure_from_matplotlib(fig, "x", "x").png[:4] == b"\x89PNG"
     assert passive.settling_figure(full, None, None).axes[1].axison is False
+
+
+def test_the_energy_table_books_every_work_and_the_residual():
+    from types import SimpleNamespace
+
+    from magstab.validation.passive_energy import energy_closure
+
+    t = np.linspace(0.0, 2 * 86400.0, 101)
+    # E falls by 3e-6 J/day; the rods take 2.5e-6 J/day (1e-6 of it about the magnet axis), the field 0.5e-6
+    k = t / 86400.0
+    series = {"energy.kinetic": 1e-4 - 3e-6 * k, "energy.kinetic_axial": 2e-5 - 1e-6 * k, "energy.U.magnet": 0 * k,
+              "W.rods": -2.5e-6 * k, "W.rods.axial": -1e-6 * k, "Wt.magnet": -0.5e-6 * k,
+              "Wf.rods": 0.5e-6 * k, "energy.mB.rods": 0 * k}  # the rods take in 2.5e-6 - 0.5e-6 = 2e-6 J/day
+    cfg = SimpleNamespace(magnet=SimpleNamespace(dipole_A_m2=(0.0, 0.0, 0.3)),
+                          satellite=SimpleNamespace(inertia=np.diag([0.012, 0.012, 0.004])))
+    c = energy_closure(cfg, t, series)
+    assert c["closes"] and abs(c["residual_J_per_day"]) < 1e-18
+    assert c["rods_dissipation_J_per_day"] == pytest.approx(2e-6)
+    rows = dict((r[0], r[1]) for r in passive._energy_table(c).rows)
+    assert rows["rods' torque work (w.tau)"] == "-2.5e-06 J/day"
+    assert rows["of the rods' work: about the magnet axis (the axial spin's energy)"] == "-1e-06 J/day"
+    assert rows["of the rods' work: transverse"] == "-1.5e-06 J/day"
+    bad = energy_closure(cfg, t, series, signs={"Wt.magnet": -1.0})
+    assert bad["closes"] is False and bad["residual_J_per_day"] == pytest.approx(-1e-6)

@@ -71,3 +71,61 @@ def test_axial_spin_changes_only_through_the_rods_torque():
     assert J_e * dw == pytest.approx(integral, rel=2e-3)
     out = axial_energy_flow(cfg, 2000.0 / 86400.0, sample_s=cfg.run.step_s)
     assert out["per_day"][0]["rods_power_W"] < 0  # the rods dissipate
+
+
+def _ledger_run(model: str, h: float, t_end: float = 3000.0):
+    """The 1U starter with ``model`` rods and the energy ledger, RK4 at ``h``: its closure."""
+    from magstab.numeric.integrators import simulate
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+    from magstab.validation.passive_energy import energy_closure, ledger_series
+
+    raw = tomllib.loads(STARTERS["passive"])
+    for r in raw["rods"]:
+        r["hysteresis"] = model
+    cfg = config_from_dict(raw)
+    system, _o, torques = build_system(cfg, energy_ledger=True)
+    x0 = initial_state_for(cfg, system, torques)
+    traj = simulate(system, x0, t_end=t_end, dt=h, method="rk4", output_every=int(round(4.0 / h)))
+    series = ledger_series(system, np.asarray(traj.x), np.asarray(traj.outputs))
+    return cfg, np.asarray(traj.t), series, energy_closure(cfg, np.asarray(traj.t), series)
+
+
+@pytest.mark.parametrize("model", ["flatley-henretty", "limiting-loop", "play"])
+def test_a_rods_run_closes_its_budget_to_the_steps_order(model):
+    """Every rod model: the residual is within CLOSURE_FRACTION of the rods' dissipation and falls
+    like RK4's error when the step is halved (measured ratios 32 to 43 per halving); the axial split
+    (the starter is a sphere, symmetric about its magnet axis) closes as well."""
+    from magstab.validation.passive_energy import CLOSURE_FRACTION
+
+    _, _, _, c1 = _ledger_run(model, 1.0)
+    _, _, _, c2 = _ledger_run(model, 0.5)
+    assert c1["closes"] and c2["closes"], (c1["residual_over_dissipation"], c2["residual_over_dissipation"])
+    assert c2["residual_over_dissipation"] < CLOSURE_FRACTION
+    assert c1["residual_max_J"] / c2["residual_max_J"] > 12.0  # RK4: 2^4 = 16
+    assert c1["rods_dissipation_J_per_day"] > 0  # the rods take energy out
+    ax = c2["axial"]
+    assert ax["defined"] and ax["axial_residual_max_J"] < 1e-6 * abs(ax["axial_kinetic_change_J"]) + 1e-13
+
+
+def test_a_wrong_sign_of_the_rods_or_the_field_work_breaks_closure():
+    cfg, t, series, good = _ledger_run("flatley-henretty", 1.0)
+    from magstab.validation.passive_energy import energy_closure
+
+    for term in ("W.rods", "Wt.magnet"):
+        bad = energy_closure(cfg, t, series, signs={term: -1.0})
+        assert not bad["closes"], term
+        assert bad["residual_max_J"] > 100 * good["residual_max_J"], term
+
+
+def test_simulate_writes_the_closure_into_summary(tmp_path):
+    import json
+
+    from magstab.validation.runs.simulate import simulate_case
+
+    cfg = _cfg()
+    res = simulate_case(cfg, tmp_path / "run", orbits=0.3, formats=("rrd",))
+    energy = json.loads(res.logs.summary.read_text())["energy"]
+    c = energy["closure"]
+    assert c["closes"] is True and c["residual_over_dissipation"] < 0.01
+    assert set(c["works_J"]) == {"Wt.magnet", "W.rods"}
+    assert c["axial"]["defined"]

@@ -170,12 +170,15 @@ def actuator_terms_for(cfg: CaseConfig) -> tuple:
     return ACTUATORS.get_part("torquers").from_config(cfg.torquers).terms()
 
 
-def torques_for(cfg: CaseConfig) -> tuple:
+def torques_for(cfg: CaseConfig, energy_ledger: bool = False) -> tuple:
     """The case's torque terms: magnet, control law, rods, gravity gradient, ``[[torques]]`` (in that order).
 
     Parameters
     ----------
     cfg : CaseConfig
+    energy_ledger : bool
+        Append :class:`magstab.numeric.energy_ledger.EnergyLedger` (the work of every term as
+        quadrature states; the axial split about the magnet, if any).
     """
     from magstab.numeric.torques import GravityGradient, Magnet, Rods
 
@@ -192,6 +195,11 @@ def torques_for(cfg: CaseConfig) -> tuple:
     if cfg.gravity_gradient:
         terms.append(GravityGradient())
     terms += [tq.term for tq in cfg.torques]  # [[torques]]: each term built by its from_config
+    if energy_ledger:
+        from magstab.numeric.energy_ledger import EnergyLedger
+
+        axis = None if cfg.magnet is None or not any(cfg.magnet.dipole_A_m2) else tuple(cfg.magnet.dipole_A_m2)
+        terms.append(EnergyLedger(tuple(terms), axis=axis))
     return tuple(terms)
 
 
@@ -208,12 +216,14 @@ def orbit_for(cfg: CaseConfig):
     return CircularOrbit.from_altitude(o.altitude_km * 1e3, o.inclination_deg, o.raan_deg, o.u0_deg)
 
 
-def build_system(cfg: CaseConfig) -> CaseModel:
+def build_system(cfg: CaseConfig, energy_ledger: bool = False) -> CaseModel:
     """The case's model (cached on disk, so that a run of a known model imports no sympy).
 
     Parameters
     ----------
     cfg : CaseConfig
+    energy_ledger : bool
+        With the energy ledger's quadrature states (:func:`torques_for`).
 
     Returns
     -------
@@ -224,7 +234,7 @@ def build_system(cfg: CaseConfig) -> CaseModel:
     from magstab.numeric.system_cache import cached_system
 
     orbit = orbit_for(cfg)
-    torques = torques_for(cfg)
+    torques = torques_for(cfg, energy_ledger)
     fm = field_model_for(cfg)
     # the model is a function of these alone (the terms are frozen dataclasses: repr is their value)
     description = {"field": repr(fm), "inertia": np.asarray(cfg.satellite.inertia).tolist(), "orbit": repr(orbit),

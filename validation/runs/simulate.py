@@ -74,7 +74,8 @@ from magstab.numeric.inertia import principal_axes
 from magstab.validation.runs.logs import LOG_FILES, RunLogPaths, write_run_logs
 from magstab.validation.runs.output_folder import OutputFolder
 
-__all__ = ["RunStream", "SimulationResult", "orbit_frame_quaternions", "simulate_case", "window_statistics"]
+__all__ = ["RunStream", "SimulationResult", "books_energy", "orbit_frame_quaternions", "simulate_case",
+           "window_statistics"]
 
 PredictionLike = np.ndarray | float | Callable[[np.ndarray, CaseConfig], np.ndarray]
 
@@ -381,6 +382,13 @@ class RunStream:
         u = y[:, names.index("u")]
         return t, x[:, 0:4], x[:, 4:7], b_body, u, series, self.axis, self.axis_name
 
+    def logged_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The logged samples' ``t, x, y`` (whole state and outputs; the energy ledger reads them)."""
+        parts = self._log + ([self._tail] if self._tail is not None else [])
+        if not parts:
+            return np.zeros(0), np.zeros((0, self._system.nx)), np.zeros((0, len(self._system.output_names)))
+        return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
+
     def answers_grid(self):
         """``t, w_body, series, m_ctrl`` on the answers grid (every ``answer_every``-th step and the last)."""
         parts = self._ans + ([self._ans_tail] if self._ans_tail is not None else [])
@@ -448,6 +456,15 @@ def cached_predictions(cfg: CaseConfig, window_s: tuple[float, float], compute: 
     except (OSError, pickle.PicklingError, TypeError, AttributeError):
         pass
     return result
+
+
+def books_energy(cfg: CaseConfig) -> bool:
+    """Whether ``simulate`` runs the case with the energy ledger (:mod:`magstab.numeric.energy_ledger`).
+
+    A case with rods does, for the energy budget's closure in ``summary.json``; not from a
+    periodic start, whose shooting would take the ledger's sums for periodic states.
+    """
+    return bool(cfg.rods) and cfg.initial.mode != "periodic"
 
 
 def simulate_case(
@@ -546,7 +563,7 @@ def simulate_case(
     from magstab.progress import Progress
 
     t_build, c_build = time.perf_counter(), time.process_time()
-    system, orbit, torques = build_system(cfg)
+    system, orbit, torques = build_system(cfg, energy_ledger=books_energy(cfg))
     x0 = initial_state_for(cfg, system, torques)
     periodic_start = None
     if cfg.initial.mode == "periodic":
@@ -646,7 +663,13 @@ def simulate_case(
     if cfg.rods and t.size > 1:
         from magstab.validation.passive_energy import energy_budget
 
-        energy = energy_budget(cfg, t, w, b_body)  # the rods' loss against RK4's own drift
+        closure = None
+        if any(n.startswith("W.") for n in system.state_names):  # the run carried the energy ledger
+            from magstab.validation.passive_energy import energy_closure, ledger_series
+
+            t_l, x_l, y_l = stream.logged_states()
+            closure = energy_closure(cfg, t_l, ledger_series(system, x_l, y_l))
+        energy = energy_budget(cfg, t, w, b_body, closure)  # the rods' loss against RK4's own drift
     summary = {
         "case": cfg.to_dict(),
         "omega0_rad_s": w0,
@@ -756,7 +779,7 @@ def compile_case(case: CaseConfig | str | Path, *, compiled: bool = True) -> flo
 
     t0 = time.perf_counter()
     cfg = case if isinstance(case, CaseConfig) else load_config(case)
-    system, _, torques = build_system(cfg)
+    system, _, torques = build_system(cfg, energy_ledger=books_energy(cfg))
     x0 = initial_state_for(cfg, system, torques)
     if cfg.run.integrator == "rk4":
         # one full compiled block, one single step after it, outputs through the compiled map
