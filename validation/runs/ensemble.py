@@ -32,8 +32,8 @@ import numpy as np
 
 from magstab.errors import InputError
 
-__all__ = ["FIRST_BATCH", "MAX_MEMBERS", "TARGET_HALF_WIDTH", "EnsembleAnswer", "member_initial_states", "run_ensemble",
-           "settling_statistics"]
+__all__ = ["FIRST_BATCH", "MAX_MEMBERS", "TARGET_HALF_WIDTH", "EnsembleAnswer", "member_initial_states", "member_series",
+           "run_ensemble", "settling_statistics"]
 
 #: Members in the first batch, and added per round.
 FIRST_BATCH = 16
@@ -144,6 +144,59 @@ def _member_series(cfg, system, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> 
     m = np.asarray(cfg.magnet.dipole_A_m2, dtype=float)
     axial = np.degrees(x[:, 4:7] @ (m / np.linalg.norm(m)))
     return ang, axial
+
+
+def member_series(cfg, members: int, *, orbits: float | None = None, seed: int = 0, rate_sd_deg_s: float = 1e-6,
+                  attitude_sd_deg: float = 1e-6, sample_s: float | None = None, n_threads: int = 2,
+                  compiled: bool = True) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Every member's ``(t [s], magnet-to-field angle [deg], rate about the magnet axis [deg/s])``.
+
+    The members of :func:`run_ensemble` (member 0 the case as written, the others perturbed by
+    :func:`member_initial_states` with the same seed), in one batch through the case's compiled
+    model, for callers that judge other statistics than the settling time (the Munin paper's
+    Section 5 claims, :mod:`magstab.validation.section5_ensemble`).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A passive case integrated with fixed-step RK4.
+    members : int
+        Ensemble size (>= 1).
+    orbits : float, optional
+        Run length instead of ``run.orbits``.
+    seed, rate_sd_deg_s, attitude_sd_deg
+        As for :func:`run_ensemble`.
+    sample_s : float, optional
+        Output spacing [s]; default :data:`SAMPLES_PER_ORBIT` samples per orbit.
+    n_threads : int
+        Threads of the batch map.
+    compiled : bool
+        Compile the model to C (default) or run it in casadi's VM.
+    """
+    from magstab.numeric.integrators import simulate_batch
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+
+    if isinstance(members, bool) or not isinstance(members, int) or members < 1:
+        raise InputError(f"members = {members!r} is not allowed: an integer >= 1")
+    if cfg.magnet is None or cfg.run.integrator != "rk4":
+        raise InputError(f"case {cfg.name!r}: member series need a magnet and run.integrator = 'rk4'")
+    T = cfg.orbit.period_s
+    step = cfg.run.step_s
+    every = max(1, int(round((sample_s if sample_s is not None else T / SAMPLES_PER_ORBIT) / step)))
+    duration = (orbits if orbits is not None else cfg.run.orbits) * T
+    system, _orbit, torques = build_system(cfg)
+    x0 = np.asarray(initial_state_for(cfg, system, torques), dtype=float)
+    p = np.asarray(system.default_params, dtype=float)
+    X0 = member_initial_states(x0, members, np.random.default_rng(seed), rate_sd_deg_s, attitude_sd_deg)
+    bt = simulate_batch(system, X0, p, t_end=duration, dt=step, output_every=every, n_threads=n_threads,
+                        compiled=compiled)
+    out = []
+    for b in range(members):
+        good = np.all(np.isfinite(bt.x[b]), axis=1)
+        t, x = bt.t[good], bt.x[b][good]
+        ang, axial = _member_series(cfg, system, t, x, p)
+        out.append((t, ang, axial))
+    return out
 
 
 def _per_orbit(t: np.ndarray, v: np.ndarray, T: float, how: Callable) -> np.ndarray:
