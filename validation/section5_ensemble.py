@@ -87,8 +87,11 @@ def overall_verdict(per_model: dict[str, tuple[str, str]]) -> tuple[str, str]:
     if play is not None and play[0] == "confirmed":
         return "confirmed", "the play rod's ensemble spread contains the print"
     sides = {why.split(":")[0] for v, why in per_model.values() if v == "refuted"}
-    if all(v == "refuted" for v, _ in per_model.values()) and len(sides) == 1:
-        return "refuted", f"every rod model's ensemble lies {sides.pop()} the print"
+    if all(v == "refuted" for v, _ in per_model.values()):
+        if len(sides) == 1:
+            return "refuted", f"every rod model's ensemble lies {sides.pop()} the print"
+        each = ", ".join(f"{m} {why.split(':')[0]}" for m, (_, why) in per_model.items())
+        return "inconclusive", f"every rod model's ensemble refutes it, on different sides ({each}): the print lies between the rod models"
     return "inconclusive", "the print lies inside the spread of the rod models' ensembles"
 
 

@@ -28,7 +28,8 @@ def test_the_overall_verdict():
     assert overall_verdict({"play": ("confirmed", "x"), "fh": ("refuted", "above")})[0] == "confirmed"
     assert overall_verdict({"play": ("refuted", "above"), "fh": ("refuted", "above")})[0] == "refuted"
     # refuted on both sides: the print lies between the models
-    assert overall_verdict({"play": ("refuted", "above"), "ll": ("refuted", "below")})[0] == "inconclusive"
+    v, why = overall_verdict({"play": ("refuted", "above"), "ll": ("refuted", "below")})
+    assert v == "inconclusive" and "play above, ll below" in why and "between the rod models" in why
     assert overall_verdict({"play": ("inconclusive", "x"), "ll": ("refuted", "below")})[0] == "inconclusive"
 
 
