@@ -22,9 +22,16 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
   ``-J omega l . Omega_vec = 0``: to first order in the cone angle the trapped spin is not braked at all.
   Its slow decay in full runs is a higher-order effect (not derived: the lifetime is left to the run);
 - ``field_line_trap.magnet_cone``: the passive analogue, a magnet along the symmetry axis of a prolate body:
-  turning uniformly at ``omega_c`` about the field line with the magnet on a cone,
+  turning uniformly at ``omega_c`` about the field line (no spin relative to it) with the magnet on a cone,
   ``cos beta = m |B| / ((I_t - I_x) omega_c^2)``; the field is then fixed in the body
-  (``...magnet_cone.body_field_rate = 0``), so hysteresis rods see a steady field and do not damp it.
+  (``...magnet_cone.body_field_rate = 0``), so hysteresis rods see a steady field and do not damp it;
+- ``field_line_trap.magnet_cone.precession``: that is one member of the symmetric top's steady precessions,
+  ``cos beta = (m |B| + I_x omega_ax omega_p) / (I_t omega_p^2)`` with axial spin ``omega_ax``;
+  ``...axial_spin_rate = 0``: the magnet conserves the axial spin whatever ``|B|`` does, so a body started on
+  the ``s_rel = 0`` cone leaves it when ``|B|`` changes along the orbit and nutates;
+  ``...nutation``: ``u_dot^2`` (``u = cos beta``) is a cubic from the energy and the momentum along ``B``, whose
+  quadrature gives the nutation's mean angle; ``...spin_field_rate``: a relative spin turns the field in the
+  body across the rods.
 
 Small parameters: ``Omega/omega`` (the cone angle) and ``m_max |B| / (J omega^2)`` (the change of the spin
 over one turn).
@@ -36,7 +43,7 @@ import sympy as sp
 
 from magstab.symbolic.law_symbols import J, m_max, omega
 from magstab.symbolic.registry import Derivation, Result
-from magstab.symbolic.symbols import B_mag, Omega_b, v_par, v_perp
+from magstab.symbolic.symbols import B_mag, Omega_b, magnet_cone, magnet_top, v_par, v_perp
 
 __all__ = ["spin_mean_dipole", "derive"]
 
@@ -142,7 +149,7 @@ def _trap_results() -> list[Result]:
 def _magnet_results() -> list[Result]:
     """Passive magnet + rods: the relative equilibrium spinning about the field line, and what the rods see."""
     beta = sp.Symbol("beta_c", positive=True)  # angle between the magnet (symmetry) axis and the field line
-    I_x, I_t, m_mag, w_c = sp.symbols("I_x I_t m_mag omega_c", positive=True)
+    I_x, I_t, m_mag, w_c = magnet_cone
     n_hat = sp.Matrix([sp.cos(beta), sp.sin(beta), 0])  # field direction in body axes (x: magnet, symmetry axis)
     w_body = w_c * n_hat  # uniform rotation about the field line, no spin relative to it
     H = sp.diag(I_x, I_t, I_t) * w_body
@@ -161,13 +168,105 @@ def _magnet_results() -> list[Result]:
     return [
         Result("field_line_trap.magnet_cone", cos_beta, note=(
             "cos of the angle between the magnet axis and the field line for a body turning uniformly at omega_c about "
-            "the field line (a relative equilibrium: the magnet's torque balances the gyroscopic omega x H). It exists "
-            "for a prolate body (I_t > I_x) turning fast enough, omega_c^2 > m_mag |B| / (I_t - I_x); slower, the "
-            "magnet aligns with the field (beta = 0)."), assumptions=small),
+            "the field line with no spin relative to it (the s_rel = 0 member of field_line_trap.magnet_cone.precession; "
+            "omega_c is then |omega|). It exists for a prolate body (I_t > I_x) turning fast enough, "
+            "omega_c^2 > m_mag |B| / (I_t - I_x); slower, the magnet aligns with the field (beta = 0). A state with "
+            "another axial spin is a different member: the formula with |omega| does not apply to it."),
+            assumptions=small),
         Result("field_line_trap.magnet_cone.body_field_rate", field_rate, note=(
             "|dB/dt| in body axes on that relative equilibrium: zero. The field is fixed in the body, so the rods see a "
-            "steady field and lose no hysteresis energy at this order: the passive trap is damped only through the "
-            "field's own turning along the orbit (not derived here)."), assumptions=small),
+            "steady field and lose no hysteresis energy at this order (with a relative spin s_rel the field turns in "
+            "the body at s_rel: field_line_trap.magnet_cone.spin_field_rate)."), assumptions=small),
+    ] + _top_results()
+
+
+def _top_euler() -> tuple[sp.Matrix, sp.Matrix, dict[str, sp.Symbol]]:
+    """Body rate and field direction of a symmetric body in Euler angles about the field line.
+
+    Precession ``phi`` about the field line, nutation ``theta`` (the magnet-to-field angle), spin ``psi``
+    about the magnet axis (body x); returns the body-axis rate, the field direction in body axes and the
+    angle symbols (functions of ``t``).
+    """
+    t = sp.Symbol("t", real=True)
+    phi, th, psi = (sp.Function(n, real=True)(t) for n in ("phi", "theta", "psi"))
+    # body x is the symmetry (magnet) axis: the classical top with its axis renamed z -> x
+    w3 = sp.diff(psi, t) + sp.diff(phi, t) * sp.cos(th)
+    w1 = sp.diff(phi, t) * sp.sin(th) * sp.sin(psi) + sp.diff(th, t) * sp.cos(psi)
+    w2 = sp.diff(phi, t) * sp.sin(th) * sp.cos(psi) - sp.diff(th, t) * sp.sin(psi)
+    w_body = sp.Matrix([w3, w1, w2])
+    b_body = sp.Matrix([sp.cos(th), sp.sin(th) * sp.sin(psi), sp.sin(th) * sp.cos(psi)])
+    return w_body, b_body, {"t": t, "phi": phi, "theta": th, "psi": psi}
+
+
+def _top_results() -> list[Result]:
+    """The magnet cone as a symmetric top in a field fixed in direction: the general steady precession, the
+    conserved axial spin, the nutation's quadrature (u = cos beta), the field the rods see."""
+    I_x, I_t, m_mag, _w_c = magnet_cone
+    w_p, w_ax, s_rel, u, E_top, H_f = magnet_top
+    w_body, b_body, a = _top_euler()
+    t, th = a["t"], a["theta"]
+    J = sp.diag(I_x, I_t, I_t)
+    if sp.simplify(w_body.dot(b_body) - (sp.diff(a["phi"], t) + sp.diff(a["psi"], t) * sp.cos(th))) != 0:
+        raise ArithmeticError("Euler angles: omega . b_hat is not phi' + psi' cos(theta)")
+    # axial Euler equation with the magnet's torque: I_x d(omega_x)/dt = (I_t - I_t) w_y w_z + (m x B)_x
+    tau = (m_mag * sp.Matrix([1, 0, 0])).cross(B_mag * b_body)
+    axial = sp.simplify((I_t - I_t) * w_body[1] * w_body[2] + tau[0]) / I_x
+    # steady precession: theta, phi' = omega_p, psi' = s_rel constant. Euler's equations in body axes.
+    steady = {sp.diff(a["phi"], t): w_p, sp.diff(a["psi"], t): s_rel, sp.diff(th, t): 0}
+    w_s = w_body.subs(steady)
+    H = J * w_s
+    dH = sp.diff(H, t).subs({sp.diff(a["phi"], t, 2): 0, sp.diff(a["psi"], t, 2): 0, sp.diff(th, t, 2): 0})
+    dH = dH.subs(steady) + w_s.cross(H)  # dH/dt (inertial) in body axes
+    res = (dH - tau).applyfunc(lambda e: sp.simplify(sp.expand_trig(e)))
+    balance = sp.simplify(res[1] / (sp.sin(th) * sp.sin(a["psi"]))) if res[1] != 0 else res[2]
+    sol = sp.solve(sp.Eq(balance.subs(s_rel, w_ax - w_p * sp.cos(th)), 0), sp.cos(th))
+    if len(sol) != 1 or sp.simplify(res[0]) != 0:
+        raise ArithmeticError(f"steady precession: {sol}, axial {res[0]}")
+    cos_prec = sp.simplify(sol[0])
+    w_c = _w_c
+    if sp.simplify(sp.solve(sp.Eq(cos_prec.subs({w_p: w_c, w_ax: w_c * u}), u), u)[0]
+                   - (m_mag * B_mag / ((I_t - I_x) * w_c**2))) != 0:
+        raise ArithmeticError("steady precession does not reduce to the magnet cone at s_rel = 0")
+    # nutation: energy and momentum along B in a field fixed in direction; u = cos(theta)
+    th_dot = sp.Symbol("theta_dot", real=True)
+    phid = sp.Symbol("phi_dot", real=True)
+    ww = w_body.subs({sp.diff(a["phi"], t): phid, sp.diff(th, t): th_dot, sp.diff(a["psi"], t): w_ax - phid * sp.cos(th)})
+    T_kin = sp.simplify(sp.Rational(1, 2) * ww.dot(J * ww))
+    H_along = sp.simplify((J * ww).dot(b_body))
+    phid_sol = sp.solve(sp.Eq(H_along, H_f), phid)[0]
+    energy = (T_kin - m_mag * B_mag * sp.cos(th)).subs(phid, phid_sol)
+    thd2 = sp.solve(sp.Eq(energy, E_top), th_dot**2)[0]
+    cubic = sp.expand(sp.simplify((thd2 * sp.sin(th) ** 2).subs(sp.cos(th), u).subs(sp.sin(th) ** 2, 1 - u**2)))
+    cubic = sp.expand(sp.simplify(cubic.subs(sp.sin(th), sp.sqrt(1 - u**2))))
+    if sp.Poly(cubic, u).degree() != 3 or th in cubic.free_symbols:
+        raise ArithmeticError(f"nutation: u_dot^2 is not a cubic in u: {cubic}")
+    db = sp.diff(b_body, t).subs(steady).subs(w_p, 0)  # the field's body-axis rate from the relative spin alone
+    spin_field = sp.simplify(sp.sqrt(sp.simplify(db.dot(db))) * B_mag).subs(sp.sin(th), sp.sqrt(1 - u**2))
+    spin_field = sp.simplify(spin_field.subs(sp.Abs(s_rel * sp.sqrt(1 - u**2)), sp.Abs(s_rel) * sp.sqrt(1 - u**2)))
+    if th in spin_field.free_symbols or any(isinstance(f, sp.core.function.AppliedUndef) for f in spin_field.atoms(sp.Function)):
+        raise ArithmeticError(f"spin field rate: {spin_field}")
+    top = ("symmetric body (transverse moments equal, I_t), magnet dipole m_mag on its axis of symmetry (axial moment "
+           "I_x)", "field fixed in direction over a nutation period (its magnitude may change: the axial spin and "
+           "the momentum along B stay exact); the field's own turning, ~2 omega0, neglected")
+    return [
+        Result("field_line_trap.magnet_cone.axial_spin_rate", axial, note=(
+            "d(omega_ax)/dt from Euler's axial equation with the magnet's torque: zero. The spin about the magnet axis "
+            "is conserved whatever |B| does; only the rods (or gravity gradient on an unsymmetric body) change it. A run "
+            "started on the s_rel = 0 cone in one |B| leaves that member when |B| changes."), assumptions=top),
+        Result("field_line_trap.magnet_cone.precession", cos_prec, note=(
+            "cos beta of the general steady precession about the field line at omega_p with axial spin omega_ax "
+            "(= omega_p cos beta + s_rel): Euler's equations with the magnet torque balancing dH/dt. At s_rel = 0 it is "
+            "field_line_trap.magnet_cone (checked in the derivation)."), assumptions=top),
+        Result("field_line_trap.magnet_cone.nutation", cubic, note=(
+            "u_dot^2 as a cubic in u = cos beta, from the energy E_top (kinetic minus m_mag |B| u) and the momentum "
+            "along the field H_field, both constant in a field fixed in direction and magnitude: the magnet axis "
+            "nutates between the two roots of the cubic in [-1, 1]; the time mean of beta over the nutation is the "
+            "quadrature of arccos(u) du / sqrt(cubic) between them (which the steady cone's angle is not, when the "
+            "nutation is wide)."), assumptions=top),
+        Result("field_line_trap.magnet_cone.spin_field_rate", spin_field, note=(
+            "|dB/dt| in body axes from the spin s_rel relative to the field line alone: the field turns in the body at "
+            "s_rel, with the amplitude |B| sin beta across the magnet axis (the rods across it see a rotating field "
+            "and act like a hysteresis motor on s_rel; zero on the s_rel = 0 member)."), assumptions=top),
     ]
 
 

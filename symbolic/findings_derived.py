@@ -146,19 +146,39 @@ the trap falls from {_m(k + 'decay_orbit2', '.2g')} to {_m(k + 'decay_orbit6', '
 report of a sign-law case (`magstab report`, control-law section) gives its lock rate and cone angle and says that
 the trap's lifetime is not derived.
 
-**The passive analogue** (magnet + hysteresis rods): a prolate body (axial moment `I_x` about the magnet, transverse
-`I_t`) turning uniformly at `omega_c` about the field line holds its magnet on a cone,
-`cos beta = {_expr('field_line_trap.magnet_cone')}` (`field_line_trap.magnet_cone`, the magnet's torque balancing
-the gyroscopic one; it exists for `omega_c² > m |B| / (I_t − I_x)`). On it the field is fixed in the body
-(`field_line_trap.magnet_cone.body_field_rate` = {_expr('field_line_trap.magnet_cone.body_field_rate')}), so the rods
-see a steady field and do not damp the state; only the field's own turning along the orbit does (not derived). The
-relative equilibrium is checked by an independent numpy integration of Euler's equations in a fixed field
-(`tests/validation/test_field_line_trap.py`). **In a full magstab run it disagrees**: a prolate 3U (0.042, 0.042,
-0.0067 kg m², 0.5 A m² magnet along the long axis, 420 km, 51.6°, direct dipole) started on the derived cone at
-1.4 deg/s keeps its magnet on a cone at {_m(k2 + 'angle_measured_deg', '.3g')}° (orbit-2 mean) where the formula with
-the orbit means of `|B|` and `|ω|²` gives {_m(k2 + 'angle_derived_deg', '.3g')}°. The formula assumes a fixed field;
-along this orbit `|B|` changes by a factor {_m(k2 + 'B_max_over_min', '.3g')} and the field direction turns, and the
-run's rate and angle oscillate about the cone; which of these sets the offset is not established.
+**The passive analogue** (magnet + hysteresis rods): a prolate body symmetric about its magnet axis (axial moment
+`I_x`, transverse `I_t`) is a symmetric top in the field. Turning uniformly at `omega_c` about the field line with no
+spin relative to it, it holds its magnet on a cone, `cos beta = {_expr('field_line_trap.magnet_cone')}`
+(`field_line_trap.magnet_cone`; it exists for `omega_c² > m |B| / (I_t − I_x)`), and there the field is fixed in
+the body (`...magnet_cone.body_field_rate` = {_expr('field_line_trap.magnet_cone.body_field_rate')}). That is one member
+of a family: the general steady precession at `omega_p` with axial spin `omega_ax` has
+`cos beta = {_expr('field_line_trap.magnet_cone.precession')}` (`...magnet_cone.precession`). The magnet's torque has no
+component along the magnet axis, so the axial spin is conserved whatever `|B|` does
+(`...magnet_cone.axial_spin_rate` = {_expr('field_line_trap.magnet_cone.axial_spin_rate')}); the energy and the momentum
+along B give the nutation's quadrature, `u_dot²` a cubic in `u = cos beta` (`...magnet_cone.nutation`). A relative spin
+`s_rel` turns the field in the body at `s_rel`, across the rods (`...magnet_cone.spin_field_rate`); so does a nutation:
+only on the steady `s_rel = 0` cone is the field the rods see steady.
+
+**Why the first check disagreed, and the agreement now.** A prolate 3U (0.042, 0.042, 0.0067 kg m², 0.5 A m² magnet
+along the long axis, 420 km, 51.6°, direct dipole, no rods) started on the `s_rel = 0` cone at 1.4 deg/s keeps its
+magnet at {_m(k2 + 'angle_measured_deg', '.3g')}° (orbit-2 mean), where the `s_rel = 0` formula with the orbit means of
+`|B|` and `|ω|²` gives {_m(k2 + 'angle_derived_deg', '.3g')}°. The run is not on that member: its axial spin stays at
+{_m(k2 + 'axial_spin_deg_s', '.4g')} deg/s (conserved, as derived) while `|B|` changes by a factor
+{_m(k2 + 'B_max_over_min', '.3g')} along the orbit, so the body leaves the `s_rel = 0` cone of the start and nutates
+between {_m(k2 + 'angle_min_deg', '.3g')}° and {_m(k2 + 'angle_max_deg', '.3g')}°. The offset is not a frame, the
+rods or the field's turning: the time mean over the nutation from the quadrature, evaluated
+with each sample's own energy, momentum along B, axial spin and `|B|` (a frozen field), gives
+{_m(k2 + 'angle_nutation_mean_deg', '.4g')}° (largest difference over orbits 1–2: {_m(k2 + 'max_abs_dev_deg', '.2g')}°).
+With rods and gravity gradient (the averaged-path validation's 3U, two HyMu-80 rods per transverse axis, 600 km
+polar), started the same way, the quadrature gives {_m('field_line_trap.rods3u.angle_nutation_mean_deg', '.4g')}°
+against {_m('field_line_trap.rods3u.angle_measured_deg', '.4g')}° measured in orbit 3 (largest difference over orbits
+1–3: {_m('field_line_trap.rods3u.max_abs_dev_deg', '.2g')}°): the rods' torque is across B and keeps the momentum along
+it, and they change what the magnet cannot, the axial spin, which rises by
+{_m('field_line_trap.rods3u.axial_spin_up_deg_s', '.2g')} deg/s over 3 orbits from
+{_m('field_line_trap.rods3u.axial_spin_start_deg_s', '.4g')} deg/s. The `s_rel = 0` formula with `|ω|` holds only for a state with
+no spin relative to the field line and no nutation; whether the slow members of a tumbling ensemble end there is not
+tested here. Tests: `tests/validation/test_field_line_trap.py` (the quadrature is also checked against scipy's integration of
+the top).
 """
 
 

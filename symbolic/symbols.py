@@ -90,4 +90,8 @@ Omega_b = sp.Symbol("Omega_b", positive=True)  # turning rate of the field direc
 v_par = sp.Symbol("v_par", real=True)  # dB/dt's inertial vector: part along the spin axis
 v_perp = sp.Symbol("v_perp", positive=True)  # ... and magnitude of its cross-axis part
 magnet_cone = sp.symbols("I_x I_t m_mag omega_c", positive=True)  # passive trap: moments, magnet, rate
-register(Omega_f, h_small, *W_weights, *q_profile, B_mag, Omega_b, v_par, v_perp, *magnet_cone)
+# The magnet cone as a symmetric top (field_line_trap.magnet_cone.*): precession rate about the field line, axial
+# spin (omega . magnet axis), relative spin (psi dot), cos of the magnet-to-field angle, energy, momentum along B.
+magnet_top = (sp.Symbol("omega_p", real=True), sp.Symbol("omega_ax", real=True), sp.Symbol("s_rel", real=True),
+              sp.Symbol("u_cone", real=True), sp.Symbol("E_top", real=True), sp.Symbol("H_field", real=True))
+register(Omega_f, h_small, *W_weights, *q_profile, B_mag, Omega_b, v_par, v_perp, *magnet_cone, *magnet_top)

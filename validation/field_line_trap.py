@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["trap_check", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run"]
+__all__ = ["trap_check", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
+           "symmetric_moments", "nutation_mean_angle"]
 
 
 def _registry(name: str, bind: dict[str, float]) -> float:
@@ -174,56 +175,186 @@ MAGNET_CASE: dict[str, Any] = {
 }
 
 
-def magnet_cone_run(rate_deg_s: float = 1.4, orbits: int = 2) -> list[dict[str, float]]:
-    """Full run started on the derived magnet cone (``field_line_trap.magnet_cone``) at the field of ``t = 0``.
-
-    The body turns at ``rate_deg_s`` about the local field line with its magnet at the derived angle; per orbit
-    the measured mean angle between magnet and field against the derived angle from the orbit means of
-    ``|B|`` and ``|omega|^2``.
+def symmetric_moments(inertia: np.ndarray, axis: np.ndarray) -> tuple[float, float]:
+    """Axial and transverse moments ``(I_x, I_t)`` of a body symmetric about ``axis`` [kg m^2].
 
     Parameters
     ----------
+    inertia : array, shape (3, 3)
+        Inertia tensor in body axes [kg m^2].
+    axis : array, shape (3,)
+        The magnet's direction in body axes (any length).
+
+    Raises
+    ------
+    ValueError
+        When ``axis`` is not a principal axis or the transverse moments differ by more than 1e-6 of
+        the largest: the magnet cone's formulas are derived for a symmetric top and are undefined otherwise.
+    """
+    J = np.asarray(inertia, float)
+    d = np.asarray(axis, float) / np.linalg.norm(axis)
+    I_x = float(d @ J @ d)
+    scale = float(np.abs(J).max())
+    if np.linalg.norm(J @ d - I_x * d) > 1e-6 * scale:
+        raise ValueError(f"magnet axis {d.tolist()} is not a principal axis of {J.tolist()}: the cone is undefined")
+    p = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
+    p /= np.linalg.norm(p)
+    q = np.cross(d, p)
+    I_p, I_q = float(p @ J @ p), float(q @ J @ q)
+    if abs(I_p - I_q) > 1e-6 * scale or abs(float(p @ J @ q)) > 1e-6 * scale:
+        raise ValueError(f"transverse moments {I_p:g} and {I_q:g} kg m^2 differ: the symmetric top's cone is "
+                         "undefined for this body")
+    return I_x, I_p
+
+
+def _nutation_cubic() -> Any:
+    """``u_dot^2`` as numpy polynomial coefficients from ``field_line_trap.magnet_cone.nutation``."""
+    import sympy as sp
+
+    from magstab.symbolic.registry import load
+
+    expr = load("field_line_trap.magnet_cone.nutation")
+    u = next(s for s in expr.free_symbols if s.name == "u_cone")
+    args = sorted((s for s in expr.free_symbols if s is not u), key=lambda s: s.name)
+    coeffs = sp.Poly(expr, u).all_coeffs()  # highest power first
+    f = sp.lambdify(args, coeffs, "numpy")
+    names = [a.name for a in args]
+    return lambda **kw: np.array(f(*[kw[n] for n in names]), float)
+
+
+def nutation_mean_angle(coeffs: np.ndarray, n: int = 64) -> float:
+    """Time mean of the magnet-to-field angle over the nutation of the cubic ``u_dot^2 = f(u)`` [rad].
+
+    ``u = cos beta`` moves between the two largest roots ``u1 < u2`` of ``f`` (the leading coefficient,
+    ``-2 m |B| / I_t``, is negative, so ``f > 0`` there and the third root lies below ``-1``); with
+    ``u = (u1 + u2)/2 + (u2 - u1)/2 sin(theta)`` the time element ``du / sqrt(f)`` is
+    ``d theta / sqrt(-c3 (u - u3))``, smooth, and the mean is a midpoint rule in ``theta``.
+    NaN when ``f`` has no such interval (no nutation between real roots in [-1, 1]).
+
+    Parameters
+    ----------
+    coeffs : array, shape (4,)
+        Coefficients of ``f``, highest power first.
+    n : int
+        Quadrature points.
+    """
+    r = np.roots(coeffs)
+    real = np.sort(r.real[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))])
+    if coeffs[0] >= 0 or len(real) != 3 or real[1] < -1.0 - 1e-9 or real[2] > 1.0 + 1e-9:
+        return float("nan")
+    u3, u1, u2 = real
+    th = (np.arange(n) + 0.5) * np.pi / n - np.pi / 2
+    u = 0.5 * (u1 + u2) + 0.5 * (u2 - u1) * np.sin(th)
+    wgt = 1.0 / np.sqrt(-coeffs[0] * (u - u3))
+    return float(np.sum(np.arccos(np.clip(u, -1.0, 1.0)) * wgt) / np.sum(wgt))
+
+
+def _start_on_cone(cfg: Any, system: Any, terms: Any, rate: float, I_x: float, I_t: float, m_mag: float,
+                   axis: np.ndarray) -> np.ndarray:
+    """Initial state on the ``s_rel = 0`` cone (``field_line_trap.magnet_cone``) in the field of ``t = 0``."""
+    from magstab.numeric.attitude import quaternion_from_dcm
+    from magstab.numeric.integrators import simulate
+    from magstab.numeric.models import initial_state
+
+    idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
+    x_id = initial_state(system, [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], torques=tuple(terms))
+    B_Y = np.asarray(simulate(system, x_id, t_end=cfg.run.step_s, dt=cfg.run.step_s).outputs)[0, idx]  # body = Y
+    b_hat = B_Y / np.linalg.norm(B_Y)
+    cos_b = _registry("field_line_trap.magnet_cone", {"B_mag": float(np.linalg.norm(B_Y)), "m_mag": m_mag,
+                                                      "I_t": I_t, "I_x": I_x, "omega_c": rate})
+    if not 0.0 < cos_b < 1.0:
+        raise ValueError(f"no magnet cone at {math.degrees(rate):g} deg/s: cos beta = {cos_b:g} (needs "
+                         "omega^2 > m |B| / (I_t - I_x))")
+    beta = math.acos(cos_b)
+    p = np.cross(b_hat, [1.0, 0.0, 0.0])
+    p /= np.linalg.norm(p)
+    d_Y = math.cos(beta) * b_hat + math.sin(beta) * p  # the magnet axis on the cone, inertial axes
+    # body -> Y rotation carrying the body's magnet axis onto d_Y (Rodrigues)
+    a = axis / np.linalg.norm(axis)
+    v, c = np.cross(a, d_Y), float(a @ d_Y)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    R = np.eye(3) + K + K @ K / (1.0 + c)
+    return initial_state(system, quaternion_from_dcm(R.T), R.T @ (rate * b_hat), torques=tuple(terms))
+
+
+def magnet_cone_run(case: dict[str, Any] | None = None, rate_deg_s: float = 1.4, orbits: int = 2,
+                    every: int = 40) -> list[dict[str, float]]:
+    """Full run started on the magnet cone; per orbit the measured angle against the derived ones.
+
+    The body (symmetric about its magnet axis) starts turning at ``rate_deg_s`` about the local field line
+    on the ``s_rel = 0`` cone of the field at ``t = 0``.  Per orbit: the measured mean angle between magnet
+    and field; the ``s_rel = 0`` formula (``field_line_trap.magnet_cone``) with the orbit means of ``|B|``
+    and ``|omega|^2``; and the nutation's time mean (``field_line_trap.magnet_cone.nutation``, quadrature of
+    :func:`nutation_mean_angle`) from each sample's own energy, momentum along ``B``, axial spin and ``|B|``
+    (the frozen-field top through that sample), averaged over the orbit.  Also the axial spin (conserved by
+    the magnet, ``...axial_spin_rate``; changed only by rods), the nutation's range and the small
+    parameter of the frozen field, the field direction's turning rate over the precession rate.
+
+    Parameters
+    ----------
+    case : dict, optional
+        A raw case with a magnet on a symmetry axis (default :data:`MAGNET_CASE`; rods allowed).
     rate_deg_s : float
         Initial rate about the field line [deg/s].
     orbits : int
         Run length [orbits].
+    every : int
+        Steps between samples.
     """
-    from magstab.numeric.attitude import quaternion_from_dcm
     from magstab.numeric.integrators import simulate
-    from magstab.numeric.models import initial_state
-    from magstab.validation.cases.config import config_from_dict
     from magstab.validation.cases.case_model import build_system
+    from magstab.validation.cases.config import config_from_dict
 
-    cfg = config_from_dict(MAGNET_CASE, where="magnet cone check")
+    cfg = config_from_dict(case or MAGNET_CASE, where="magnet cone check")
     system, _orbit, terms = build_system(cfg)
-    names = system.output_names
-    idx = [names.index(f"B_body{k}") for k in (1, 2, 3)]
-    x_id = initial_state(system, [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], torques=tuple(terms))
-    B_Y = np.asarray(simulate(system, x_id, t_end=cfg.run.step_s, dt=cfg.run.step_s).outputs)[0, idx]  # body = Y
-    I_t, I_x = 0.042, 0.0067
-    m_mag = 0.5
-    w_c = math.radians(rate_deg_s)
-    b_hat = B_Y / np.linalg.norm(B_Y)
-    beta = math.acos(_registry("field_line_trap.magnet_cone", {"B_mag": float(np.linalg.norm(B_Y)), "m_mag": m_mag,
-                                                                "I_t": I_t, "I_x": I_x, "omega_c": w_c}))
-    p = np.cross(b_hat, [1.0, 0.0, 0.0])
-    p /= np.linalg.norm(p)
-    z_b = math.cos(beta) * b_hat + math.sin(beta) * p  # the magnet axis on the cone
-    x_b = np.cross(p, z_b)
-    R = np.column_stack([x_b / np.linalg.norm(x_b), np.cross(z_b, x_b / np.linalg.norm(x_b)), z_b])  # body -> Y
-    x0 = initial_state(system, quaternion_from_dcm(R.T), R.T @ (w_c * b_hat), torques=tuple(terms))
+    J = np.asarray(cfg.satellite.inertia, float)
+    m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
+    m_mag = float(np.linalg.norm(m_vec))
+    axis = m_vec / m_mag
+    I_x, I_t = symmetric_moments(J, axis)
+    x0 = _start_on_cone(cfg, system, terms, math.radians(rate_deg_s), I_x, I_t, m_mag, axis)
     T = cfg.orbit.period_s
-    tr = simulate(system, x0, t_end=orbits * T, dt=cfg.run.step_s, output_every=40)
+    tr = simulate(system, x0, t_end=orbits * T, dt=cfg.run.step_s, output_every=every)
     t, x, y = np.asarray(tr.t), np.asarray(tr.x), np.asarray(tr.outputs)
-    Bn = np.linalg.norm(y[:, idx], axis=1)
-    ang = np.degrees(np.arccos(y[:, idx][:, 2] / Bn))
-    wn2 = np.sum(x[:, 4:7] ** 2, axis=1)
+    return _cone_rows(cfg, system, t, x, y, J, axis, m_mag, I_x, I_t, orbits)
+
+
+def _cone_rows(cfg: Any, system: Any, t: np.ndarray, x: np.ndarray, y: np.ndarray, J: np.ndarray,
+               axis: np.ndarray, m_mag: float, I_x: float, I_t: float, orbits: int) -> list[dict[str, float]]:
+    """Per-orbit rows of :func:`magnet_cone_run` from its samples."""
+    from magstab.numeric.attitude import dcm_from_quaternion
+
+    idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
+    B_b = y[:, idx]
+    Bn = np.linalg.norm(B_b, axis=1)
+    b_hat = B_b / Bn[:, None]
+    w = x[:, 4:7]
+    cosb = b_hat @ axis
+    angle = np.degrees(np.arccos(np.clip(cosb, -1.0, 1.0)))
+    H = w @ J
+    H_b = np.sum(H * b_hat, axis=1)
+    w_ax = w @ axis
+    E = 0.5 * np.sum(w * H, axis=1) - m_mag * Bn * cosb
+    cubic = _nutation_cubic()
+    nut = np.degrees([nutation_mean_angle(cubic(B_mag=b, E_top=e, H_field=h, I_t=I_t, I_x=I_x, m_mag=m_mag,
+                                                 omega_ax=a)) for b, e, h, a in zip(Bn, E, H_b, w_ax)])
+    b_Y = np.einsum("nji,nj->ni", dcm_from_quaternion(x[:, 0:4]), b_hat)
+    Omega_b = np.linalg.norm(np.gradient(b_Y, t, axis=0), axis=1)
+    w_p = np.abs(H_b - I_x * w_ax * cosb) / (I_t * np.clip(1.0 - cosb**2, 1e-12, None))  # phi_dot of the top
+    T = cfg.orbit.period_s
     rows = []
     for k in range(orbits):
         sel = (t >= k * T) & (t < (k + 1) * T)
         c = _registry("field_line_trap.magnet_cone", {"B_mag": float(Bn[sel].mean()), "m_mag": m_mag, "I_t": I_t,
-                                                       "I_x": I_x, "omega_c": float(math.sqrt(wn2[sel].mean()))})
-        rows.append({"orbit": k + 1, "angle_measured_deg": float(ang[sel].mean()),
-                     "angle_derived_deg": math.degrees(math.acos(min(c, 1.0))),
+                                                       "I_x": I_x, "omega_c": float(math.sqrt(np.mean(np.sum(w[sel] ** 2, 1))))})
+        rows.append({"orbit": k + 1, "angle_measured_deg": float(angle[sel].mean()),
+                     # the s_rel = 0 member at the orbit means; undefined (NaN) where it has no cone (cos beta >= 1)
+                     "angle_derived_deg": math.degrees(math.acos(c)) if -1.0 < c < 1.0 else float("nan"),
+                     "angle_nutation_mean_deg": float(np.nanmean(nut[sel])),
+                     "nutation_undefined_fraction": float(np.mean(np.isnan(nut[sel]))),
+                     "angle_min_deg": float(angle[sel].min()), "angle_max_deg": float(angle[sel].max()),
+                     "axial_spin_start_deg_s": math.degrees(float(w_ax[sel][0])),
+                     "axial_spin_end_deg_s": math.degrees(float(w_ax[sel][-1])),
+                     "field_turning_over_precession": float(Omega_b[sel].mean() / w_p[sel].mean()),
                      "B_max_over_min": float(Bn[sel].max() / Bn[sel].min())})
     return rows

@@ -139,19 +139,108 @@ def test_module_documented(assert_module_documented) -> None:
     assert_module_documented("magstab.validation.field_line_trap")
 
 
-def test_magnet_cone_in_an_orbiting_field_is_recorded(measurement) -> None:
-    """Full run (prolate 3U, 0.5 A m^2 magnet along the long axis, 420 km, 51.6 deg, direct dipole) started on the
-    derived cone at 1.4 deg/s: the magnet stays off the field line on a cone, but not at the fixed-field formula's
-    angle (recorded as a disagreement, not smoothed over: the field's magnitude and direction change along the
-    orbit, which the relative equilibrium does not include)."""
+def _check_cone_rows(rows: list[dict[str, float]]) -> float:
+    """The nutation mean (the frozen-field top's quadrature) against each orbit's measured mean angle, within the
+    frozen field's own small parameter (field-line turning over precession) times the nutation's half range."""
+    worst = 0.0
+    for r in rows:
+        half = 0.5 * (r["angle_max_deg"] - r["angle_min_deg"])
+        dev = r["angle_nutation_mean_deg"] - r["angle_measured_deg"]
+        assert abs(dev) <= r["field_turning_over_precession"] * half, r
+        assert r["nutation_undefined_fraction"] < 0.01, r
+        worst = max(worst, abs(dev))
+    return worst
+
+
+def test_magnet_cone_in_an_orbiting_field_is_the_nutating_top(measurement) -> None:
+    """Full run (prolate 3U, 0.5 A m^2 magnet along the long axis, 420 km, 51.6 deg, direct dipole, no rods) started
+    on the s_rel = 0 cone at 1.4 deg/s. The magnet conserves the axial spin exactly (field_line_trap.magnet_cone.
+    axial_spin_rate = 0) while |B| changes by 1.7 along the orbit, so the state leaves the s_rel = 0 member and
+    nutates over some 30 deg: the s_rel = 0 formula with the orbit means misses the measured mean angle by >10 deg,
+    the nutation's quadrature (field_line_trap.magnet_cone.nutation, each sample's own energy, momentum along B and
+    axial spin) gives it."""
     from magstab.validation.field_line_trap import magnet_cone_run
 
     rows = magnet_cone_run()
+    worst = _check_cone_rows(rows)
     for r in rows:
-        assert 20.0 < r["angle_measured_deg"] < 80.0  # on a cone: neither aligned with nor across the field
-    measurement("field_line_trap.magnet3u.angle_measured_deg", rows[-1]["angle_measured_deg"],
+        assert r["axial_spin_end_deg_s"] == pytest.approx(rows[0]["axial_spin_start_deg_s"], rel=1e-6)
+        assert abs(r["angle_derived_deg"] - r["angle_measured_deg"]) > 10.0  # the recorded disagreement, explained
+    last = rows[-1]
+    measurement("field_line_trap.magnet3u.angle_measured_deg", last["angle_measured_deg"],
                 "passive 3U on the magnet cone: orbit-2 mean angle between magnet and field [deg]")
-    measurement("field_line_trap.magnet3u.angle_derived_deg", rows[-1]["angle_derived_deg"],
-                "the same from field_line_trap.magnet_cone with the orbit means of |B| and |omega|^2 [deg]")
-    measurement("field_line_trap.magnet3u.B_max_over_min", rows[-1]["B_max_over_min"],
+    measurement("field_line_trap.magnet3u.angle_derived_deg", last["angle_derived_deg"],
+                "the same from field_line_trap.magnet_cone (s_rel = 0) with the orbit means of |B| and |omega|^2 [deg]")
+    measurement("field_line_trap.magnet3u.angle_nutation_mean_deg", last["angle_nutation_mean_deg"],
+                "the same from the nutation quadrature (field_line_trap.magnet_cone.nutation), orbit-2 mean [deg]")
+    measurement("field_line_trap.magnet3u.max_abs_dev_deg", worst,
+                "passive 3U, no rods: largest |nutation mean - measured mean angle| over orbits 1-2 [deg]")
+    measurement("field_line_trap.magnet3u.angle_min_deg", last["angle_min_deg"], "orbit-2 smallest angle [deg]")
+    measurement("field_line_trap.magnet3u.angle_max_deg", last["angle_max_deg"], "orbit-2 largest angle [deg]")
+    measurement("field_line_trap.magnet3u.axial_spin_deg_s", last["axial_spin_end_deg_s"],
+                "passive 3U, no rods: spin about the magnet axis, end of orbit 2 [deg/s] (constant)")
+    measurement("field_line_trap.magnet3u.B_max_over_min", last["B_max_over_min"],
                 "passive 3U run: largest over smallest |B| along the orbit")
+
+
+def test_magnet_cone_with_rods_is_the_nutating_top(measurement) -> None:
+    """The averaged-path validation's 3U (0.5 A m^2 magnet on the long axis, two HyMu-80 rods per transverse axis,
+    gravity gradient, 600 km polar) started on the s_rel = 0 cone at 1.4 deg/s, 3 orbits: the rods' torque is across
+    B, so the momentum along B stays the frozen-field top's; they change the axial spin, which the magnet cannot.
+    The nutation quadrature gives each orbit's mean angle; the rods spin the body up about its magnet axis."""
+    import tomllib
+
+    from magstab.validation.averaged_rule import CASE_DIR
+    from magstab.validation.field_line_trap import magnet_cone_run
+
+    raw = tomllib.loads((CASE_DIR / "3u-long-axis.toml").read_text(encoding="utf-8"))
+    rows = magnet_cone_run(raw, orbits=3)
+    worst = _check_cone_rows(rows)
+    spin_up = rows[-1]["axial_spin_end_deg_s"] - rows[0]["axial_spin_start_deg_s"]
+    assert spin_up > 0.0
+    measurement("field_line_trap.rods3u.max_abs_dev_deg", worst,
+                "3U with rods on the cone: largest |nutation mean - measured mean angle| over orbits 1-3 [deg]")
+    measurement("field_line_trap.rods3u.angle_measured_deg", rows[-1]["angle_measured_deg"],
+                "3U with rods on the cone: orbit-3 mean angle between magnet and field [deg]")
+    measurement("field_line_trap.rods3u.angle_nutation_mean_deg", rows[-1]["angle_nutation_mean_deg"],
+                "3U with rods on the cone: orbit-3 nutation quadrature mean [deg]")
+    measurement("field_line_trap.rods3u.axial_spin_up_deg_s", spin_up,
+                "3U with rods on the cone: change of the spin about the magnet axis over 3 orbits [deg/s]")
+    measurement("field_line_trap.rods3u.axial_spin_start_deg_s", rows[0]["axial_spin_start_deg_s"],
+                "3U with rods on the cone: initial spin about the magnet axis [deg/s]")
+
+
+def test_symmetric_moments_refuses_an_unsymmetric_body() -> None:
+    from magstab.validation.field_line_trap import symmetric_moments
+
+    assert symmetric_moments(np.diag([0.033, 0.033, 0.007]), np.array([0.0, 0.0, 2.0])) == (0.007, 0.033)
+    with pytest.raises(ValueError, match="transverse moments"):
+        symmetric_moments(np.diag([0.03, 0.033, 0.007]), np.array([0.0, 0.0, 1.0]))
+    with pytest.raises(ValueError, match="principal axis"):
+        symmetric_moments(np.diag([0.03, 0.033, 0.007]), np.array([0.0, 1.0, 1.0]))
+
+
+def test_nutation_quadrature_is_the_numerical_top() -> None:
+    """Independent route: the frozen-field top integrated in Euler angles (scipy) against the cubic's quadrature."""
+    from scipy.integrate import solve_ivp
+
+    from magstab.validation.field_line_trap import _nutation_cubic, nutation_mean_angle
+
+    I_x, I_t, m, B = 0.007, 0.033, 0.5, 3e-5
+    w_ax, H_b = math.radians(1.0), 4e-4
+    th0, thd0 = math.radians(40.0), 0.0
+
+    def rhs(_t, y):
+        th, thd = y
+        u = math.cos(th)
+        phid = (H_b - I_x * w_ax * u) / (I_t * math.sin(th) ** 2)
+        # Lagrange: I_t th'' = I_t phid^2 sin cos - I_x w_ax phid sin - m B sin
+        return [thd, (I_t * phid**2 * math.sin(th) * u - I_x * w_ax * phid * math.sin(th) - m * B * math.sin(th)) / I_t]
+
+    phid0 = (H_b - I_x * w_ax * math.cos(th0)) / (I_t * math.sin(th0) ** 2)
+    E = 0.5 * I_t * (thd0**2 + phid0**2 * math.sin(th0) ** 2) + 0.5 * I_x * w_ax**2 - m * B * math.cos(th0)
+    sol = solve_ivp(rhs, (0, 20000.0), [th0, thd0], rtol=1e-10, atol=1e-12, dense_output=True)
+    tt = np.linspace(0, 20000.0, 400001)
+    want = float(np.mean(sol.sol(tt)[0]))
+    got = nutation_mean_angle(_nutation_cubic()(B_mag=B, E_top=E, H_field=H_b, I_t=I_t, I_x=I_x, m_mag=m, omega_ax=w_ax))
+    assert got == pytest.approx(want, abs=2e-3)  # the long-run mean over many (non-integer) nutation periods
