@@ -19,8 +19,10 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
 - ``field_line_trap.lock_rate``: that torque, ``J omega Omega``, is available only up to
   ``(4/pi) m_max |B|``: the spin stays trapped while ``omega < (4/pi) m_max |B| / (J Omega)``;
 - ``field_line_trap.axial_torque``: on the sliding surface the torque's component along the spin is
-  ``-J omega l . Omega_vec = 0``: to first order in the cone angle the trapped spin is not braked at all.
-  Its slow decay in full runs is a higher-order effect (not derived: the lifetime is left to the run);
+  ``-J omega l . Omega_vec = 0``: to first order in the cone angle the trapped spin is not braked at all;
+- ``field_line_trap.decay_rate``: exactly (any dipole torque is across B), ``d ln|omega|/dt = -Omega_b delta/cos c``
+  with ``delta`` the momentum's lag behind the turning field line: the trap's decay is that lag, of higher order
+  and not derived (the lifetime is left to the run);
 - ``field_line_trap.magnet_cone``: the passive analogue, a magnet along the symmetry axis of a prolate body:
   turning uniformly at ``omega_c`` about the field line (no spin relative to it) with the magnet on a cone,
   ``cos beta = m |B| / ((I_t - I_x) omega_c^2)``; the field is then fixed in the body
@@ -146,6 +148,38 @@ def _trap_results() -> list[Result]:
     ]
 
 
+def _decay_results() -> list[Result]:
+    """The trapped spin's decay, exactly: a magnetic torque has no component along B, so the momentum along the
+    field line changes only through the field line's own turning, at the momentum's lag behind it."""
+    t = sp.Symbol("t", real=True)
+    w = sp.Function("omega_t", positive=True)(t)  # spin rate
+    c = sp.Function("c_t", real=True)(t)  # angle between momentum and field line
+    chi = sp.Function("chi_t", real=True)(t)  # azimuth of the momentum's offset, from the field's turning direction
+    Ob = sp.Function("Omega_t", positive=True)(t)
+    # inertial frame riding on the field: b_hat, e_Om = (d b_hat/dt)/|d b_hat/dt|, e_2 = b_hat x e_Om
+    H_comp = J * w * sp.Matrix([sp.cos(c), sp.sin(c) * sp.cos(chi), sp.sin(c) * sp.sin(chi)])  # (b, e_Om, e_2)
+    b_dot = sp.Matrix([0, Ob, 0])  # d b_hat/dt in those axes
+    # d(H . b_hat)/dt = tau . b_hat + H . d b_hat/dt, and tau . b_hat = 0 for any dipole torque m x B
+    eq = sp.Eq(sp.diff(H_comp[0], t), H_comp.dot(b_dot))
+    w_dot = sp.solve(eq, sp.diff(w, t))[0]
+    rate = sp.simplify(w_dot / w)
+    delta = sp.Symbol("delta_lag", real=True)  # -sin(c) cos(chi): the momentum's offset along -e_Om
+    rate_lag = sp.simplify(rate.subs(sp.cos(chi), -delta / sp.sin(c)))
+    # at a constant angle c to the field line (a steady trap): d ln(omega)/dt = -Omega_b delta / cos(c)
+    steady = sp.simplify(rate_lag.subs(sp.diff(c, t), 0).subs({Ob: Omega_b, c: sp.Symbol("c_lag", real=True)}))
+    small = ("any magnetic torque (m x B is perpendicular to B); the spin's moment J constant (a principal axis)",)
+    if sp.simplify(rate.subs(sp.diff(c, t), 0).subs(sp.cos(chi), 0)) != 0:
+        raise ArithmeticError("decay: not zero when the offset is across the field's turning")
+    return [Result("field_line_trap.decay_rate", steady, note=(
+        "d ln|omega|/dt of a spin whose momentum keeps the angle c_lag to the field line and lags it by delta_lag "
+        "(= -sin(c) cos(chi), chi the azimuth of the momentum's offset from the field's turning direction d b_hat/dt): "
+        "exact for any "
+        "magnetic torque, since its component along B is zero and the momentum along the field line changes only "
+        "through the line's turning. On the sign law's sliding surface the offset is across the turning "
+        "(field_line_trap.axial_torque: delta_lag = 0 to first order), so the trap's lifetime is set by a lag of "
+        "higher order, measured by the run (not derived)."), assumptions=small)]
+
+
 def _magnet_results() -> list[Result]:
     """Passive magnet + rods: the relative equilibrium spinning about the field line, and what the rods see."""
     beta = sp.Symbol("beta_c", positive=True)  # angle between the magnet (symmetry) axis and the field line
@@ -202,7 +236,7 @@ def _top_results() -> list[Result]:
     """The magnet cone as a symmetric top in a field fixed in direction: the general steady precession, the
     conserved axial spin, the nutation's quadrature (u = cos beta), the field the rods see."""
     I_x, I_t, m_mag, _w_c = magnet_cone
-    w_p, w_ax, s_rel, u, E_top, H_f = magnet_top
+    w_p, w_ax, s_rel, u, E_top, H_f = magnet_top[:6]
     w_body, b_body, a = _top_euler()
     t, th = a["t"], a["theta"]
     J = sp.diag(I_x, I_t, I_t)
@@ -274,4 +308,4 @@ def derive() -> Derivation:
     """All ``field_line_trap.*`` results."""
     intro = __doc__.split("\n", 2)[2].split("Small parameters:")[0].strip()
     return Derivation(group="field_line_trap", title="The sign law's field-line trap: lock, cone angle, braking",
-                      results=tuple(_momentum_results() + _trap_results() + _magnet_results()), intro=intro)
+                      results=tuple(_momentum_results() + _trap_results() + _decay_results() + _magnet_results()), intro=intro)

@@ -134,17 +134,25 @@ the local field line and hardly brakes it. Averaged over the fast spin (`symboli
   momentum with the field line, available while `|ω| < (4/π) m_max |B| / (J Omega_b)`
   (`field_line_trap.lock_rate`);
 - the torque's component along the spin is zero there to first order in the cone angle
-  (`field_line_trap.axial_torque`): the trapped spin is not braked by first-order theory. Its slow decay is of
-  higher order and **not derived**; the run measures it.
+  (`field_line_trap.axial_torque`): the trapped spin is not braked by first-order theory;
+- exactly, for any dipole torque (its component along B is zero), the momentum along the field line changes only
+  through the line's turning: `d ln|ω|/dt = {_expr('field_line_trap.decay_rate')}` (`field_line_trap.decay_rate`), with
+  `delta_lag` the momentum's lag behind the turning field line and `c_lag` its angle to it. The trap's decay is
+  therefore that lag, which the first-order sliding surface puts at zero; the lag itself is of higher order and
+  **not derived**, so neither is the trap's lifetime (the report says "undefined").
 
 Full run of the 3U, orbits 2–6 (`tests/validation/test_field_line_trap.py`): the measured angle between spin axis
 and field line follows the derived `Omega_b/|ω|` to within {_m(k + 'max_rel_dev', '.1%')} (orbit 6:
 {_m(k + 'angle_orbit6_deg', '.3g')}° measured, {_m(k + 'cone_derived_orbit6_deg', '.3g')}° derived, with the field
 direction turning at {_m(k + 'Omega_b_omega0', '.3g')} ω0 and the spin at {_m(k + 'rate_orbit6_deg_s', '.3g')} deg/s);
 the rate stays below the derived lock rate ({_m(k + 'lock_rate_deg_s', '.3g')} deg/s). The measured decay of `|ω|` in
-the trap falls from {_m(k + 'decay_orbit2', '.2g')} to {_m(k + 'decay_orbit6', '.2g')} per orbit (orbits 2 and 6). The
-report of a sign-law case (`magstab report`, control-law section) gives its lock rate and cone angle and says that
-the trap's lifetime is not derived.
+the trap falls from {_m(k + 'decay_orbit2', '.2g')} to {_m(k + 'decay_orbit6', '.2g')} per orbit (orbits 2 and 6), as the
+momentum's measured lag behind the turning field line falls from {_m(k + 'lag_orbit2_deg', '.2g')}° to
+{_m(k + 'lag_orbit6_deg', '.2g')}°; with that lag `field_line_trap.decay_rate` gives
+{_m(k + 'decay_from_lag_orbit6', '.2g')} per orbit in orbit 6 against {_m(k + 'decay_along_field_orbit6', '.2g')} measured
+for the momentum along the field line. The remainder is the integrator's: it shrinks when the step is halved (a
+test). The report of a sign-law case (`magstab report`, control-law section) gives its lock rate and cone angle and
+says that the trap's lifetime is undefined (not derived).
 
 **The passive analogue** (magnet + hysteresis rods): a prolate body symmetric about its magnet axis (axial moment
 `I_x`, transverse `I_t`) is a symmetric top in the field. Turning uniformly at `omega_c` about the field line with no

@@ -93,5 +93,6 @@ magnet_cone = sp.symbols("I_x I_t m_mag omega_c", positive=True)  # passive trap
 # The magnet cone as a symmetric top (field_line_trap.magnet_cone.*): precession rate about the field line, axial
 # spin (omega . magnet axis), relative spin (psi dot), cos of the magnet-to-field angle, energy, momentum along B.
 magnet_top = (sp.Symbol("omega_p", real=True), sp.Symbol("omega_ax", real=True), sp.Symbol("s_rel", real=True),
-              sp.Symbol("u_cone", real=True), sp.Symbol("E_top", real=True), sp.Symbol("H_field", real=True))
+              sp.Symbol("u_cone", real=True), sp.Symbol("E_top", real=True), sp.Symbol("H_field", real=True),
+              sp.Symbol("delta_lag", real=True), sp.Symbol("c_lag", real=True))  # ... and the momentum's lag, angle
 register(Omega_f, h_small, *W_weights, *q_profile, B_mag, Omega_b, v_par, v_perp, *magnet_cone, *magnet_top)

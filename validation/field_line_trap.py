@@ -5,8 +5,10 @@ angle between the spin axis and the local field line with the derived cone angle
 ``Omega_b/|omega|`` (``field_line_trap.cone_angle``; ``Omega_b = |d b_hat/dt|``, the field direction's
 turning rate in inertial axes, taken from the run's own field), and the spin rate with the derived
 largest trapped rate ``(4/pi) m_max |B| / (J Omega_b)`` (``field_line_trap.lock_rate``, with the
-spin axis' moment ``J = h . J h``).  The trapped spin's decay is not derived (its first-order braking
-is zero, ``field_line_trap.axial_torque``): the run measures it.
+spin axis' moment ``J = h . J h``).  The trapped spin's first-order braking is zero
+(``field_line_trap.axial_torque``); its decay is ``-Omega_b delta / cos c`` exactly
+(``field_line_trap.decay_rate``), with the momentum's lag ``delta`` behind the turning field line, which
+the run measures (the lag, and so the lifetime, is not derived).
 """
 
 from __future__ import annotations
@@ -65,6 +67,7 @@ def trap_check(cfg: Any, *, orbits: float | None = None, output_every: int = 10)
     m_max = float(np.max(cfg.control.max_dipole_A_m2))
     cone = np.array([_registry("field_line_trap.cone_angle", {"Omega_b": ob, "omega": om}) for ob, om in
                      zip(Omega_b[:: 20], wn[:: 20])])
+    decay_lag = _lag_decay(A, w, J, b_hat, t, Omega_b)
     rows = []
     for k in range(n_orb):
         sel = (t >= k * T) & (t < (k + 1) * T)
@@ -81,8 +84,37 @@ def trap_check(cfg: Any, *, orbits: float | None = None, output_every: int = 10)
             "lock_rate_deg_s": math.degrees(lock),
             "Omega_b_omega0": float(Omega_b[sel].mean() / cfg.orbit.omega0_rad_s),
             "decay_per_orbit": float(math.log(r0 / r1) * T / (t[sel][-1] - t[sel][0])),
+            "decay_from_lag_per_orbit": float(-decay_lag[0][sel].mean() * T),
+            "decay_along_field_per_orbit": float(math.log(decay_lag[2][sel][0] / decay_lag[2][sel][-1]) * T
+                                                 / (t[sel][-1] - t[sel][0])),
+            "lag_deg": float(np.degrees(decay_lag[1][sel].mean())),
         })
     return rows
+
+
+def _lag_decay(A: np.ndarray, w: np.ndarray, J: np.ndarray, b_hat: np.ndarray, t: np.ndarray,
+               Omega_b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``d ln|omega|/dt`` from ``field_line_trap.decay_rate`` at each sample, the momentum's lag [rad] and the
+    momentum along the field line ``H . b_hat`` [N m s].
+
+    The lag ``delta_lag`` is the momentum direction's component along minus the field's turning direction
+    ``d b_hat/dt / |d b_hat/dt|`` (inertial), ``c_lag`` its angle to the field line.
+    """
+    import sympy as sp
+
+    from magstab.symbolic.registry import load
+
+    H_Y = np.einsum("nji,nj->ni", A, w @ J)
+    h = H_Y / np.linalg.norm(H_Y, axis=1)[:, None]
+    e_om = np.gradient(b_hat, t, axis=0)
+    e_om /= np.linalg.norm(e_om, axis=1)[:, None]
+    lag = -np.sum(h * e_om, axis=1)
+    c = np.arccos(np.clip(np.sum(h * b_hat, axis=1), -1.0, 1.0))
+    expr = load("field_line_trap.decay_rate")
+    args = sorted(expr.free_symbols, key=lambda s: s.name)
+    f = sp.lambdify(args, expr, "numpy")
+    vals = {"Omega_b": Omega_b, "delta_lag": lag, "c_lag": c}
+    return np.asarray(f(*[vals[a.name] for a in args]), float), lag, np.sum(H_Y * b_hat, axis=1)
 
 
 def field_turning(cfg: Any, *, output_every: int = 10) -> tuple[float, float]:
@@ -159,7 +191,10 @@ def trap_rows(cfg: Any) -> list[list[str]]:
          f"{fmt(n['cone_angle_at_threshold_deg'])} deg at 0.5 deg/s (grows as the spin slows)",
          "field_line_trap.cone_angle"],
         ["trapped spin: braking", "0 to first order in the cone angle (field_line_trap.axial_torque)",
-         "the trap outlasts the linear-braking detumble time; its lifetime is not derived (measure it with simulate)"],
+         "d ln|ω|/dt = −Ω_b δ / cos c exactly (field_line_trap.decay_rate), δ the momentum's lag behind the turning "
+         "field line: the lag is of higher order and not derived"],
+        ["trapped spin: lifetime", "undefined (not derived: it is set by that lag)",
+         "the trap outlasts the linear-braking detumble time; measure it with simulate"],
     ]
 
 

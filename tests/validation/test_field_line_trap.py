@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -88,6 +89,32 @@ def test_3u_sign_law_spin_sits_at_the_derived_cone_angle(measurement) -> None:
                 "3U sign law: measured decay of |omega| in the trap, orbit 2 [1/orbit]")
     measurement("field_line_trap.3u.decay_orbit6", last["decay_per_orbit"],
                 "3U sign law: measured decay of |omega| in the trap, orbit 6 [1/orbit]")
+    measurement("field_line_trap.3u.lag_orbit2_deg", rows[1]["lag_deg"],
+                "3U sign law: orbit-2 mean lag of the momentum behind the turning field line [deg]")
+    measurement("field_line_trap.3u.lag_orbit6_deg", last["lag_deg"],
+                "3U sign law: orbit-6 mean lag of the momentum behind the turning field line [deg]")
+    measurement("field_line_trap.3u.decay_from_lag_orbit6", last["decay_from_lag_per_orbit"],
+                "3U sign law: orbit-6 decay from field_line_trap.decay_rate with the measured lag [1/orbit]")
+    measurement("field_line_trap.3u.decay_along_field_orbit6", last["decay_along_field_per_orbit"],
+                "3U sign law: orbit-6 measured decay of the momentum along the field line [1/orbit]")
+
+
+def test_3u_sign_law_decay_is_the_momentum_lag() -> None:
+    """field_line_trap.decay_rate is exact in continuous time (a dipole torque has no component along B): with the
+    run's own lag of the momentum behind the turning field line it gives the decay of the momentum along the field
+    line, orbits 2-6. What is left is the integrator's (RK4 through the sign law's switching), so it must shrink when
+    the step is halved (by 2 for a first-order error; measured, not assumed: at least by 1.3)."""
+    from magstab.validation.cases.config import load_config
+    from magstab.validation.field_line_trap import trap_check
+
+    cfg = load_config("cubesat-3u-bdot-sign")
+    res = []
+    for step, every in ((cfg.run.step_s, 10), (cfg.run.step_s / 2, 20)):
+        rows = trap_check(dataclasses.replace(cfg, run=dataclasses.replace(cfg.run, step_s=step)), output_every=every)[1:]
+        for r in rows:
+            assert r["lag_deg"] > 0.0 and r["decay_along_field_per_orbit"] > 0.0, r  # lagging, braked
+        res.append(np.mean([abs(r["decay_from_lag_per_orbit"] - r["decay_along_field_per_orbit"]) for r in rows]))
+    assert res[1] * 1.3 < res[0], res
 
 
 def _rk4_magnet(I: np.ndarray, m: np.ndarray, B: np.ndarray, R: np.ndarray, w: np.ndarray, dt: float, n: int):
