@@ -19,12 +19,21 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
 - ``field_line_trap.lock_rate``: that torque, ``J omega Omega``, is available only up to
   ``(4/pi) m_max |B|``: the spin stays trapped while ``omega < (4/pi) m_max |B| / (J Omega)``;
 - ``field_line_trap.axial_torque``: on the sliding surface the torque's component along the spin is
-  ``-J omega l . Omega_vec = 0``: to first order in the cone angle the trapped spin is not braked at all.
-  Its slow decay in full runs is a higher-order effect (not derived: the lifetime is left to the run);
+  ``-J omega l . Omega_vec = 0``: to first order in the cone angle the trapped spin is not braked at all;
+- ``field_line_trap.decay_rate``: exactly (any dipole torque is across B), ``d ln|omega|/dt = -Omega_b delta/cos c``
+  with ``delta`` the momentum's lag behind the turning field line: the trap's decay is that lag, of higher order
+  and not derived (the lifetime is left to the run);
 - ``field_line_trap.magnet_cone``: the passive analogue, a magnet along the symmetry axis of a prolate body:
-  turning uniformly at ``omega_c`` about the field line with the magnet on a cone,
+  turning uniformly at ``omega_c`` about the field line (no spin relative to it) with the magnet on a cone,
   ``cos beta = m |B| / ((I_t - I_x) omega_c^2)``; the field is then fixed in the body
-  (``...magnet_cone.body_field_rate = 0``), so hysteresis rods see a steady field and do not damp it.
+  (``...magnet_cone.body_field_rate = 0``), so hysteresis rods see a steady field and do not damp it;
+- ``field_line_trap.magnet_cone.precession``: that is one member of the symmetric top's steady precessions,
+  ``cos beta = (m |B| + I_x omega_ax omega_p) / (I_t omega_p^2)`` with axial spin ``omega_ax``;
+  ``...axial_spin_rate = 0``: the magnet conserves the axial spin whatever ``|B|`` does, so a body started on
+  the ``s_rel = 0`` cone leaves it when ``|B|`` changes along the orbit and nutates;
+  ``...nutation``: ``u_dot^2`` (``u = cos beta``) is a cubic from the energy and the momentum along ``B``, whose
+  quadrature gives the nutation's mean angle; ``...spin_field_rate``: a relative spin turns the field in the
+  body across the rods.
 
 Small parameters: ``Omega/omega`` (the cone angle) and ``m_max |B| / (J omega^2)`` (the change of the spin
 over one turn).
@@ -36,7 +45,7 @@ import sympy as sp
 
 from magstab.symbolic.law_symbols import J, m_max, omega
 from magstab.symbolic.registry import Derivation, Result
-from magstab.symbolic.symbols import B_mag, Omega_b, v_par, v_perp
+from magstab.symbolic.symbols import B_mag, Omega_b, magnet_cone, magnet_top, v_par, v_perp
 
 __all__ = ["spin_mean_dipole", "derive"]
 
@@ -139,10 +148,42 @@ def _trap_results() -> list[Result]:
     ]
 
 
+def _decay_results() -> list[Result]:
+    """The trapped spin's decay, exactly: a magnetic torque has no component along B, so the momentum along the
+    field line changes only through the field line's own turning, at the momentum's lag behind it."""
+    t = sp.Symbol("t", real=True)
+    w = sp.Function("omega_t", positive=True)(t)  # spin rate
+    c = sp.Function("c_t", real=True)(t)  # angle between momentum and field line
+    chi = sp.Function("chi_t", real=True)(t)  # azimuth of the momentum's offset, from the field's turning direction
+    Ob = sp.Function("Omega_t", positive=True)(t)
+    # inertial frame riding on the field: b_hat, e_Om = (d b_hat/dt)/|d b_hat/dt|, e_2 = b_hat x e_Om
+    H_comp = J * w * sp.Matrix([sp.cos(c), sp.sin(c) * sp.cos(chi), sp.sin(c) * sp.sin(chi)])  # (b, e_Om, e_2)
+    b_dot = sp.Matrix([0, Ob, 0])  # d b_hat/dt in those axes
+    # d(H . b_hat)/dt = tau . b_hat + H . d b_hat/dt, and tau . b_hat = 0 for any dipole torque m x B
+    eq = sp.Eq(sp.diff(H_comp[0], t), H_comp.dot(b_dot))
+    w_dot = sp.solve(eq, sp.diff(w, t))[0]
+    rate = sp.simplify(w_dot / w)
+    delta = sp.Symbol("delta_lag", real=True)  # -sin(c) cos(chi): the momentum's offset along -e_Om
+    rate_lag = sp.simplify(rate.subs(sp.cos(chi), -delta / sp.sin(c)))
+    # at a constant angle c to the field line (a steady trap): d ln(omega)/dt = -Omega_b delta / cos(c)
+    steady = sp.simplify(rate_lag.subs(sp.diff(c, t), 0).subs({Ob: Omega_b, c: sp.Symbol("c_lag", real=True)}))
+    small = ("any magnetic torque (m x B is perpendicular to B); the spin's moment J constant (a principal axis)",)
+    if sp.simplify(rate.subs(sp.diff(c, t), 0).subs(sp.cos(chi), 0)) != 0:
+        raise ArithmeticError("decay: not zero when the offset is across the field's turning")
+    return [Result("field_line_trap.decay_rate", steady, note=(
+        "d ln|omega|/dt of a spin whose momentum keeps the angle c_lag to the field line and lags it by delta_lag "
+        "(= -sin(c) cos(chi), chi the azimuth of the momentum's offset from the field's turning direction d b_hat/dt): "
+        "exact for any "
+        "magnetic torque, since its component along B is zero and the momentum along the field line changes only "
+        "through the line's turning. On the sign law's sliding surface the offset is across the turning "
+        "(field_line_trap.axial_torque: delta_lag = 0 to first order), so the trap's lifetime is set by a lag of "
+        "higher order, measured by the run (not derived)."), assumptions=small)]
+
+
 def _magnet_results() -> list[Result]:
     """Passive magnet + rods: the relative equilibrium spinning about the field line, and what the rods see."""
     beta = sp.Symbol("beta_c", positive=True)  # angle between the magnet (symmetry) axis and the field line
-    I_x, I_t, m_mag, w_c = sp.symbols("I_x I_t m_mag omega_c", positive=True)
+    I_x, I_t, m_mag, w_c = magnet_cone
     n_hat = sp.Matrix([sp.cos(beta), sp.sin(beta), 0])  # field direction in body axes (x: magnet, symmetry axis)
     w_body = w_c * n_hat  # uniform rotation about the field line, no spin relative to it
     H = sp.diag(I_x, I_t, I_t) * w_body
@@ -161,13 +202,105 @@ def _magnet_results() -> list[Result]:
     return [
         Result("field_line_trap.magnet_cone", cos_beta, note=(
             "cos of the angle between the magnet axis and the field line for a body turning uniformly at omega_c about "
-            "the field line (a relative equilibrium: the magnet's torque balances the gyroscopic omega x H). It exists "
-            "for a prolate body (I_t > I_x) turning fast enough, omega_c^2 > m_mag |B| / (I_t - I_x); slower, the "
-            "magnet aligns with the field (beta = 0)."), assumptions=small),
+            "the field line with no spin relative to it (the s_rel = 0 member of field_line_trap.magnet_cone.precession; "
+            "omega_c is then |omega|). It exists for a prolate body (I_t > I_x) turning fast enough, "
+            "omega_c^2 > m_mag |B| / (I_t - I_x); slower, the magnet aligns with the field (beta = 0). A state with "
+            "another axial spin is a different member: the formula with |omega| does not apply to it."),
+            assumptions=small),
         Result("field_line_trap.magnet_cone.body_field_rate", field_rate, note=(
             "|dB/dt| in body axes on that relative equilibrium: zero. The field is fixed in the body, so the rods see a "
-            "steady field and lose no hysteresis energy at this order: the passive trap is damped only through the "
-            "field's own turning along the orbit (not derived here)."), assumptions=small),
+            "steady field and lose no hysteresis energy at this order (with a relative spin s_rel the field turns in "
+            "the body at s_rel: field_line_trap.magnet_cone.spin_field_rate)."), assumptions=small),
+    ] + _top_results()
+
+
+def _top_euler() -> tuple[sp.Matrix, sp.Matrix, dict[str, sp.Symbol]]:
+    """Body rate and field direction of a symmetric body in Euler angles about the field line.
+
+    Precession ``phi`` about the field line, nutation ``theta`` (the magnet-to-field angle), spin ``psi``
+    about the magnet axis (body x); returns the body-axis rate, the field direction in body axes and the
+    angle symbols (functions of ``t``).
+    """
+    t = sp.Symbol("t", real=True)
+    phi, th, psi = (sp.Function(n, real=True)(t) for n in ("phi", "theta", "psi"))
+    # body x is the symmetry (magnet) axis: the classical top with its axis renamed z -> x
+    w3 = sp.diff(psi, t) + sp.diff(phi, t) * sp.cos(th)
+    w1 = sp.diff(phi, t) * sp.sin(th) * sp.sin(psi) + sp.diff(th, t) * sp.cos(psi)
+    w2 = sp.diff(phi, t) * sp.sin(th) * sp.cos(psi) - sp.diff(th, t) * sp.sin(psi)
+    w_body = sp.Matrix([w3, w1, w2])
+    b_body = sp.Matrix([sp.cos(th), sp.sin(th) * sp.sin(psi), sp.sin(th) * sp.cos(psi)])
+    return w_body, b_body, {"t": t, "phi": phi, "theta": th, "psi": psi}
+
+
+def _top_results() -> list[Result]:
+    """The magnet cone as a symmetric top in a field fixed in direction: the general steady precession, the
+    conserved axial spin, the nutation's quadrature (u = cos beta), the field the rods see."""
+    I_x, I_t, m_mag, _w_c = magnet_cone
+    w_p, w_ax, s_rel, u, E_top, H_f = magnet_top[:6]
+    w_body, b_body, a = _top_euler()
+    t, th = a["t"], a["theta"]
+    J = sp.diag(I_x, I_t, I_t)
+    if sp.simplify(w_body.dot(b_body) - (sp.diff(a["phi"], t) + sp.diff(a["psi"], t) * sp.cos(th))) != 0:
+        raise ArithmeticError("Euler angles: omega . b_hat is not phi' + psi' cos(theta)")
+    # axial Euler equation with the magnet's torque: I_x d(omega_x)/dt = (I_t - I_t) w_y w_z + (m x B)_x
+    tau = (m_mag * sp.Matrix([1, 0, 0])).cross(B_mag * b_body)
+    axial = sp.simplify((I_t - I_t) * w_body[1] * w_body[2] + tau[0]) / I_x
+    # steady precession: theta, phi' = omega_p, psi' = s_rel constant. Euler's equations in body axes.
+    steady = {sp.diff(a["phi"], t): w_p, sp.diff(a["psi"], t): s_rel, sp.diff(th, t): 0}
+    w_s = w_body.subs(steady)
+    H = J * w_s
+    dH = sp.diff(H, t).subs({sp.diff(a["phi"], t, 2): 0, sp.diff(a["psi"], t, 2): 0, sp.diff(th, t, 2): 0})
+    dH = dH.subs(steady) + w_s.cross(H)  # dH/dt (inertial) in body axes
+    res = (dH - tau).applyfunc(lambda e: sp.simplify(sp.expand_trig(e)))
+    balance = sp.simplify(res[1] / (sp.sin(th) * sp.sin(a["psi"]))) if res[1] != 0 else res[2]
+    sol = sp.solve(sp.Eq(balance.subs(s_rel, w_ax - w_p * sp.cos(th)), 0), sp.cos(th))
+    if len(sol) != 1 or sp.simplify(res[0]) != 0:
+        raise ArithmeticError(f"steady precession: {sol}, axial {res[0]}")
+    cos_prec = sp.simplify(sol[0])
+    w_c = _w_c
+    if sp.simplify(sp.solve(sp.Eq(cos_prec.subs({w_p: w_c, w_ax: w_c * u}), u), u)[0]
+                   - (m_mag * B_mag / ((I_t - I_x) * w_c**2))) != 0:
+        raise ArithmeticError("steady precession does not reduce to the magnet cone at s_rel = 0")
+    # nutation: energy and momentum along B in a field fixed in direction; u = cos(theta)
+    th_dot = sp.Symbol("theta_dot", real=True)
+    phid = sp.Symbol("phi_dot", real=True)
+    ww = w_body.subs({sp.diff(a["phi"], t): phid, sp.diff(th, t): th_dot, sp.diff(a["psi"], t): w_ax - phid * sp.cos(th)})
+    T_kin = sp.simplify(sp.Rational(1, 2) * ww.dot(J * ww))
+    H_along = sp.simplify((J * ww).dot(b_body))
+    phid_sol = sp.solve(sp.Eq(H_along, H_f), phid)[0]
+    energy = (T_kin - m_mag * B_mag * sp.cos(th)).subs(phid, phid_sol)
+    thd2 = sp.solve(sp.Eq(energy, E_top), th_dot**2)[0]
+    cubic = sp.expand(sp.simplify((thd2 * sp.sin(th) ** 2).subs(sp.cos(th), u).subs(sp.sin(th) ** 2, 1 - u**2)))
+    cubic = sp.expand(sp.simplify(cubic.subs(sp.sin(th), sp.sqrt(1 - u**2))))
+    if sp.Poly(cubic, u).degree() != 3 or th in cubic.free_symbols:
+        raise ArithmeticError(f"nutation: u_dot^2 is not a cubic in u: {cubic}")
+    db = sp.diff(b_body, t).subs(steady).subs(w_p, 0)  # the field's body-axis rate from the relative spin alone
+    spin_field = sp.simplify(sp.sqrt(sp.simplify(db.dot(db))) * B_mag).subs(sp.sin(th), sp.sqrt(1 - u**2))
+    spin_field = sp.simplify(spin_field.subs(sp.Abs(s_rel * sp.sqrt(1 - u**2)), sp.Abs(s_rel) * sp.sqrt(1 - u**2)))
+    if th in spin_field.free_symbols or any(isinstance(f, sp.core.function.AppliedUndef) for f in spin_field.atoms(sp.Function)):
+        raise ArithmeticError(f"spin field rate: {spin_field}")
+    top = ("symmetric body (transverse moments equal, I_t), magnet dipole m_mag on its axis of symmetry (axial moment "
+           "I_x)", "field fixed in direction over a nutation period (its magnitude may change: the axial spin and "
+           "the momentum along B stay exact); the field's own turning, ~2 omega0, neglected")
+    return [
+        Result("field_line_trap.magnet_cone.axial_spin_rate", axial, note=(
+            "d(omega_ax)/dt from Euler's axial equation with the magnet's torque: zero. The spin about the magnet axis "
+            "is conserved whatever |B| does; only the rods (or gravity gradient on an unsymmetric body) change it. A run "
+            "started on the s_rel = 0 cone in one |B| leaves that member when |B| changes."), assumptions=top),
+        Result("field_line_trap.magnet_cone.precession", cos_prec, note=(
+            "cos beta of the general steady precession about the field line at omega_p with axial spin omega_ax "
+            "(= omega_p cos beta + s_rel): Euler's equations with the magnet torque balancing dH/dt. At s_rel = 0 it is "
+            "field_line_trap.magnet_cone (checked in the derivation)."), assumptions=top),
+        Result("field_line_trap.magnet_cone.nutation", cubic, note=(
+            "u_dot^2 as a cubic in u = cos beta, from the energy E_top (kinetic minus m_mag |B| u) and the momentum "
+            "along the field H_field, both constant in a field fixed in direction and magnitude: the magnet axis "
+            "nutates between the two roots of the cubic in [-1, 1]; the time mean of beta over the nutation is the "
+            "quadrature of arccos(u) du / sqrt(cubic) between them (which the steady cone's angle is not, when the "
+            "nutation is wide)."), assumptions=top),
+        Result("field_line_trap.magnet_cone.spin_field_rate", spin_field, note=(
+            "|dB/dt| in body axes from the spin s_rel relative to the field line alone: the field turns in the body at "
+            "s_rel, with the amplitude |B| sin beta across the magnet axis (the rods across it see a rotating field "
+            "and act like a hysteresis motor on s_rel; zero on the s_rel = 0 member)."), assumptions=top),
     ]
 
 
@@ -175,4 +308,4 @@ def derive() -> Derivation:
     """All ``field_line_trap.*`` results."""
     intro = __doc__.split("\n", 2)[2].split("Small parameters:")[0].strip()
     return Derivation(group="field_line_trap", title="The sign law's field-line trap: lock, cone angle, braking",
-                      results=tuple(_momentum_results() + _trap_results() + _magnet_results()), intro=intro)
+                      results=tuple(_momentum_results() + _trap_results() + _decay_results() + _magnet_results()), intro=intro)
