@@ -73,14 +73,16 @@ class FlowMap:
     n_steps: int
     t0: float
     period_of: Callable[[np.ndarray], float]
+    parameter_jacobian: bool = True
 
-    def __call__(self, x0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        xT, Jx, Jp = self.function(np.asarray(x0, float), np.asarray(p, float))
+    def __call__(self, x0: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """``(x(t0+T), dx/dx0, dx/dp)``; the last is None for a map built with ``parameter_jacobian=False``."""
+        out = self.function(np.asarray(x0, float), np.asarray(p, float))
         nx, npar = self.system.nx, self.system.np
         return (
-            np.asarray(xT, float).reshape(nx),
-            np.asarray(Jx, float).reshape(nx, nx),
-            np.asarray(Jp, float).reshape(nx, npar),
+            np.asarray(out[0], float).reshape(nx),
+            np.asarray(out[1], float).reshape(nx, nx),
+            np.asarray(out[2], float).reshape(nx, npar) if self.parameter_jacobian else None,
         )
 
     def period(self, p: np.ndarray) -> float:
@@ -104,6 +106,7 @@ def flow_map(
     rtol: float = 1e-12,
     atol: float = 1e-14,
     compiled: bool = True,
+    parameter_jacobian: bool = True,
 ) -> FlowMap:
     """Build the period map and its derivatives.
 
@@ -125,6 +128,11 @@ def flow_map(
         CVODES tolerances.
     compiled : bool
         Compile the RK4 flow map and its Jacobians to C (default).
+    parameter_jacobian : bool
+        Also ``d x(t0+T) / dp`` (shooting and continuation need it). ``False`` when only the
+        monodromy is wanted: the map then returns None in its place, at a fraction of the cost
+        (RK4 on the 6U -Bdot model, 7 states, 12 parameters: 9 ms a period of 5730 steps against
+        60 ms with it).
 
     Returns
     -------
@@ -135,12 +143,18 @@ def flow_map(
     x0 = ca.MX.sym("x0", system.nx)
     p = ca.MX.sym("p", system.np)
     T = _period_expr(period, p)
+    jacobians = None
     if method == "rk4":
         step = rk4_step_function(system)
         z0 = ca.vertcat(float(t0), x0)
         h = T / n_steps
-        zT = step.fold(n_steps)(z0, p, h) if n_steps > 1 else step(z0, p, h)
-        xT = zT[1:]
+        if step.is_a("SXFunction"):
+            jacobians = _rk4_variational(system, step, n_steps, z0, p, h, callable(period), parameter_jacobian)
+            xT = jacobians[0]
+            jacobians = jacobians[1:]
+        else:
+            zT = step.fold(n_steps)(z0, p, h) if n_steps > 1 else step(z0, p, h)
+            xT = zT[1:]
     elif method == "adaptive":
         if not system.smooth:
             raise InputError(
@@ -165,17 +179,74 @@ def flow_map(
         compiled = False  # CVODES is already compiled code; the wrapper stays in the VM
     else:
         raise InputError(f"method: {method!r} is not one of 'rk4', 'adaptive'")
+    if jacobians is None:  # AD of the integrator (CVODES sensitivities, or the fold of an MX step)
+        jacobians = (ca.jacobian(xT, x0), *([ca.jacobian(xT, p)] if parameter_jacobian else []))
     fn = ca.Function(
-        f"{system.name}_flowmap_{method}{n_steps if method == 'rk4' else ''}",
+        f"{system.name}_flowmap_{method}{n_steps if method == 'rk4' else ''}{'' if parameter_jacobian else '_x0'}",
         [x0, p],
-        [xT, ca.jacobian(xT, x0), ca.jacobian(xT, p)],
+        [xT, *jacobians],
         ["x0", "p"],
-        ["xT", "dxT_dx0", "dxT_dp"],
+        ["xT", "dxT_dx0", "dxT_dp"][:len(jacobians) + 1],
     )
     if compiled:
         fn = compile_function(fn)
     T_fn = ca.Function("period", [p], [T])
-    return FlowMap(system, fn, method, int(n_steps), float(t0), lambda pv: float(T_fn(pv)))
+    return FlowMap(system, fn, method, int(n_steps), float(t0), lambda pv: float(T_fn(pv)), bool(parameter_jacobian))
+
+
+def _rk4_variational(system: OdeSystem, step: ca.Function, n_steps: int, z0: ca.MX, p: ca.MX, h: ca.MX,
+                     h_depends_on_p: bool, parameter_jacobian: bool = True) -> tuple[ca.MX, ...]:
+    """End state and its exact derivatives for ``n_steps`` RK4 steps, by the discrete variational recursion.
+
+    With ``x_{k+1} = F(t_k, x_k, p, h)`` (one RK4 step and ``post_step``), the chain rule gives
+    ``Phi_{k+1} = F_x Phi_k`` (``Phi = dx_k/dx0``, ``Phi_0 = I``) and
+    ``Psi_{k+1} = F_x Psi_k + F_t tau_k + F_p + F_h h_p`` (``Psi = dx_k/dp``, ``tau_k = dt_k/dp = k h_p``,
+    ``h_p = dh/dp``: zero unless the period depends on ``p``). The step's Jacobians ``F_x, F_t, F_p,
+    F_h`` are symbolic (SX) and inline with the step into one straight-line C function, rolled in a
+    ``fold``: the same products that AD of the ``fold`` forms, in less time (measured on the 6U -Bdot
+    model, 7 states and 12 parameters, 5730 steps a call: 0.060 s against 0.087 s by AD of the fold;
+    without ``Psi``, 0.009 s against 0.043 s). Only for SX steps (the caller falls back to AD of the
+    fold otherwise).
+
+    Returns
+    -------
+    xT, dxT_dx0[, dxT_dp] : casadi.MX
+        ``dxT_dp`` only with ``parameter_jacobian``.
+    """
+    nx, npar = system.nx, system.np
+    z = ca.SX.sym("z", nx + 1)
+    ps = ca.SX.sym("p", npar)
+    hs = ca.SX.sym("h")
+    phi = ca.SX.sym("phi", nx, nx)
+    x_next = step(z, ps, hs)[1:]
+    Fx = ca.jacobian(x_next, z[1:])
+    state, state_next = [z, ca.vec(phi)], [ca.vertcat(z[0] + hs, x_next), ca.vec(Fx @ phi)]
+    start = [z0, ca.vec(ca.MX.eye(nx))]
+    inputs, args = [ps, hs], [p, h]
+    if parameter_jacobian:
+        psi = ca.SX.sym("psi", nx, npar)
+        psi_next = Fx @ psi + ca.jacobian(x_next, ps)
+        if h_depends_on_p:
+            tau = ca.SX.sym("tau", 1, npar)
+            h_p = ca.SX.sym("h_p", 1, npar)
+            psi_next = psi_next + ca.jacobian(x_next, z[0]) @ tau + ca.jacobian(x_next, hs) @ h_p
+            inputs.append(h_p)
+            args.append(ca.jacobian(h, p))
+        state.append(ca.vec(psi))
+        state_next.append(ca.vec(psi_next))
+        start.append(ca.MX.zeros(nx * npar))
+        if h_depends_on_p:
+            state.append(ca.vec(tau))
+            state_next.append(ca.vec(tau + h_p))
+            start.append(ca.MX.zeros(npar))
+    aug = ca.Function(f"{step.name()}_variational", [ca.vertcat(*state), *inputs], [ca.vertcat(*state_next)])
+    z_start = ca.vertcat(*start)
+    zaug = aug.fold(n_steps)(z_start, *args) if n_steps > 1 else aug(z_start, *args)
+    xT = zaug[1:1 + nx]
+    Jx = ca.reshape(zaug[1 + nx:1 + nx + nx * nx], nx, nx)
+    if not parameter_jacobian:
+        return xT, Jx
+    return xT, Jx, ca.reshape(zaug[1 + nx + nx * nx:1 + nx + nx * nx + nx * npar], nx, npar)
 
 
 def floquet_multipliers(monodromy: np.ndarray) -> np.ndarray:

@@ -164,7 +164,7 @@ def active_sections(cfg: Any, m: ActiveNumbers | dict[str, Any]) -> tuple[list[A
     if fm:
         s4.add(
             "Multipliers of the settled full-model motion: the one-orbit map of the compiled model is "
-            f"linearised by algorithmic differentiation after {fm['settle_orbits']:g} orbits and chained over "
+            f"linearised exactly (the chain rule through every RK4 step) after {fm['settle_orbits']:g} orbits and chained over "
             f"{fm['n_orbits']} orbits (QR method); each value is exp(Lyapunov exponent per orbit), which for a "
             "periodic motion is the modulus of a Floquet multiplier. The final motion of a triaxial body is "
             "quasi-periodic (spin and orbit incommensurate), so a neutral phase multiplier ≈ 1 may appear and is "

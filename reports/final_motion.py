@@ -6,7 +6,7 @@ body with three different moments the spin phase enters the equations (the trans
 depends on it), so the motion has two incommensurate frequencies (orbit and spin): it is
 quasi-periodic, and Floquet theory in the strict sense does not apply.  What does apply, and is
 what a margin needs, is the one-orbit map ``x(t) -> x(t + T)`` linearised along the settled motion:
-its monodromy ``M = d x(t+T) / d x(t)`` (casadi's algorithmic derivative of the compiled RK4 map the
+its monodromy ``M = d x(t+T) / d x(t)`` (the exact derivative of the compiled RK4 map the
 simulations use).  Its eigenvalues split into
 
 - one multiplier near 0: the quaternion renormalisation in ``post_step`` projects out the norm
@@ -87,7 +87,8 @@ def final_motion_multipliers(
     k_settle = int(round(settle_orbits))
     traj = simulate(system, x, p, t_end=k_settle * period, dt=period / n_steps, output_every=n_steps)
     x = np.asarray(traj.x)[-1]
-    fmap = flow_map(system, period, n_steps=n_steps, t0=0.0)  # the field repeats every orbit
+    # the field repeats every orbit; only the monodromy is needed (no d/dp)
+    fmap = flow_map(system, period, n_steps=n_steps, t0=0.0, parameter_jacobian=False)
     Q = np.eye(system.nx)
     logs = np.zeros(system.nx)
     one = None

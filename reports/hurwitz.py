@@ -55,19 +55,57 @@ def hurwitz_margin(coeffs: ArrayLike) -> tuple[float, int]:
 
     Each ``Delta_k`` is divided by the product of the diagonal magnitudes of its block, so that the
     margin does not depend on the units of ``lam`` as strongly as the raw determinants do; its sign
-    is the sign of ``Delta_k``.  Positive for a Hurwitz-stable polynomial.
+    is the sign of ``Delta_k``.  Positive for a Hurwitz-stable polynomial.  One row of
+    :func:`hurwitz_margins`.
     """
     a = np.asarray(coeffs, dtype=float)
-    if a[0] < 0:
-        a = -a
-    H = hurwitz_matrix(a)
-    dets = hurwitz_determinants(a)
-    scaled = []
-    for k, d in enumerate(dets, start=1):
-        norm = float(np.prod(np.linalg.norm(H[:k, :k], axis=1)))
-        scaled.append(d / norm if norm > 0 else d)
-    j = int(np.argmin(scaled))
-    return float(scaled[j]), j + 1
+    if a.ndim != 1:
+        raise ValueError("coeffs must be a 1-D array of coefficients (hurwitz_margins takes rows of them)")
+    margin, index = hurwitz_margins(a[None, :])
+    return float(margin[0]), int(index[0])
+
+
+def hurwitz_margins(coeffs: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hurwitz_margin` of many polynomials of one degree at once (a grid of parameters).
+
+    Parameters
+    ----------
+    coeffs : array_like, shape (N, n + 1)
+        One polynomial a row, descending powers, leading coefficient non-zero.
+
+    Returns
+    -------
+    margin : ndarray, shape (N,)
+        The smallest scale-free Hurwitz determinant of each row.
+    index : ndarray of int, shape (N,)
+        Its index k (1-based: ``Delta_k``).
+
+    Notes
+    -----
+    The Hurwitz matrices are built for every row by one gather and each leading minor's
+    determinant is numpy's stacked LU (``numpy.linalg.det`` over the first axis): the arithmetic of
+    the one-polynomial form, row by row, without a Python loop over the rows (a 121 x 121 map was
+    14,400 calls of the one-polynomial form).
+    """
+    a = np.array(coeffs, dtype=float, ndmin=2)
+    if a.ndim != 2 or a.shape[1] < 2:
+        raise ValueError("coeffs must have shape (N, n + 1) with n >= 1")
+    if np.any(a[:, 0] == 0):
+        raise ValueError("leading coefficient must be non-zero")
+    a = np.where(a[:, :1] < 0, -a, a)  # c_n made positive, row by row
+    n = a.shape[1] - 1
+    r, s = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    k = 2 * s - r + 1  # index into a (descending powers), as in hurwitz_matrix
+    inside = (k >= 0) & (k <= n)
+    H = np.where(inside, a[:, np.clip(k, 0, n)], 0.0)  # (N, n, n)
+    scaled = np.empty((a.shape[0], n))
+    for j in range(1, n + 1):
+        block = H[:, :j, :j]
+        det = np.linalg.det(block)
+        norm = np.prod(np.linalg.norm(block, axis=2), axis=1)
+        scaled[:, j - 1] = np.where(norm > 0, det / np.where(norm > 0, norm, 1.0), det)
+    index = np.argmin(scaled, axis=1)
+    return scaled[np.arange(a.shape[0]), index], index + 1
 
 
 def is_hurwitz(coeffs: ArrayLike) -> bool:

@@ -25,7 +25,7 @@ import control
 import numpy as np
 
 from magstab.numeric.inertia import principal_axes as _principal_axes
-from magstab.reports.hurwitz import hurwitz_determinants, hurwitz_margin
+from magstab.reports.hurwitz import hurwitz_determinants, hurwitz_margin, hurwitz_margins
 from magstab.symbolic.constants import GM_EARTH, MU_E_PREPRINT
 
 #: Argument order of the compiled -Bdot expressions.
@@ -252,7 +252,7 @@ def stability_map(Theta: float, eps: float, n: int = 121, span: float = 1.0):
     names = [f"bdot.charpoly.C{j}" for j in range(5, -1, -1)]
     cols = np.vstack([tA[ok], tB[ok], lA[ok], lB[ok], np.full(ok.sum(), Theta), np.full(ok.sum(), eps)])
     coeffs = np.vstack([np.ravel(_compiled(nm).evaluate_columns(cols)) for nm in names]).T
-    margin[ok] = [hurwitz_margin(c)[0] for c in coeffs]
+    margin[ok] = hurwitz_margins(coeffs)[0]  # the whole grid at once
     return lA, lB, margin, ok
 
 

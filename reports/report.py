@@ -151,25 +151,34 @@ def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
     cfg = load_config(config_path)
     folder = out_dir if isinstance(out_dir, OutputFolder) else OutputFolder(Path(out_dir), force=force, command="report")
     stop = should_stop if should_stop is not None else (lambda: False)
-    doc, margins = build_report(cfg)
     not_run: list[str] = []
     with folder.staging() as tmp:
+        viewer_run = None
         if cfg.kind == "active":  # a logged run in DIR/run/ and the rerun viewer's pictures of it
             if stop():
                 not_run.append("the logged run and its rerun-viewer pictures (section 'In the rerun viewer')")
             else:
-                viewer = viewer_section(cfg, tmp / "run", shown_dir=folder.path / "run", should_stop=stop)
-                answers = answers_section(tmp / "run" / "summary.json")
-                if answers is not None:
-                    # the user's numbers first, then the warnings, then the analysis (like passive)
-                    gain = _gain_answer(margins.get("gain_design"), cfg)
-                    if gain:
-                        answers.add(gain)
-                    doc.blocks.insert(0, answers)
-                doc.add(viewer)
-                if stop():
-                    not_run.append("the rest of the logged run and the viewer pictures (run/status.json says "
-                                   "where the run stopped)")
+                viewer_run = _Background(lambda aborted: viewer_section(
+                    cfg, tmp / "run", shown_dir=folder.path / "run", should_stop=lambda: stop() or aborted()))
+        try:
+            doc, margins = build_report(cfg)
+        except BaseException:
+            if viewer_run is not None:
+                viewer_run.abandon()
+            raise
+        if viewer_run is not None:
+            viewer = viewer_run.result()
+            answers = answers_section(tmp / "run" / "summary.json")
+            if answers is not None:
+                # the user's numbers first, then the warnings, then the analysis (like passive)
+                gain = _gain_answer(margins.get("gain_design"), cfg)
+                if gain:
+                    answers.add(gain)
+                doc.blocks.insert(0, answers)
+            doc.add(viewer)
+            if stop():
+                not_run.append("the rest of the logged run and the viewer pictures (run/status.json says "
+                               "where the run stopped)")
         if not_run:
             doc.blocks.insert(0, Callout("warn", "Interrupted: not run: " + "; ".join(not_run) + "."))
             margins["interrupted"] = not_run
@@ -178,3 +187,43 @@ def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
             json.dumps(_jsonable(margins), indent=2, sort_keys=True) + "\n", encoding="utf-8"
         )
     return sorted(folder.files())
+
+
+class _Background:
+    """One job on a thread of its own, started at once: the logged run and its viewer pictures.
+
+    Why a thread: the pictures are mostly waiting for the rerun viewer (a process of its own) to
+    start and draw, and casadi's compiled calls release the GIL, so the run and the pictures
+    overlap the report's analysis instead of following it (measured on the 6U of
+    ``examples/cubesat-6u-sso.toml``: the viewer section alone takes about 10 s of wall time, most
+    of it waiting). The job gets a function ``aborted()`` that turns True when the main thread
+    gives up on it (an error in the analysis), so that its simulation stops at its next check.
+    """
+
+    def __init__(self, job: Callable[[Callable[[], bool]], Any]) -> None:
+        import threading
+
+        self._abandoned = threading.Event()
+        self._value: Any = None
+        self._error: BaseException | None = None
+
+        def run() -> None:
+            try:
+                self._value = job(self._abandoned.is_set)
+            except BaseException as exc:  # handed to the main thread by result()
+                self._error = exc
+
+        self._thread = threading.Thread(target=run, name="magstab-report-viewer", daemon=True)
+        self._thread.start()
+
+    def result(self) -> Any:
+        """Wait for the job; its value, or its exception raised here."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+    def abandon(self) -> None:
+        """Ask the job to stop and wait for it (its result is dropped)."""
+        self._abandoned.set()
+        self._thread.join()

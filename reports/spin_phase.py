@@ -9,8 +9,8 @@ turned half a spin):
 - the eigenvalues of the linear system about the member at the satellite's finite ``eps``
   (``spin_phase.linearized``, python-control ``poles``) -- checks the first-order expansion;
 - the Floquet multipliers of the *full* model's one-orbit map about the member, in the cone field
-  (casadi AD of the compiled RK4 map, :func:`magstab.numeric.periodic.flow_map`) -- checks the
-  symbolic linearisation by an independent route;
+  (the exact derivative of the compiled RK4 map, :func:`magstab.numeric.periodic.flow_map`) -- checks
+  the symbolic linearisation by an independent route;
 - the full model's measured decay rate: a simulation started near the member, the per-orbit peaks
   of its distance from the family fitted by a line in log over the run's second half.
 
@@ -159,7 +159,7 @@ def full_model_check(cfg: Any, grid_deg: tuple[float, ...] = ALPHA0_GRID_DEG, *,
     perturbation : float
         Initial rate offset [omega0] and tilt [rad] off the member.
     """
-    from magstab.numeric.integrators import simulate
+    from magstab.numeric.integrators import simulate_batch
     from magstab.numeric.periodic import flow_map
     from magstab.validation.cases.case_model import build_system
 
@@ -176,21 +176,25 @@ def full_model_check(cfg: Any, grid_deg: tuple[float, ...] = ALPHA0_GRID_DEG, *,
                                    cfg.field.earth_dipole_T_m3)
     period = cfg.orbit.period_s
     dt = period / steps_per_orbit
-    fmap = flow_map(system, period, n_steps=steps_per_orbit, t0=0.0)
+    fmap = flow_map(system, period, n_steps=steps_per_orbit, t0=0.0, parameter_jacobian=False)
     p = system.default_params
-    out = []
+    floquet, starts = [], []
     for a_deg in grid_deg:
         a = math.radians(a_deg)
         q, w = _member_state(cases[2], V, Theta, a, omega0)
-        x0 = _state(system, q, w)
-        _xT, M, _ = fmap(x0, p)
-        mu = np.abs(np.linalg.eigvals(M))
-        floquet = _slowest_floquet(mu)
+        _xT, M, _ = fmap(_state(system, q, w), p)
+        floquet.append(_slowest_floquet(np.abs(np.linalg.eigvals(M))))
         qp, wp = _member_state(cases[2], V, Theta, a, omega0, tilt=perturbation, dw=perturbation)
-        traj = simulate(system, _state(system, qp, wp), p, t_end=orbits * period, dt=dt, output_every=1)
-        d = _distance(np.asarray(traj.x), V, Theta, omega0)
-        out.append((floquet, _decay_per_rad(np.asarray(traj.t), d, period)))
-    return out
+        starts.append(_state(system, qp, wp))
+    # every member's run in one batch through one compiled model (the same parameters: the same
+    # numbers as one run each). One thread: the batch is small (12 members of 14,400 steps, 0.4 s of
+    # CPU in all), and a parallel region per output block waits at its barrier for a descheduled
+    # thread on a busy machine (measured at a load of 6 on 2 cores: 10 s wall with 2 threads, 1.1 s
+    # with 1); the report's logged run and viewer pictures use the other core meanwhile.
+    runs = simulate_batch(system, np.array(starts), p, t_end=orbits * period, dt=dt, output_every=1,
+                          n_threads=1)
+    t = np.asarray(runs.t)
+    return [(f, _decay_per_rad(t, _distance(runs.x[b], V, Theta, omega0), period)) for b, f in enumerate(floquet)]
 
 
 def _state(system: Any, q: np.ndarray, w: np.ndarray) -> np.ndarray:

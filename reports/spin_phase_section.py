@@ -32,7 +32,7 @@ def phase_section(fam: dict[str, Any], orbit_period_s: float) -> Section:
         "one member: linear theory's slowest time constant to first order in eps "
         "(bdot.exponents.first_order.alpha0), from the eigenvalues of the linear system at this eps "
         "(spin_phase.linearized), from the Floquet multipliers of the full model's one-orbit map about the member "
-        "(cone field, casadi AD of the compiled RK4 map) and measured in a full simulation started near the member "
+        "(cone field, the exact derivative of the compiled RK4 map, step by step) and measured in a full simulation started near the member "
         "(decay of the per-orbit peak distance from the family over the run's second half)."
     )
     rows, classes = [], []

@@ -15,11 +15,15 @@ where the case says the steady state has begun), capped at the case's run length
 moment is one orbit into that window. On the preprint cases that is 22 orbits; measured on
 ``bdot-polar-75-direct`` (2 shared cores): 6.9 s for the run (1.3 s model build, 1.7 s RK4 in
 compiled C, the rest writing run.rrd/run.mcap) and 13 s for the pictures (viewer start-up, which
-waits ~4 s for its start-up notification to go, and four checked captures): 20 s in all.
+waits ~4 s for its start-up notification to go, and four checked captures): 20 s in all. The viewer
+is therefore started on a thread of its own before the run, so that its start-up (1.5 s of CPU in
+the viewer, the rest waiting) overlaps the run and its logs; ``magstab report`` runs this whole
+section beside its analysis (:mod:`magstab.reports.report`).
 """
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 from typing import Any, Callable
 
@@ -74,11 +78,24 @@ def viewer_section(cfg: Any, run_dir: str | Path, *, shown_dir: str | Path | Non
         A paragraph on the run, then the viewer pictures (whole window and the 3-D view at each
         moment, checked), or the one sentence saying why there are none.
     """
-    from magstab.validation.viewer.pictures import run_pictures
+    from magstab.validation.viewer.pictures import pictures_unavailable
     from magstab.validation.runs.simulate import simulate_case
 
     orbits, moments = viewer_moments(cfg)
-    run = simulate_case(cfg, run_dir, orbits=orbits, should_stop=should_stop)
+    early = _EarlyViewer() if pictures_unavailable() is None else None
+    try:
+        run = simulate_case(cfg, run_dir, orbits=orbits, should_stop=should_stop)
+        return _section(cfg, run, orbits, moments, run_dir, shown_dir, early)
+    finally:
+        if early is not None:
+            early.stop()
+
+
+def _section(cfg: Any, run: Any, orbits: float, moments: dict[str, float], run_dir: str | Path,
+             shown_dir: str | Path | None, early: _EarlyViewer | None) -> Section:
+    """The section's text and pictures for a finished (or interrupted) run."""
+    from magstab.validation.viewer.pictures import run_pictures
+
     shown = Path(shown_dir) if shown_dir is not None else Path(run_dir)
     section = Section("In the rerun viewer")
     period = cfg.orbit.period_s
@@ -96,7 +113,40 @@ def viewer_section(cfg: Any, run_dir: str | Path, *, shown_dir: str | Path | Non
     if run.interrupted:
         section.add("The run was interrupted, so the viewer pictures were not taken.")
         return section
-    pictures = run_pictures(run.logs.rrd, moments, period_s=period, shown_path=shown / "run.rrd")
+    # a viewer that failed to start early is started again by run_pictures, which says why it failed
+    pictures = run_pictures(run.logs.rrd, moments, period_s=period, shown_path=shown / "run.rrd",
+                            viewer=early.ready() if early is not None else None)
     blocks = pictures.blocks()
     section.add(*blocks)
     return section
+
+
+class _EarlyViewer:
+    """A headless rerun viewer started on a thread of its own, ready when the run has been written."""
+
+    def __init__(self) -> None:
+        from magstab.validation.viewer.headless import HeadlessViewer
+        from magstab.validation.viewer.pictures import WINDOW
+
+        self._viewer = HeadlessViewer(WINDOW)
+        self._failed = False
+        self._thread = threading.Thread(target=self._start, name="magstab-viewer-start", daemon=True)
+        self._thread.start()
+
+    def _start(self) -> None:
+        from magstab.validation.viewer.rerun_command import ScreenshotError
+
+        try:
+            self._viewer.start()
+        except ScreenshotError:
+            self._failed = True
+
+    def ready(self) -> Any:
+        """The started viewer, or None when it did not start."""
+        self._thread.join()
+        return None if self._failed else self._viewer
+
+    def stop(self) -> None:
+        """Stop the viewer (after its start has finished)."""
+        self._thread.join()
+        self._viewer.stop()

@@ -83,6 +83,26 @@ def test_mathieu_stability_classification():
     assert np.allclose(np.abs(floquet_multipliers(M)), 1.0, atol=1e-9)
 
 
+def _as_mx(system: OdeSystem) -> OdeSystem:
+    """The same system with an MX right-hand side: its flow map takes casadi's AD of the fold."""
+    t, x, p = ca.MX.sym("t"), ca.MX.sym("x", system.nx), ca.MX.sym("p", system.np)
+    rhs = ca.Function(f"{system.name}_mx_rhs", [t, x, p], [system.rhs(t, x, p)])
+    return OdeSystem(f"{system.name}_mx", rhs, system.state_names, system.param_names)
+
+
+@pytest.mark.parametrize("period", [2 * math.pi / 1.3, lambda p: 2 * ca.pi / p[4]], ids=["fixed", "of_p"])
+def test_variational_derivatives_agree_with_ad_of_the_fold(period):
+    """The SX step's variational recursion and casadi's AD of the MX fold: two routes to one derivative."""
+    pv, x0 = [0.2, 1.0, 0.4, 0.6, 1.3], [0.7, -0.2]
+    var = flow_map(duffing(), period, n_steps=300)
+    ad = flow_map(_as_mx(duffing()), period, n_steps=300)
+    for a, b in zip(var(x0, pv), ad(x0, pv)):
+        np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-12)
+    xT, M, none = flow_map(duffing(), period, n_steps=300, parameter_jacobian=False)(x0, pv)
+    assert none is None
+    np.testing.assert_allclose(M, var(x0, pv)[1], rtol=1e-13, atol=1e-14)
+
+
 def test_shooting_forced_linear_oscillator_against_closed_form():
     """x'' + c x' + k x = F cos(w t): steady state and multipliers in closed form."""
     c, k, F, w = 0.3, 1.0, 0.7, 1.4

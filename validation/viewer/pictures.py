@@ -24,6 +24,7 @@ look at the run instead; the reports print that sentence in place of the picture
 
 from __future__ import annotations
 
+import contextlib
 import math
 import tempfile
 from dataclasses import dataclass, field
@@ -282,6 +283,7 @@ def run_pictures(
     shown_path: str | Path | None = None,
     scene: bool = True,
     window_size: tuple[int, int] = WINDOW,
+    viewer: Any = None,
 ) -> ViewerPictures:
     """Pictures of a run log in the rerun viewer at the given moments, checked.
 
@@ -308,6 +310,10 @@ def run_pictures(
         window (for reports with many runs: one whole-window PNG is ~0.4 MB).
     window_size : (int, int), optional
         Viewer window in logical points.
+    viewer : HeadlessViewer, optional
+        A viewer already started (of ``window_size``), to draw in; the caller stops it. Default:
+        one is started and stopped here. Starting one takes seconds of waiting (its start-up
+        notification stays ~4 s), which a caller can overlap with writing the run.
 
     Returns
     -------
@@ -343,7 +349,7 @@ def run_pictures(
         )
         return result
     try:
-        with HeadlessViewer(window_size) as viewer:
+        with HeadlessViewer(window_size) if viewer is None else contextlib.nullcontext(viewer) as viewer:
             viewer.open(rrd)
             views = viewer.views()
             result.layout = viewer.layout()
