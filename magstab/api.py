@@ -12,10 +12,9 @@ The small surface a notebook needs; ``import magstab`` exposes it::
     run.verdicts_frame()                                   # the predictions against the run
     magstab.report(case, "out/report")                     # the stability-margin report
 
-Every function here calls the same public functions the ``magstab`` commands call
-(:func:`magstab.validation.runs.simulate.simulate_case`, :func:`magstab.reports.report.write_report`,
-:func:`magstab.symbolic.derive_cmd.derive`): a notebook and the command line give the same
-numbers.  Bad input raises :class:`magstab.errors.InputError` naming the key, the value and what
+The ``magstab simulate``, ``report`` and ``derive`` commands are built on these functions (they
+parse their arguments, call :func:`load`, :func:`simulate`, :func:`report` or :func:`derive`, and
+print): a notebook and the command line take one path and give the same numbers.  Bad input raises :class:`magstab.errors.InputError` naming the key, the value and what
 is allowed.
 """
 
@@ -26,7 +25,7 @@ import tempfile
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -62,7 +61,11 @@ class Case:
         ----------
         values : mapping
             Dotted key -> value, e.g. ``{"control.gain": 4e4, "orbit.inclination_deg": 60.0}``;
-            a missing table is created.
+            list entries as ``satellite.inertia_kg_m2[2]``, rod materials as
+            ``rods[0].material.coercive_A_m`` (or the Munin paper's ``Hc``, ``Bs``, ``Br``,
+            ``mu_r_in``; a material preset becomes the base of the rod's own table). A missing table
+            is created. The keys are read as ``magstab sweep --vary`` reads them
+            (:mod:`magstab.validation.cases.key_paths`).
 
         Returns
         -------
@@ -73,17 +76,12 @@ class Case:
         InputError
             A key the case file does not have, or a value it refuses (the message names both).
         """
+        from magstab.validation.cases.key_paths import canonical_path, parse_key, set_key
+
         raw = copy.deepcopy(self.raw)
         for key, value in values.items():
-            parts = str(key).split(".")
-            if not all(parts):
-                raise InputError(f"{key!r}: allowed: a dotted case-file key such as 'control.gain'")
-            node = raw
-            for p in parts[:-1]:
-                node = node.setdefault(p, {})
-                if not isinstance(node, dict):
-                    raise InputError(f"{key!r}: {p!r} is not a table of the case file")
-            node[parts[-1]] = value
+            path = canonical_path(parse_key(key, where="key"))
+            set_key(raw, path, value, self.config, where="key")
         return build(raw)
 
     def to_toml(self) -> str:
@@ -164,6 +162,9 @@ class Run:
     series : dict of str -> ndarray
         Every logged series over ``t_s`` (rates in rad/s and omega0, angles in deg, the field in T ...).
     diverged : bool
+    interrupted : bool
+        Stopped by ``should_stop`` (a signal, for the command line); the logs hold what was
+        integrated up to then.
     """
 
     case: Case
@@ -173,6 +174,18 @@ class Run:
     series: dict[str, np.ndarray] = field(repr=False)
     diverged: bool = False
     _result: Any = field(default=None, repr=False, compare=False)
+    interrupted: bool = False
+
+    @property
+    def logs(self) -> Any:
+        """Where the files are (:class:`~magstab.validation.runs.logs.RunLogPaths`: ``directory``,
+        ``rrd``, ``mcap``, ``summary``; a path is None for a file not written)."""
+        return self._result.logs
+
+    @property
+    def verdicts(self) -> tuple:
+        """The predictions judged against this run (:class:`~magstab.validation.claims.Claim` each)."""
+        return tuple(self._result.verdicts)
 
     @property
     def answers(self) -> dict[str, Any]:
@@ -211,14 +224,16 @@ class Run:
         return pd.DataFrame(rows)
 
 
-def simulate(case: Case | str | Path, out_dir: str | Path | None = None, *, orbits: float | None = None,
-             overwrite: bool = False, logs: tuple[str, ...] = ()) -> Run:
+def simulate(case: Case | str | Path, out_dir: Any = None, *, orbits: float | None = None,
+             overwrite: bool = False, logs: tuple[str, ...] = (), series: bool = True, compiled: bool = True,
+             log_every: int | None = None, should_stop: Callable[[], bool] | None = None,
+             extra_summary: Mapping[str, Any] | None = None) -> Run:
     """Run the full simulation of a case and judge its predictions.
 
     Parameters
     ----------
     case : Case, or a case file / scenario name
-    out_dir : str or Path, optional
+    out_dir : str, Path or OutputFolder, optional
         The run folder (default: a new temporary folder, kept; its path is :attr:`Run.folder`).
     orbits : float, optional
         Run this many orbits instead of the case's ``run.orbits``.
@@ -226,6 +241,18 @@ def simulate(case: Case | str | Path, out_dir: str | Path | None = None, *, orbi
         Allow a non-empty ``out_dir`` (only magstab's own files in it are replaced).
     logs : tuple of {"rrd", "mcap"}
         Log files to write (none by default: the series are in memory).
+    series : bool
+        Keep every logged series in memory (:attr:`Run.series`, :meth:`Run.series_frame`); False
+        leaves :attr:`Run.t_s` empty and :attr:`Run.series` ``{}`` (the command line, which writes
+        them to the logs instead).
+    compiled : bool
+        Compile the integrator to C (default) or run it in casadi's virtual machine.
+    log_every : int, optional
+        Steps between logged samples instead of the case's log rate.
+    should_stop : callable, optional
+        Asked between compiled calls; True stops the run, which is written as interrupted.
+    extra_summary : mapping, optional
+        Blocks added to ``summary.json`` as they are (the passive settling-time ensemble).
 
     Returns
     -------
@@ -234,45 +261,66 @@ def simulate(case: Case | str | Path, out_dir: str | Path | None = None, *, orbi
     from magstab.validation.runs.simulate import simulate_case
 
     c = case if isinstance(case, Case) else load(case)
-    folder = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix=f"magstab-{c.name}-"))
-    res = simulate_case(c.config, folder, orbits=orbits, overwrite=overwrite, formats=tuple(logs), keep_series=True)
-    t, series = res.trajectory
-    return Run(c, folder, res.summary, np.asarray(t), {k: np.asarray(v) for k, v in series.items()}, res.diverged, res)
+    folder = out_dir if out_dir is not None else Path(tempfile.mkdtemp(prefix=f"magstab-{c.name}-"))
+    res = simulate_case(c.config, folder, orbits=orbits, overwrite=overwrite, formats=tuple(logs), keep_series=series,
+                        compiled=compiled, log_every=log_every, should_stop=should_stop, extra_summary=extra_summary)
+    t, kept = res.trajectory if res.trajectory is not None else (np.empty(0), {})
+    return Run(c, Path(res.logs.directory), res.summary, np.asarray(t), {k: np.asarray(v) for k, v in kept.items()},
+               res.diverged, res, res.interrupted)
 
 
-def derive(check: bool = False) -> int:
+def derive(check: bool = False, *, as_json: bool = False, groups: list[str] | tuple[str, ...] | None = None) -> int:
     """Regenerate the derivation artifacts (``magstab derive``), or check them (``--check``).
 
     Parameters
     ----------
     check : bool
         Compare instead of writing: 0 when every committed artifact is what the code derives.
+    as_json : bool
+        Print every result as JSON to stdout instead (writes nothing).
+    groups : sequence of str, optional
+        Only these derivation groups (default: all).
 
     Returns
     -------
     int
         The command's exit status (0: done / up to date).
+
+    Notes
+    -----
+    sympy's printed output is reproducible only with ``PYTHONHASHSEED=0``: in a process that has
+    it (the ``magstab derive`` command re-runs itself so) the derivation runs here, otherwise in a
+    child process that has it.
     """
     import os
+
+    if os.environ.get("PYTHONHASHSEED") == "0":
+        from magstab.symbolic import derive_cmd
+
+        return derive_cmd.run(check=check, as_json=as_json, groups=list(groups) if groups else None)
     import subprocess
     import sys
 
-    # a child process: sympy's printed output is reproducible only with PYTHONHASHSEED=0
+    argv = [*(["--check"] if check else []), *(["--json"] if as_json else []),
+            *[a for g in (groups or ()) for a in ("--group", str(g))]]
     env = dict(os.environ, PYTHONHASHSEED="0")
-    return subprocess.run([sys.executable, "-m", "magstab.cli", "derive", *(["--check"] if check else [])],
-                          env=env, check=False).returncode
+    return subprocess.run([sys.executable, "-m", "magstab.cli", "derive", *argv], env=env, check=False).returncode
 
 
-def report(case: Case | str | Path, out_dir: str | Path, *, force: bool = False) -> list[Path]:
+def report(case: Case | str | Path, out_dir: Any, *, force: bool = False,
+           should_stop: Callable[[], bool] | None = None) -> list[Path]:
     """Write the stability-margin report (``magstab report``): report.html, report.md, margins.json.
 
     Parameters
     ----------
     case : Case, or a case file / scenario name
-        A :class:`Case` edited in Python is written next to the report as ``case.toml`` first.
-    out_dir : str or Path
+    out_dir : str, Path or OutputFolder
+        The report folder (new or empty, or any with ``force``), checked before any work.
     force : bool
         Allow a non-empty ``out_dir`` (only magstab's own files in it are replaced).
+    should_stop : callable, optional
+        Asked between the report's parts and inside its simulation; when it returns True the
+        parts not yet run are listed in the report as not run.
 
     Returns
     -------
@@ -281,8 +329,5 @@ def report(case: Case | str | Path, out_dir: str | Path, *, force: bool = False)
     """
     from magstab.reports.report import write_report
 
-    if isinstance(case, Case):
-        src = Path(tempfile.mkdtemp(prefix="magstab-case-")) / f"{case.name}.toml"
-        src.write_text(case.to_toml(), encoding="utf-8")
-        case = src
-    return write_report(case, out_dir, force=force)
+    c = case if isinstance(case, Case) else load(case)
+    return write_report(c.config, out_dir, force=force, should_stop=should_stop)

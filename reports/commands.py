@@ -1,4 +1,8 @@
-"""Subcommands of the reports layer (``magstab report``); :mod:`magstab.cli` loads :data:`COMMAND_ADDERS`."""
+"""Subcommands of the reports layer (``magstab report``); :mod:`magstab.cli` loads :data:`COMMAND_ADDERS`.
+
+The handler is built on the Python API (:func:`magstab.api.load`, :func:`magstab.api.report`),
+imported inside it: the command line sits above the API, whichever layer holds its parser.
+"""
 
 from __future__ import annotations
 
@@ -11,13 +15,14 @@ from magstab.validation.runs.output_folder import add_force_argument
 def _report_cmd(args: argparse.Namespace) -> int:
     import sys
 
-    from magstab.reports.report import write_report
+    from magstab import api
     from magstab.validation.runs.output_folder import OutputFolder
     from magstab.validation.runs.interrupts import stop_on_signals
 
     folder = OutputFolder(args.out, force=args.force, command="report")  # checked before any work
+    case = api.load(args.config)
     with stop_on_signals("report") as stop:
-        paths = write_report(args.config, folder, should_stop=stop)
+        paths = api.report(case, folder, should_stop=stop)
     for p in paths:
         if p.name in ("report.html", "report.md", "margins.json"):
             print(f"wrote {p}")

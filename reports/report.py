@@ -124,14 +124,14 @@ def _gain_answer(g: dict[str, Any] | None, cfg: Any) -> str:
             f"({rec['criterion']}){edge}; {here}.")
 
 
-def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
+def write_report(config_path: Any, out_dir: Any, *, force: bool = False,
                  should_stop: Callable[[], bool] | None = None) -> list[Path]:
     """Load a config, build its report and write it into ``out_dir``.
 
     Parameters
     ----------
-    config_path : str or Path
-        Case file or shipped scenario name.
+    config_path : str, Path or CaseConfig
+        Case file or shipped scenario name, or a resolved case (:attr:`magstab.api.Case.config`).
     out_dir : str, Path or OutputFolder
         The report folder, checked before any work.
     force : bool
@@ -145,10 +145,10 @@ def write_report(config_path: str | Path, out_dir: Any, *, force: bool = False,
     list of Path
         The files magstab wrote.
     """
-    from magstab.validation.cases.config import load_config
+    from magstab.validation.cases.config import CaseConfig, load_config
     from magstab.validation.runs.output_folder import OutputFolder
 
-    cfg = load_config(config_path)
+    cfg = config_path if isinstance(config_path, CaseConfig) else load_config(config_path)
     folder = out_dir if isinstance(out_dir, OutputFolder) else OutputFolder(Path(out_dir), force=force, command="report")
     stop = should_stop if should_stop is not None else (lambda: False)
     not_run: list[str] = []

@@ -11,9 +11,11 @@ from typing import Callable
 
 
 def _derive_cmd(args: argparse.Namespace) -> int:
-    from magstab.symbolic import derive_cmd
+    # built on the Python API (imported here: the command line sits above it); magstab.cli has
+    # already re-run this process with PYTHONHASHSEED=0, so the API derives in this process
+    from magstab import api
 
-    return derive_cmd.run(check=args.check, as_json=args.json, groups=args.group)
+    return api.derive(check=args.check, as_json=args.json, groups=args.group)
 
 
 def _add_derive(sub: argparse._SubParsersAction) -> None:

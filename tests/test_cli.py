@@ -89,3 +89,29 @@ def test_the_command_process_imports_no_pandas(tmp_path) -> None:
     assert "pyarrow" in proc.stderr  # the logs went through pyarrow ...
     # ... without importing pandas (pyarrow's probe shows as one failed "pandas" line of a few us)
     assert not re.search(r"\|\s+pandas\.", proc.stderr, re.M)
+
+
+def test_simulate_report_and_derive_are_built_on_the_api(tmp_path, monkeypatch) -> None:
+    """One path: the commands call magstab.api (load, simulate, report, derive), not the library
+    functions beside it. simulate runs for real through a spy; report and derive are stopped at the
+    API (their own tests run them whole)."""
+    from magstab import api, cli
+
+    calls: list[tuple[str, object]] = []
+    real_simulate = api.simulate
+
+    def spy_simulate(case, out_dir=None, **kw):
+        calls.append(("simulate", case.name))
+        return real_simulate(case, out_dir, **kw)
+
+    monkeypatch.setattr(api, "simulate", spy_simulate)
+    monkeypatch.setattr(api, "report", lambda case, out_dir, **kw: calls.append(("report", case.name)) or [])
+    monkeypatch.setattr(api, "derive", lambda **kw: calls.append(("derive", kw)) or 0)
+    monkeypatch.setenv("PYTHONHASHSEED", "0")  # derive would otherwise re-run this process
+    rc = cli.main(["simulate", "bdot-polar-75-direct", "--orbits", "0.05", "--out", str(tmp_path / "sim"),
+                   "--format", "mcap"])
+    assert rc in (0, 1) and (tmp_path / "sim" / "summary.json").is_file()
+    assert cli.main(["report", "bdot-polar-75-direct", "--out", str(tmp_path / "rep")]) == 0
+    assert cli.main(["derive", "--check", "--group", "bdot"]) == 0
+    assert calls == [("simulate", "bdot-polar-75-direct"), ("report", "bdot-polar-75-direct"),
+                     ("derive", {"check": True, "as_json": False, "groups": ["bdot"]})]

@@ -312,22 +312,25 @@ def _answer_lines(a: dict[str, Any]) -> list[str]:
 def _simulate_cmd(args: argparse.Namespace) -> int:
     if getattr(args, "averaged", False):
         return _simulate_averaged_cmd(args)
-    from magstab.validation.cases.config import load_config
+    # built on the Python API (imported here: the command line sits above it, whichever layer
+    # holds its parser): the same load and run a notebook makes
+    from magstab import api
     from magstab.validation.runs.interrupts import stop_on_signals
     from magstab.validation.runs.output_folder import OutputFolder
-    from magstab.validation.runs.simulate import simulate_case
     from magstab.validation.cases.starter_cases import unit_warnings
 
-    cfg = load_config(args.case)
+    case = api.load(args.case)
+    cfg = case.config
     out = Path(args.out) if args.out else Path("runs") / cfg.name
     folder = OutputFolder(out, force=args.force, command="simulate")  # checked before any work
     for w in unit_warnings(cfg):
         print(f"{cfg.name}: warning: {w}", file=sys.stderr)
     ens = _ensemble_for(cfg, args)
     with stop_on_signals("simulation") as stop:
-        res = simulate_case(cfg, folder, orbits=args.orbits, formats=tuple(args.format or ("rrd", "mcap")),
-                            compiled=not args.no_compile, should_stop=stop, log_every=_log_every_arg(args, cfg),
-                            extra_summary=None if ens is None else {"ensemble": ens.to_dict()})
+        res = api.simulate(case, folder, orbits=args.orbits, logs=tuple(args.format or ("rrd", "mcap")),
+                           series=False, compiled=not args.no_compile, should_stop=stop,
+                           log_every=_log_every_arg(args, cfg),
+                           extra_summary=None if ens is None else {"ensemble": ens.to_dict()})
     if res.interrupted:
         status = res.summary["status"]
         reached = status["interrupted_at_s"] or 0.0

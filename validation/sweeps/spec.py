@@ -36,6 +36,7 @@ import numpy as np
 
 from magstab.errors import InputError
 from magstab.validation.cases.config import CaseConfig
+from magstab.validation.cases.key_paths import MATERIAL_ALIASES, canonical_path, key_text, parse_key, set_key
 
 __all__ = [
     "ALLOWED_SPECS",
@@ -53,63 +54,12 @@ __all__ = [
 ]
 
 
-#: The Munin paper's names of the material constants -> the case file's keys.
-MATERIAL_ALIASES: dict[str, str] = {
-    "Hc": "coercive_A_m",
-    "Bs": "saturation_T",
-    "Br": "remanence_T",
-    "mu_r_in": "mu_r_initial",
-    "mu_r_max": "mu_r_max",
-}
 _MATERIAL_NUMERIC = ("mu_r_initial", "mu_r_max", "coercive_A_m", "saturation_T", "remanence_T", "rayleigh_m_A")
 
 
 # --------------------------------------------------------------------------------------------
-# keys
-
-
-_TOKEN_RE = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
-
-
-def parse_key(key: str) -> tuple[str | int, ...]:
-    """Split a dotted key into its path: ``"rods[0].material.Hc"`` -> ``("rods", 0, "material", "Hc")``.
-
-    Parameters
-    ----------
-    key : str
-
-    Raises
-    ------
-    InputError
-        When the key is not ``name[.name...]`` with optional ``[index]`` suffixes.
-    """
-    if not isinstance(key, str) or not key:
-        raise InputError(f"--vary: KEY = {key!r}: expected a dotted key such as 'control.gain' or 'satellite.inertia_kg_m2[2]'")
-    path: list[str | int] = []
-    for part in key.split("."):
-        m = _TOKEN_RE.match(part)
-        if not m:
-            raise InputError(
-                f"--vary: KEY = {key!r}: {part!r} is not a key name with optional [index] suffixes "
-                "(allowed: e.g. 'control.gain', 'satellite.inertia_kg_m2[2]', 'rods[0].material.coercive_A_m')"
-            )
-        path.append(m.group(1))
-        path += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
-    return tuple(path)
-
-
-def key_text(path: Sequence[str | int]) -> str:
-    """The dotted text of a key path (the inverse of :func:`parse_key`).
-
-    Parameters
-    ----------
-    path : sequence of str or int
-        Names and list indices, e.g. ``("rods", 0, "material", "Hc")`` -> ``"rods[0].material.Hc"``.
-    """
-    out = ""
-    for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
-    return out
+# keys: parse_key, key_text, canonical_path and set_key are magstab.validation.cases.key_paths'
+# (one piece for the sweep and the Python API); the messages here name the key as ``--vary: KEY``
 
 
 def _is_number(v: Any) -> bool:
@@ -180,53 +130,6 @@ def numeric_keys(raw: Mapping[str, Any], cfg: CaseConfig) -> dict[str, Any]:
     keys = {key_text(p): v for p, v in _numeric_leaves(raw, ()) if p and p[0] not in ("name",)}
     keys.update({key_text(p): v for p, v in _defaults(raw, cfg).items()})
     return dict(sorted(keys.items()))
-
-
-def canonical_path(path: tuple) -> tuple:
-    """Material aliases (Hc ...) -> the case file's key names.
-
-    Parameters
-    ----------
-    path : tuple
-        A key path from :func:`parse_key`.
-    """
-    if len(path) == 4 and path[0] == "rods" and path[2] == "material" and path[3] in MATERIAL_ALIASES:
-        return path[:3] + (MATERIAL_ALIASES[path[3]],)
-    return path
-
-
-def set_key(raw: dict, path: tuple, value: Any, cfg: CaseConfig) -> None:
-    """Set ``path`` in ``raw`` (a deep copy of the case file), creating what the file omits.
-
-    Parameters
-    ----------
-    raw : dict
-        The parsed case file, changed in place.
-    path : tuple
-        The canonical key path (:func:`canonical_path`).
-    value : Any
-        The new value.
-    cfg : CaseConfig
-        The resolved case (the defaults of lists the file omits).
-    """
-    node: Any = raw
-    for p in path[:-1]:
-        if isinstance(node, list):
-            node = node[p]
-            continue
-        if p not in node:
-            if p == "rate_orbital":
-                node[p] = list(cfg.initial.rate_orbital)
-            elif p == "attitude_deg":
-                node[p] = [0.0, 0.0, 0.0]
-            elif p == "window_orbits":
-                node[p] = list(cfg.analysis.window_orbits)
-            else:
-                node[p] = {}
-        elif p == "material" and isinstance(node[p], str):  # a preset: keep it as the base
-            node[p] = {"base": node[p]}
-        node = node[p]
-    node[path[-1]] = value
 
 
 # --------------------------------------------------------------------------------------------
