@@ -174,7 +174,9 @@ def active_sections(cfg: Any, m: ActiveNumbers | dict[str, Any]) -> tuple[list[A
         for k, mu in enumerate(fm["multipliers_per_orbit"]):
             role = "quaternion norm (projected out)" if k == fm["normalisation_index"] else (
                 "phase along the final torus (neutral)" if k == fm["phase_index"] else "perturbation")
-            rows.append([k + 1, mu, role])
+            # the projected-out direction's multiplier is 0 in exact arithmetic: what the QR sums
+            # give for it (1e-17 ...) is rounding, not a number to print
+            rows.append([k + 1, "≈ 0 (rounding)" if k == fm["normalisation_index"] and mu < 1e-8 else mu, role])
         s4.add(Table(["#", "multiplier per orbit", "direction"], rows,
                      caption="Full model (compiled RK4 map, AD monodromy)"))
         s4.add(Table(["cone-model exp(2π Re λ_j)"], [[", ".join(f"{v:.4g}" for v in fm["cone_model_multipliers"])]]))
