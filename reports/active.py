@@ -164,7 +164,7 @@ def active_sections(cfg: Any, m: ActiveNumbers | dict[str, Any]) -> tuple[list[A
     if fm:
         s4.add(
             "Multipliers of the settled full-model motion: the one-orbit map of the compiled model is "
-            f"linearised by algorithmic differentiation after {fm['settle_orbits']:g} orbits and chained over "
+            f"linearised exactly (the chain rule through every RK4 step) after {fm['settle_orbits']:g} orbits and chained over "
             f"{fm['n_orbits']} orbits (QR method); each value is exp(Lyapunov exponent per orbit), which for a "
             "periodic motion is the modulus of a Floquet multiplier. The final motion of a triaxial body is "
             "quasi-periodic (spin and orbit incommensurate), so a neutral phase multiplier ≈ 1 may appear and is "
@@ -174,7 +174,9 @@ def active_sections(cfg: Any, m: ActiveNumbers | dict[str, Any]) -> tuple[list[A
         for k, mu in enumerate(fm["multipliers_per_orbit"]):
             role = "quaternion norm (projected out)" if k == fm["normalisation_index"] else (
                 "phase along the final torus (neutral)" if k == fm["phase_index"] else "perturbation")
-            rows.append([k + 1, mu, role])
+            # the projected-out direction's multiplier is 0 in exact arithmetic: what the QR sums
+            # give for it (1e-17 ...) is rounding, not a number to print
+            rows.append([k + 1, "≈ 0 (rounding)" if k == fm["normalisation_index"] and mu < 1e-8 else mu, role])
         s4.add(Table(["#", "multiplier per orbit", "direction"], rows,
                      caption="Full model (compiled RK4 map, AD monodromy)"))
         s4.add(Table(["cone-model exp(2π Re λ_j)"], [[", ".join(f"{v:.4g}" for v in fm["cone_model_multipliers"])]]))
