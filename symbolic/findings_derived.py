@@ -63,7 +63,7 @@ linearises about every member (`spin_phase.linearized`) and finds (`symbolic/der
 On the preprint's case (J = 1.4, 1.6, 2.0 kg m², i = 75°, k = 5e5) the member `alpha0 = 0` has the time constant
 {_m(p + 'tau_alpha0_0_orbits')} orbits and the worst member (`alpha0 = 90°`) {_m(p + 'tau_worst_orbits')} orbits
 (first order in eps: {_m(p + 'tau_worst_first_order_orbits')}). Each member is checked twice by the full model in the
-cone field: the Floquet multipliers of its one-orbit map (casadi AD of the compiled RK4 map) give the linear time
+cone field: the Floquet multipliers of its one-orbit map (the exact derivative of the RK4 map, by the chain rule over its steps) give the linear time
 constant (largest relative deviation {_m(p + 'floquet_max_rel_dev', '.1e')}), and a full run started near the member decays at it (worst member measured:
 {_m(p + 'tau_worst_measured_orbits')} orbits; largest relative deviation over the 12 members:
 {_m(p + 'measured_max_rel_dev', '.2%')}). `magstab report` of a continuous -Bdot case has the table (section *Worst
