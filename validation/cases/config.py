@@ -48,8 +48,6 @@ import numpy as np
 from magstab.errors import InputError
 from magstab.numeric.attitude import dcm_312, dcm_from_quaternion, quaternion_from_dcm
 from magstab.numeric.inertia import transverse_moment
-from magstab.numeric.integrators import MAX_SEGMENTS
-from magstab.numeric.torques import instants_within
 from magstab.validation.cases.config_table import Table, check_number, did_you_mean
 from magstab.validation.runs.answers import DetumbleCriterion
 from magstab.symbolic import constants as C
@@ -1008,6 +1006,10 @@ def _check_sampling(where: str, control: ControlConfig, run: RunConfig, mag: Map
     """
     if not control.sampled:
         return
+    # imported here: both modules load casadi, which reading a case (and `magstab --help`) must not
+    from magstab.numeric.integrators import MAX_SEGMENTS
+    from magstab.numeric.torques import instants_within
+
     T_s, d, h = control.sample_period_s, control.duty_cycle, run.step_s
     T_m = None if mag is None else mag.get("sample_period_s")
     shortest = T_s if T_m is None else min(T_s, T_m)

@@ -518,6 +518,15 @@ def books_energy(cfg: CaseConfig) -> bool:
 
     A case with rods does, for the energy budget's closure in ``summary.json``; not from a
     periodic start, whose shooting would take the ledger's sums for periodic states.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        The validated case.
+
+    Returns
+    -------
+    bool
     """
     return bool(cfg.rods) and cfg.initial.mode != "periodic"
 
