@@ -675,6 +675,25 @@ class ControlLaw(TorqueTerm):
         return None
 
     @classmethod
+    def noise_gain(cls, gain: float, B_abs_T: np.ndarray) -> np.ndarray | None:
+        """The normalised law's gain ``k`` that has this law's first-order response to reading noise.
+
+        :mod:`magstab.symbolic.sampled_noise` linearises the sampled normalised law about a body that
+        turns with the field line; a law whose torque's first-order part is that law's with ``k``
+        replaced by a field-dependent gain returns it here (per field magnitude [T]), so that
+        :mod:`magstab.validation.noise_spin` predicts its noise-driven jitter.  None: no such
+        linear response (the sign law switches).
+
+        Parameters
+        ----------
+        gain : float
+            The law's gain in its own unit.
+        B_abs_T : array
+            Field magnitudes [T].
+        """
+        return None
+
+    @classmethod
     def reference_gain(cls, moments_kg_m2: tuple[float, float, float], omega0_rad_s: float,
                        field_T: float) -> tuple[float, str] | None:
         """The gain whose dimensionless gain is 1 on this satellite, and its definition with the numbers.
@@ -928,6 +947,11 @@ class BDot(ControlLaw):
     param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
 
     @classmethod
+    def noise_gain(cls, gain: float, B_abs_T: np.ndarray) -> np.ndarray:
+        # m = -k D is the normalised law's -(k'/|B|^2) P D with k' = k |B|^2 (m x B drops P)
+        return gain * np.asarray(B_abs_T, dtype=float) ** 2
+
+    @classmethod
     def damping_rate(cls, gain: float, B_max_T: float, J_min_kg_m2: float) -> tuple[float, str]:
         lam = gain * B_max_T**2 / J_min_kg_m2
         return lam, (f"-Bdot damping k|B|^2/J_min (k = {gain:g} {cls.gain_unit()}, |B| <= {B_max_T * 1e6:.3g} uT, "
@@ -1099,6 +1123,11 @@ class BDotNormalized(ControlLaw):
     # linear rate k/J_min and the same dimensionless gain k/(J_min omega0)
     damping_rate = BCross.__dict__["damping_rate"]
     reference_gain = BCross.__dict__["reference_gain"]
+
+    @classmethod
+    def noise_gain(cls, gain: float, B_abs_T: np.ndarray) -> np.ndarray:
+        # the law the derivation of magstab.symbolic.sampled_noise linearises
+        return np.full(np.shape(B_abs_T), float(gain))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "gain", _finite("bdot_normalized_gain", self.gain, nonnegative=True))

@@ -14,6 +14,10 @@ artifacts' ``expr`` strings parse back onto exactly these objects.
 ``psi``          spin phase [rad]
 ``f_damp``       a damping fraction f_j of B-cross (dimensionless)
 ``b_perp``, ``b_par``  field components across and along a spin axis [T]
+``sigma_n``      magnetometer white-noise rms per axis [T]
+``B_mag``        field magnitude |B| [T]
+``alpha_s``      a sampled law's relaxation per sample (k d T_s / J for the normalised law)
+``g_n``          a sampled law's rate kick per unit reading noise [rad/s/T] (k d / (J |B|), normalised law)
 """
 
 from __future__ import annotations
@@ -34,6 +38,11 @@ psi = sp.Symbol("psi", real=True)
 f_damp = sp.Symbol("f_damp", positive=True)
 b_perp = sp.Symbol("b_perp", positive=True)
 b_par = sp.Symbol("b_par", real=True)
+sigma_n = sp.Symbol("sigma_n", positive=True)
+B_mag = sp.Symbol("B_mag", positive=True)
+alpha_s = sp.Symbol("alpha_s", positive=True)
+g_n = sp.Symbol("g_n", positive=True)
 
 #: Every symbol above (registered by :mod:`magstab.symbolic.symbols`).
-LAW_SYMBOLS: tuple[sp.Symbol, ...] = (k_c, J, m_max, B_u, omega, omega_start, omega_thr, T_s, duty, s_t, psi, f_damp, b_perp, b_par)
+LAW_SYMBOLS: tuple[sp.Symbol, ...] = (k_c, J, m_max, B_u, omega, omega_start, omega_thr, T_s, duty, s_t, psi, f_damp, b_perp, b_par,
+                                     sigma_n, B_mag, alpha_s, g_n)

@@ -48,6 +48,7 @@ GROUPS: dict[str, str] = {
     "spin_phase": "magstab.symbolic.spin_phase:derive",
     "field_line_trap": "magstab.symbolic.field_line_trap:derive",
     "bdot_normalized": "magstab.symbolic.bdot_normalized:derive",
+    "sampled_noise": "magstab.symbolic.sampled_noise:derive",
 }
 
 #: Folder of the committed artifacts (inside the installed package, which is the source tree

@@ -1,0 +1,422 @@
+"""Magnetometer noise and the steady spin: the first-order prediction for a case, and its check.
+
+Prediction (:func:`predict`): :mod:`magstab.symbolic.sampled_noise` linearises a sampled law about a
+body that turns with the field line; one period is a linear map of the rate deviation across the
+field (``sampled_noise.period_map``) driven by the reading noise.  Its stationary covariance is
+solved here by python-control's ``dlyap`` (the derivation solves the same equation in sympy; the
+tests compare the two), at every field magnitude of the window (``alpha_s`` and ``g_n`` change
+with ``|B|`` for -Bdot, ``g_n`` for the normalised law), and averaged.  The answers, at the sample
+instants:
+
+- ``jitter_rms_deg_s``: rms of the rate's deviation from the noiseless motion, both components
+  across the field line (``sqrt(<E|delta|^2>)``);
+- ``increment_rms_deg_s`` and ``increment_correlation``: the sample-to-sample change of the rate
+  and its lag-1 correlation (``-1/2`` at small gain: the differenced reading);
+- ``mean_square_rise_rad2_s2``: the first-order rise of the mean ``|w|^2`` (the jitter's power).
+
+What it does not predict: the spin about the field line, which the law does not brake
+(``sampled_noise.field_line_spin_rate``).  The check (:func:`ensemble_check`) shows that the mean
+rate's rise is mostly that spin; the prediction says so and gives no mean rate.
+
+Premises, each refused with its reason (``applies = False``, ``reasons``): a sampled law with a
+first-order noise response (:meth:`~magstab.numeric.torques.ControlLaw.noise_gain`); a magnetometer
+read at the control's samples; isotropic noise (axes within 5 %); quantisation dithered by the noise
+(``lsb <= 2 sigma``, adding ``lsb^2/12``); a nearly isotropic body (moments within 25 % of their
+mean); small noise (``sigma < 0.1 |B|``); a small relaxation per sample (``alpha_s < 0.1``); and no
+saturation by the noise (3 times the noise dipole's rms per axis below the torquers' limit).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["NoisePrediction", "ensemble_check", "predict", "predict_for_case", "render_table"]
+
+#: Premise bounds (see the module notes).
+ISOTROPY_NOISE = 0.05
+ISOTROPY_INERTIA = 0.25
+MAX_NOISE_TO_FIELD = 0.1
+MAX_ALPHA = 0.1
+
+
+@dataclass(frozen=True)
+class NoisePrediction:
+    """The first-order prediction and whether its premises hold.
+
+    Attributes
+    ----------
+    applies : bool
+        Every premise holds (otherwise the numbers are None).
+    reasons : tuple of str
+        The premises that fail, each with its numbers.
+    sigma_eff_T : float
+        Noise rms per axis with the quantisation's ``lsb^2/12`` [T].
+    alpha_range : tuple of float
+        Relaxation per sample over the window (min, max).
+    jitter_rms_deg_s, increment_rms_deg_s : float or None
+        See the module notes [deg/s].
+    increment_correlation : float or None
+        Lag-1 correlation of the sample-to-sample rate change.
+    mean_square_rise_rad2_s2 : float or None
+        First-order rise of the mean ``|w|^2`` [rad^2/s^2].
+    noise_dipole_rms_A_m2 : float
+        The noise's dipole rms per axis at the weakest field of the window [A m^2].
+    """
+
+    applies: bool
+    reasons: tuple[str, ...]
+    sigma_eff_T: float
+    alpha_range: tuple[float, float]
+    jitter_rms_deg_s: float | None
+    increment_rms_deg_s: float | None
+    increment_correlation: float | None
+    mean_square_rise_rad2_s2: float | None
+    noise_dipole_rms_A_m2: float
+    premises: tuple[str, ...] = field(default=(
+        "isotropic body turning with the field line", "first order in sigma/|B|", "white isotropic noise",
+        "no saturation", "the spin about the field line (not braked) is not included"))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+def _period_map(alpha: float, g: float, d: float) -> tuple[np.ndarray, np.ndarray]:
+    """``sampled_noise.period_map`` (the committed artifact) at numbers: ``(A, G)``."""
+    AG = np.asarray(_period_map_function()(alpha, g, d), dtype=float)
+    return AG[:, :3], AG[:, 3:4]
+
+
+@lru_cache(maxsize=1)
+def _period_map_function():
+    """The committed ``sampled_noise.period_map`` as a numpy function of ``(alpha_s, g_n, duty)``."""
+    import sympy as sp
+
+    from magstab.symbolic import registry
+    from magstab.symbolic.law_symbols import alpha_s, duty, g_n
+
+    return sp.lambdify((alpha_s, g_n, duty), registry.load("sampled_noise.period_map"), "numpy")
+
+
+def map_statistics(alpha: float, g: float, d: float) -> tuple[float, float, float]:
+    """Per unit noise variance, one component: ``(Var x, Var dx, corr(dx_k, dx_{k+1}))`` by ``dlyap``.
+
+    Parameters
+    ----------
+    alpha : float
+        Relaxation per sample ``alpha_s``.
+    g : float
+        Kick gain ``g_n`` [rad/s/T].
+    d : float
+        Duty cycle.
+    """
+    import control
+
+    A, G = _period_map(alpha, g, d)
+    if np.max(np.abs(np.linalg.eigvals(A))) >= 1:
+        raise ValueError(f"period map unstable at alpha_s = {alpha:g}, duty = {d:g}")
+    S = control.dlyap(A, G @ G.T)
+    c = (A - np.eye(3))[0:1, :]
+    inc = (c @ S @ c.T).item() + G[0, 0] ** 2
+    lag1 = (c @ A @ S @ c.T).item() + (c @ G).item() * G[0, 0]
+    return float(S[0, 0]), inc, lag1 / inc
+
+
+def predict(law: type, gain: float, moments_kg_m2: Sequence[float], period_s: float, duty: float,
+            noise_rms_T: Sequence[float], lsb_T: float, B_abs_T: np.ndarray,
+            max_dipole_A_m2: float | Sequence[float] | None = None,
+            own_magnetometer_period: bool = False) -> NoisePrediction:
+    """The first-order noise prediction over a window of field magnitudes (see the module notes).
+
+    Parameters
+    ----------
+    law : ControlLaw subclass
+        The law (its :meth:`noise_gain` gives the equivalent normalised-law gain).
+    gain : float
+        The law's gain in its own unit.
+    moments_kg_m2 : 3 floats
+        Principal moments of inertia.
+    period_s, duty : float
+        The law's sample period [s] and duty cycle.
+    noise_rms_T : 3 floats
+        Noise rms per axis [T].
+    lsb_T : float
+        Quantisation step [T] (0: none).
+    B_abs_T : array
+        Field magnitudes over the window [T] (evenly spaced in time).
+    max_dipole_A_m2 : float or 3 floats, optional
+        The torquers' limit per axis [A m^2].
+    own_magnetometer_period : bool
+        The magnetometer has a sample period of its own (refused).
+    """
+    reasons: list[str] = []
+    sig = np.asarray(noise_rms_T, dtype=float).reshape(-1)
+    B = np.asarray(B_abs_T, dtype=float).reshape(-1)
+    Jm = np.asarray(moments_kg_m2, dtype=float)
+    J = float(np.mean(Jm))
+    s_mean = float(np.sqrt(np.mean(sig**2)))
+    s_eff = math.sqrt(s_mean**2 + lsb_T**2 / 12.0)
+    k_eq = law.noise_gain(gain, B) if getattr(law, "samplable", False) else None
+    if k_eq is None:
+        reasons.append(f"law {law.title!r}: no first-order response to reading noise (it switches or is not sampled)")
+        k_eq = np.full(B.shape, float(gain))
+    if own_magnetometer_period:
+        reasons.append("the magnetometer has a sample period of its own (a stale reading pairs other draws)")
+    if s_mean <= 0:
+        reasons.append("no noise (noise_rms_uT is 0)")
+    elif np.max(sig) - np.min(sig) > ISOTROPY_NOISE * s_mean:
+        reasons.append(f"noise not isotropic: {np.round(sig * 1e6, 4).tolist()} uT (axes within {ISOTROPY_NOISE:.0%})")
+    if lsb_T > 2 * s_mean:
+        reasons.append(f"quantisation not dithered: lsb {lsb_T * 1e6:g} uT > 2 x noise rms {s_mean * 1e6:g} uT")
+    spread = float((Jm.max() - Jm.min()) / J)
+    if spread > ISOTROPY_INERTIA:
+        reasons.append(f"body not nearly isotropic: moments spread {spread:.0%} of their mean (allowed {ISOTROPY_INERTIA:.0%})")
+    if s_eff > MAX_NOISE_TO_FIELD * B.min():
+        reasons.append(f"noise not small: {s_eff * 1e6:.3g} uT against |B| >= {B.min() * 1e6:.3g} uT")
+    alpha = k_eq * duty * period_s / J
+    g = k_eq * duty / (J * B)
+    if alpha.max() > MAX_ALPHA:
+        reasons.append(f"relaxation per sample alpha_s up to {alpha.max():.3g} (allowed {MAX_ALPHA})")
+    # the noise dipole (k/(|B|^2 T)) P (n_k - n_{k-1}): rms per axis sqrt(2) sigma k sqrt(2/3)/(|B|^2 T)
+    m_rms = float(np.max(k_eq / B**2) * s_eff * math.sqrt(2.0 * 2.0 / 3.0) / period_s)
+    if max_dipole_A_m2 is not None:
+        m_max = float(np.min(np.asarray(max_dipole_A_m2, dtype=float)))
+        if 3 * m_rms > m_max:
+            reasons.append(f"the noise saturates the torquers: noise dipole rms {m_rms:.3g} A m^2 per axis at the "
+                           f"weakest field, 3 x that above the limit {m_max:.3g} A m^2")
+    alpha_range = (float(alpha.min()), float(alpha.max()))
+    if reasons:
+        return NoisePrediction(False, tuple(reasons), s_eff, alpha_range, None, None, None, None, m_rms)
+    # the map at a few field magnitudes (alpha and g change with |B|), averaged over the window
+    grid = np.quantile(B, np.linspace(0.0, 1.0, 9))
+    stats = np.array([map_statistics(float(np.interp(b, B[np.argsort(B)], alpha[np.argsort(B)])), 1.0, duty)
+                      for b in grid])
+    V = np.interp(B, grid, stats[:, 0])
+    dV = np.interp(B, grid, stats[:, 1])
+    rho = np.interp(B, grid, stats[:, 2])
+    ms = 2.0 * s_eff**2 * float(np.mean(V * g**2))  # both components across b
+    inc = 2.0 * s_eff**2 * float(np.mean(dV * g**2))
+    corr = float(np.sum(rho * dV * g**2) / np.sum(dV * g**2))
+    return NoisePrediction(True, (), s_eff, alpha_range, math.degrees(math.sqrt(ms)), math.degrees(math.sqrt(inc)),
+                           corr, ms, m_rms)
+
+
+def predict_for_case(cfg: Any, B_abs_T: np.ndarray) -> NoisePrediction | None:
+    """:func:`predict` for a case with a magnetometer (None without one or with a continuous law).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    B_abs_T : array
+        Field magnitudes over the analysis window [T].
+    """
+    mag = getattr(cfg, "magnetometer", None)
+    if not mag or not cfg.control.sampled:
+        return None
+    return predict(cfg.control.part, float(cfg.control.gain), cfg.satellite.principal_moments_kg_m2,
+                   float(cfg.control.sample_period_s), float(cfg.control.duty_cycle or 1.0),
+                   [1e-6 * x for x in mag["noise_rms_uT"]], 1e-6 * float(mag["lsb_uT"]), B_abs_T,
+                   max_dipole_A_m2=cfg.control.max_dipole_A_m2,
+                   own_magnetometer_period=mag.get("sample_period_s") is not None)
+
+
+# --------------------------------------------------------------------------------------------
+# The check: ensembles of full runs
+
+
+#: The check's satellite: isotropic, polar orbit, direct dipole, normalised -Bdot at 4 Hz, duty 0.6,
+#: the A&G gain, ideal torquers, starting near its noiseless steady spin (2 omega0 about the normal).
+CHECK_CASE: dict[str, Any] = {
+    "name": "iso-polar-noise-check",
+    "satellite": {"inertia_kg_m2": [1e-3, 1e-3, 1e-3]},
+    "orbit": {"altitude_km": 500.0, "inclination_deg": 90.0},
+    "field": {"model": "direct-dipole"},
+    "control": {"law": "bdot-normalized", "sample_period_s": 0.25, "duty_cycle": 0.6},
+    "initial": {"rate_orbital": [0.0, 0.0, 2.0]},
+    "run": {"step_s": 0.25},
+}
+
+
+@dataclass(frozen=True)
+class Level:
+    """One noise level of the check (magnetometer values in uT).
+
+    Parameters
+    ----------
+    noise_uT, lsb_uT : float
+        Noise rms per axis and LSB.
+    bias_uT : 3 floats
+        Constant bias per axis.
+    """
+
+    noise_uT: float
+    lsb_uT: float = 0.0
+    bias_uT: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+DEFAULT_LEVELS: tuple[Level, ...] = (Level(0.0), Level(0.2), Level(0.5), Level(0.5, lsb_uT=0.5),
+                                     Level(0.5, bias_uT=(0.3, -0.2, 0.1)), Level(2.0))
+
+
+def _case(level: Level, orbits: float, law: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    import copy
+
+    raw = copy.deepcopy(CHECK_CASE)
+    raw["run"]["orbits"] = orbits
+    raw["analysis"] = {"window_orbits": [orbits - 1.0, orbits]}
+    if law:
+        raw["control"].update(law)
+    raw["magnetometer"] = {"noise_rms_uT": [level.noise_uT] * 3, "lsb_uT": level.lsb_uT,
+                           "bias_uT": list(level.bias_uT), "seed": 1}
+    return raw
+
+
+def ensemble_check(levels: Sequence[Level] = DEFAULT_LEVELS, members: int = 12, orbits: float = 2.0,
+                   law: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:
+    """Full runs of :data:`CHECK_CASE`, ``members`` seeds per level, batched through one compiled model.
+
+    Measured over the last orbit at the sample instants (the step is the sample period), against
+    :func:`predict` for the same case.
+
+    Parameters
+    ----------
+    levels : sequence of Level
+        Magnetometer settings; the first should be noiseless (the other rows' reference).
+    members : int
+        Seeds per level (1 .. members).
+    orbits : float
+        Run length (> 1); the window is the last orbit.
+    law : mapping, optional
+        ``[control]`` values replacing the check case's (another law or gain).
+
+    Returns
+    -------
+    list of dict
+        One row per level: measured and predicted numbers (see :func:`render_table`).
+    """
+    from magstab.numeric.attitude import quaternion_from_dcm
+    from magstab.numeric.integrators import simulate_batch
+    from magstab.numeric.models import initial_state
+    from magstab.validation.cases import case_model
+    from magstab.validation.cases.config import config_from_dict
+
+    cfg0 = config_from_dict(_case(levels[0], orbits, law))
+    system, _orbit, torques = case_model.build_system(cfg0)
+    q0 = quaternion_from_dcm(np.array(cfg0.initial.dcm) @ case_model.dcm_ref_to_Y(cfg0))
+    names = system.param_names
+    rows: list[dict[str, Any]] = []
+    ref_w2: np.ndarray | None = None
+    iB = [system.output_names.index(f"B_body{j}") for j in (1, 2, 3)]
+    om = cfg0.orbit.omega0_rad_s
+    for level in levels:
+        cfg = config_from_dict(_case(level, orbits, law))
+        p = np.array(system.default_params, dtype=float)
+        mag = cfg.magnetometer
+        for j in (1, 2, 3):
+            p[names.index(f"mag_noise{j}")] = 1e-6 * mag["noise_rms_uT"][j - 1]
+            p[names.index(f"mag_bias{j}")] = 1e-6 * mag["bias_uT"][j - 1]
+        p[names.index("mag_lsb")] = 1e-6 * mag["lsb_uT"]
+        X0 = []
+        for seed in range(1, members + 1):
+            ps = p.copy()
+            ps[names.index("mag_seed")] = float(seed)
+            X0.append(initial_state(system, q0, cfg.initial.rate_rad_s, p=ps, torques=tuple(torques)))
+        traj = simulate_batch(system, np.array(X0), p, t_end=cfg.run.duration_s, dt=cfg.run.step_s)
+        t, x = np.asarray(traj.t), np.asarray(traj.x)
+        win = t >= (orbits - 1.0) * 2 * math.pi / om - 1e-9
+        tw, xw = t[win], x[:, win]
+        out = system.outputs.map(int(win.sum()))
+        w = xw[:, :, 4:7]
+        lam, Babs = [], None
+        for m in range(members):
+            Y = np.asarray(out(tw[None, :], xw[m].T, np.repeat(p[:, None], tw.size, 1)))
+            Bm = Y[iB].T
+            if Babs is None:
+                Babs = np.linalg.norm(Bm, axis=1)
+            lam.append(np.sum(w[m] * Bm, axis=1) / np.linalg.norm(Bm, axis=1))
+        dw = np.diff(w, axis=1)
+        inc_ms = float(np.mean(np.sum(dw**2, axis=2)))
+        corr = float(np.mean(np.sum(dw[:, 1:] * dw[:, :-1], axis=2)) / inc_ms) if inc_ms > 0 else float("nan")
+        w2 = np.sum(w**2, axis=2)
+        if ref_w2 is None:
+            ref_w2 = w2
+        rate = np.mean(np.sqrt(w2), axis=1)  # each member's mean rate over the window
+        pred = predict_for_case(cfg, Babs) if level.noise_uT > 0 else None
+        rows.append({
+            "noise_uT": level.noise_uT, "lsb_uT": level.lsb_uT, "bias_uT": list(level.bias_uT), "members": members,
+            "increment_rms_deg_s": math.degrees(math.sqrt(inc_ms)),
+            "increment_correlation": corr,
+            "mean_square_rise_deg2_s2": math.degrees(math.degrees(float(np.mean(w2 - ref_w2)))),
+            "rate_deg_s": {"median": math.degrees(float(np.median(rate))), "p10": math.degrees(float(np.quantile(rate, 0.1))),
+                           "p90": math.degrees(float(np.quantile(rate, 0.9)))},
+            "rate_orbital_median": float(np.median(rate)) / om,
+            "field_line_spin_rms_deg_s": math.degrees(float(np.sqrt(np.mean(np.square(lam))))),
+            "prediction": None if pred is None else pred.to_dict(),
+        })
+    return rows
+
+
+def _f(v: float | None, fmt: str = ".3g") -> str:
+    return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
+
+
+def render_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The check's Markdown table (measured against predicted; "—" where there is no prediction)."""
+    head = ("| noise rms [uT] | LSB [uT] | bias [uT] | rate change per sample, rms [deg/s]: measured / predicted "
+            "| its lag-1 correlation: measured / predicted | rise of mean \\|w\\|^2 [(deg/s)^2]: measured / first order "
+            "| last-orbit rate [deg/s]: median (p10 .. p90) | spin about the field line, rms [deg/s] |")
+    lines = [head, "|" + "---|" * 8]
+    for r in rows:
+        p = r["prediction"] or {}
+        rise_pred = p.get("mean_square_rise_rad2_s2")
+        rise_pred = None if rise_pred is None else math.degrees(math.degrees(rise_pred))
+        rt = r["rate_deg_s"]
+        lines.append(
+            f"| {r['noise_uT']:g} | {r['lsb_uT']:g} | {', '.join(f'{b:g}' for b in r['bias_uT'])} "
+            f"| {_f(r['increment_rms_deg_s'])} / {_f(p.get('increment_rms_deg_s'))} "
+            f"| {_f(r['increment_correlation'], '.3f')} / {_f(p.get('increment_correlation'), '.3f')} "
+            f"| {_f(r['mean_square_rise_deg2_s2'])} / {_f(rise_pred)} "
+            f"| {rt['median']:.5f} ({rt['p10']:.5f} .. {rt['p90']:.5f}) | {_f(r['field_line_spin_rms_deg_s'])} |")
+    return "\n".join(lines) + "\n"
+
+
+BEGIN = "<!-- noise-spin:begin (generated by `python -m magstab.validation.noise_spin docs/detumbling.md`; do not edit) -->"
+END = "<!-- noise-spin:end -->"
+
+
+def write_block(path: str, members: int = 12, orbits: float = 2.0) -> str:
+    """Regenerate the table between :data:`BEGIN` and :data:`END` in ``path``; returns the block.
+
+    Parameters
+    ----------
+    path : str
+        A Markdown file holding both markers.
+    members, orbits
+        As for :func:`ensemble_check`.
+    """
+    from pathlib import Path
+
+    from magstab.errors import InputError
+
+    text = Path(path).read_text()
+    if BEGIN not in text or END not in text:
+        raise InputError(f"{path}: needs the markers {BEGIN!r} and {END!r}")
+    rows = ensemble_check(members=members, orbits=orbits)
+    om_line = (f"\n{members} seeds per row, {orbits:g} orbits, measured over the last orbit at the sample instants; "
+               f"the last-orbit rate of the noiseless row is {rows[0]['rate_orbital_median']:.5f} omega0.\n")
+    block = BEGIN + "\n\n" + render_table(rows) + om_line + "\n" + END
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    Path(path).write_text(head + block + tail)
+    return block
+
+
+if __name__ == "__main__":  # pragma: no cover - the docs generator
+    import sys
+
+    print(write_block(sys.argv[1] if len(sys.argv) > 1 else "docs/detumbling.md"))
