@@ -60,6 +60,29 @@ def _time(d: dict[str, Any] | None) -> str:
     return f"{d['s']:.0f} s = {d['hours']:.3g} h = {d['orbits']:.3g} orbits"
 
 
+def _noise_rows(ns: dict[str, Any] | None) -> list[list[str]]:
+    """The magnetometer noise's rows: the first-order prediction beside the measurement, or why none."""
+    if not ns:
+        return []
+    p = ns.get("prediction")
+    if p is None:
+        return []
+    if not p["applies"]:
+        return [["magnetometer noise, predicted (sampled_noise, first order)",
+                 "does not apply: " + "; ".join(p["reasons"])]]
+    meas = ns.get("measured_increment_rms_deg_s")
+    m_txt = "not on the answers grid" if meas is None else f"{meas:.3g} deg/s"
+    return [
+        ["rate jitter from the noise, rms about the noiseless motion (predicted, first order)",
+         f"{p['jitter_rms_deg_s']:.3g} deg/s (relaxation per sample {p['alpha_range'][1]:.3g})"],
+        ["rate change per control period, rms: measured / predicted",
+         f"{m_txt} / {p['increment_rms_deg_s']:.3g} deg/s (lag-1 correlation predicted {p['increment_correlation']:.3f})"],
+        ["mean rate's rise from the noise",
+         "not predicted: the spin about the field line is not braked and noise drives it at second order "
+         "(docs/detumbling.md); the measured last-orbit rate is above"],
+    ]
+
+
 def answers_section(summary_path: str | Path) -> Section | None:
     """The run's answers (detumble time, rates, dipole statistics) as a section; None without them.
 
@@ -87,6 +110,7 @@ def answers_section(summary_path: str | Path) -> Section | None:
         rows.append(["mean rate over the last orbit", f"{fr['mean']:.4g} deg/s = {fr['mean_omega0']:.4g} ω0"])
     if "final_orbit_spin_axis_to_orbit_normal_deg" in a:
         rows.append(["spin axis to orbit normal, last orbit", f"{a['final_orbit_spin_axis_to_orbit_normal_deg']:.3g} deg"])
+    rows.extend(_noise_rows(a.get("noise_spin")))
     dip = a.get("dipole")
     if dip:
         rows.append(["peak |dipole| per axis", ", ".join(f"{v:.3g}" for v in dip["peak_A_m2"]) + " A m²"])

@@ -279,6 +279,10 @@ def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.nd
                 d["max_dipole_A_m2"] = None
                 d["note"] = "ideal torquers (no saturation in the case)"
             out["dipole"] = d
+    if getattr(cfg, "magnetometer", None) and cfg.control is not None and cfg.control.sampled and t.size:
+        field = series.get("field_T")
+        if field is not None and np.isfinite(field[last_orbit]).any():
+            out["noise_spin"] = noise_spin_answer(cfg, t, w_body, field, last_orbit)
     if cfg.magnet is not None and t.size:
         ang = series["magnet_axis_to_field_deg"]
         out["field_acquisition"] = field_acquisition(t, ang, period)
@@ -286,3 +290,40 @@ def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.nd
         out["final_orbit_rate_about_magnet_deg_s"] = float(axial[last_orbit].mean())
         out["final_orbit_max_magnet_to_field_deg"] = float(np.nanmax(ang[last_orbit]))
     return out
+
+
+def noise_spin_answer(cfg: Any, t: np.ndarray, w_body: np.ndarray, field_T: np.ndarray,
+                      last_orbit: np.ndarray) -> dict[str, Any]:
+    """The magnetometer noise's first-order prediction over the last orbit beside what the run measured.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+    t : ndarray, shape (M,)
+        Sample times [s].
+    w_body : ndarray, shape (M, 3)
+        Body rates [rad/s].
+    field_T : ndarray, shape (M,)
+        ``|B|`` [T] (NaN where not computed).
+    last_orbit : ndarray of bool
+        The last orbit's samples.
+
+    Returns
+    -------
+    dict
+        ``prediction`` (:class:`~magstab.validation.noise_spin.NoisePrediction` as a dict) and
+        ``measured_increment_rms_deg_s``: the rms change of the rate from one control sample instant
+        to the next over the last orbit (None when the answers grid does not hold the instants).
+    """
+    from magstab.validation.noise_spin import predict_for_case
+
+    ok = last_orbit & np.isfinite(field_T)
+    pred = predict_for_case(cfg, field_T[ok])
+    T = float(cfg.control.sample_period_s)
+    tw, ww = t[ok], w_body[ok]
+    n = tw / T
+    at = np.abs(n - np.round(n)) < 1e-6
+    inc = None
+    if at.sum() > 2 and np.allclose(np.diff(np.round(n[at])), 1.0):
+        inc = math.degrees(float(np.sqrt(np.mean(np.sum(np.diff(ww[at], axis=0) ** 2, axis=1)))))
+    return {"prediction": None if pred is None else pred.to_dict(), "measured_increment_rms_deg_s": inc}

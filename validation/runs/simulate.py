@@ -454,6 +454,13 @@ class RunStream:
             spin[t.size - tr.size:] = case_series(self._cfg, self._system, tr, xr, yr, self._w0)[0][
                 "spin_axis_to_orbit_normal_deg"]
         series["spin_axis_to_orbit_normal_deg"] = spin
+        names = self._system.output_names
+        if tr.size and all(f"B_body{j}" in names for j in (1, 2, 3)):
+            # |B| over the last orbit: the magnetometer-noise prediction's field (answers.noise_spin)
+            cols = [names.index(f"B_body{j}") for j in (1, 2, 3)]
+            field = np.full(t.shape, np.nan)
+            field[t.size - tr.size:] = np.linalg.norm(yr[:, cols], axis=1)
+            series["field_T"] = field
         return t, w, series, m
 
     def window_series(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
