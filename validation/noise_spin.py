@@ -366,7 +366,13 @@ def _f(v: float | None, fmt: str = ".3g") -> str:
 
 
 def render_table(rows: Sequence[Mapping[str, Any]]) -> str:
-    """The check's Markdown table (measured against predicted; "—" where there is no prediction)."""
+    """The check's Markdown table (measured against predicted; "—" where there is no prediction).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        From :func:`ensemble_check`.
+    """
     head = ("| noise rms [uT] | LSB [uT] | bias [uT] | rate change per sample, rms [deg/s]: measured / predicted "
             "| its lag-1 correlation: measured / predicted | rise of mean \\|w\\|^2 [(deg/s)^2]: measured / first order "
             "| last-orbit rate [deg/s]: median (p10 .. p90) | spin about the field line, rms [deg/s] |")
