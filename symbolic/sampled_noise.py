@@ -122,7 +122,15 @@ def period_map() -> tuple[sp.Matrix, sp.Matrix]:
 
 
 def stationary_covariance(A: sp.Matrix, G: sp.Matrix) -> sp.Matrix:
-    """``S = A S A^T + G G^T`` (unit draw variance), solved as a linear system (sympy)."""
+    """``S = A S A^T + G G^T`` (unit draw variance), solved as a linear system (sympy).
+
+    Parameters
+    ----------
+    A : Matrix (n x n)
+        The map of the state over one period.
+    G : Matrix (n x 1)
+        How the period's draw enters.
+    """
     n = A.shape[0]
     syms = sp.symbols(f"S0:{n * n}")
     S = sp.Matrix(n, n, lambda i, j: syms[min(i, j) * n + max(i, j)])
