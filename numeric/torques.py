@@ -674,6 +674,10 @@ class ControlLaw(TorqueTerm):
         """
         return None
 
+    #: Its dipole is linear in the magnetometer's reading (no normalisation by the measured field),
+    #: so white reading noise enters its torque at first order only (magstab.symbolic.sampled_noise).
+    linear_in_reading: ClassVar[bool] = False
+
     @classmethod
     def noise_gain(cls, gain: float, B_abs_T: np.ndarray) -> np.ndarray | None:
         """The normalised law's gain ``k`` that has this law's first-order response to reading noise.
@@ -945,6 +949,8 @@ class BDot(ControlLaw):
     samplable: ClassVar[bool] = True
     papers_law: ClassVar[bool] = True
     param_keys: ClassVar[tuple[str, ...]] = _SHARED_PARAM_KEYS
+
+    linear_in_reading: ClassVar[bool] = True
 
     @classmethod
     def noise_gain(cls, gain: float, B_abs_T: np.ndarray) -> np.ndarray:

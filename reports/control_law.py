@@ -72,15 +72,20 @@ def _noise_rows(ns: dict[str, Any] | None) -> list[list[str]]:
                  "does not apply: " + "; ".join(p["reasons"])]]
     meas = ns.get("measured_increment_rms_deg_s")
     m_txt = "not on the answers grid" if meas is None else f"{meas:.3g} deg/s"
-    return [
-        ["rate jitter from the noise, rms about the noiseless motion (predicted, first order)",
+    rows = [
+        ["rate jitter from the noise, rms about the noiseless motion across the field line (predicted)",
          f"{p['jitter_rms_deg_s']:.3g} deg/s (relaxation per sample {p['alpha_range'][1]:.3g})"],
         ["rate change per control period, rms: measured / predicted",
          f"{m_txt} / {p['increment_rms_deg_s']:.3g} deg/s (lag-1 correlation predicted {p['increment_correlation']:.3f})"],
-        ["mean rate's rise from the noise",
-         "not predicted: the spin about the field line is not braked and noise drives it at second order "
-         "(docs/detumbling.md); the measured last-orbit rate is above"],
     ]
+    if p.get("mean_rate_rise_deg_s") is not None:
+        rows.append(["mean rate's rise from the noise (predicted, first order; the measured rate is above)",
+                     f"{p['mean_rate_rise_deg_s']:.3g} deg/s"])
+    else:
+        rows.append(["mean rate's rise from the noise",
+                     "not predicted: the law normalises by the measured field, and its second-order kicks feed a spin "
+                     "about the field line that is not derived (docs/detumbling.md); the measured last-orbit rate is above"])
+    return rows
 
 
 def answers_section(summary_path: str | Path) -> Section | None:

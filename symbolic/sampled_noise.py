@@ -30,14 +30,21 @@ about a steady state that turns with the field line (``w = Omega_b``, ``b`` fixe
   the noise's first-order rise of the mean ``|w|^2`` is ``V sigma_n^2 (k d/(J B_u))^2``;
 - ``sampled_noise.field_line_spin_rate``: the spin about the field line ``lambda = w . b`` obeys
   ``d lambda/dt = Omega_b . (b x delta)`` exactly (the torque is across the true field): it is not
-  braked (neutral), and a deviation ``delta`` with a mean (the first reading's unpaired draw, and
-  second-order terms) leaves a spin about the line that the law never removes.  The first-order
-  theory therefore predicts the jitter across the field line, not the mean rate: a full run shows the
-  mean rate's rise is mostly this neutral spin (``docs/detumbling.md``).
+  braked at the instant, only through the deviation across the line as the line turns;
+- ``sampled_noise.second_order_kick``, ``sampled_noise.second_order_variance_factor`` and
+  ``sampled_noise.second_order_rise.polar``: the normalised law divides by the measured ``|y|^2`` and
+  projects with the measured direction, so its torque has second-order terms in the noise (products
+  of two samples' draws, and of one's) that do **not** telescope: white kicks of rms
+  ``sqrt(14) g_n sigma_n (sigma_n/|B|)`` that accumulate like a damped random walk
+  (``~ 1/(2 alpha_s)``).  Against the first-order jitter their mean square is about
+  ``7 (sigma_n/|B|)^2 / alpha_s`` times as large: for the normalised law that, not
+  ``sigma_n/|B|``, is the small parameter.  -Bdot is linear in the reading: none (checked).
 
-Small parameters: ``sigma_n / |B|`` (the reading's direction error), ``alpha_s`` (relaxation per
-sample; the map is exact in it, the "1 +" forms are its leading order), and the steady state's own
-torque (zero when the body turns with the field line: no saturation, isotropic inertia).
+Small parameters: ``sigma_n / |B|`` (the reading's direction error), ``7 (sigma_n/|B|)^2/alpha_s``
+for the normalised law (second against first order), ``alpha_s`` (relaxation per sample; the map is
+exact in it, the "1 +" forms are its leading order), and the steady state's own torque (zero when the
+body turns with the field line: no saturation, isotropic inertia).  Not derived: the spin about the
+field line that the deviation feeds (measured in ``docs/detumbling.md``).
 """
 
 from __future__ import annotations
@@ -234,19 +241,96 @@ def _field_line_spin_result() -> Result:
         target,
         note=("d lambda/dt with lambda = w . b, for an isotropic body: tau . b = 0 and db/dt = -(w - Omega_b) x b give "
               "d lambda/dt = Omega_b . (b x delta) exactly (checked), whatever lambda is: the spin about the field line is "
-              "not braked. A deviation delta whose mean is not zero (the first reading's draw, which no later kick pairs; "
-              "second-order terms) leaves a spin about the line; the first-order stationary theory does not give it."),
+              "not braked at the instant; it is fed by the deviation across the line and braked only through it as the "
+              "line turns. Its variance is not derived here (measured: docs/detumbling.md)."),
         assumptions=("isotropic body (no gyroscopic torque)",),
     )
+
+
+def _second_order_results(A: sp.Matrix) -> list[Result]:
+    """The normalised law's torque at second order in the noise, and the variance it accumulates."""
+    from magstab.symbolic.bdot_normalized import normalized_dipole
+
+    # b along z without loss of generality (the law is rotation-invariant)
+    B = sp.Matrix([0, 0, B_mag])
+    n1, n0 = _vec("n_k"), _vec("n_km1")
+    y1, y0 = B + _eps * n1, B + _eps * n0
+    tau = normalized_dipole(k_c, y1, (y1 - y0) / T_s).cross(B)
+    second = (tau.diff(_eps, 2).subs(_eps, 0) / 2).applyfunc(sp.factor)
+    bdot = (-k_c * (y1 - y0) / T_s).cross(B)
+    if not _zero(bdot.diff(_eps, 2)):
+        raise ArithmeticError("the sampled -Bdot torque is not linear in the reading")
+    # its variance per component for isotropic white draws (products of independent normals)
+    sig = sp.Symbol("s_n", positive=True)
+    moments = {}
+    for c in second[:2]:
+        poly = sp.Poly(sp.expand(c * B_mag**2 * T_s / k_c) ** 2, *list(n1), *list(n0))
+        var = 0
+        for monom, coeff in poly.terms():
+            term = coeff
+            for p in monom:  # E[n^p] for a normal of variance sig^2: 0 for odd p, (p-1)!! sig^p
+                term *= 0 if p % 2 else sp.factorial2(p - 1) * sig**p
+            var += term
+        moments[c] = sp.simplify(var / sig**4)
+    vals = set(moments.values())
+    if len(vals) != 1:
+        raise ArithmeticError(f"the second-order kick's variance differs between the components: {moments}")
+    c2 = vals.pop()
+    # its rate kick (d T_s/J) tau2 is white (draws of different samples, never repeated in the same
+    # pairing), so it accumulates through the (x, phi) block of the period map: Var = W q
+    A2 = A[:2, :2]
+    G2 = sp.Matrix([1, duty / 2])  # a kick held over the actuation phase, as the first-order one
+    W = sp.factor(stationary_covariance(A2, G2)[0, 0])
+    W0 = sp.limit(W * 2 * alpha_s, alpha_s, 0)
+    if W0 != 1:
+        raise ArithmeticError(f"the random walk's variance is not 1/(2 alpha_s) at small gain: {W0}")
+    s2 = sp.sin(u) ** 2
+    quad = sp.Integral(1 / (1 + 3 * s2) ** 2, (u, 0, 2 * sp.pi)).evalf(30) / (2 * sp.pi)
+    mean_inv4 = sp.Rational(5, 16)  # <1/(1 + 3 sin^2 u)^2> = (2 + a)/(2 (1 + a)^(3/2)) at a = 3
+    if abs(sp.N(quad - mean_inv4, 30)) > 1e-20:
+        raise ArithmeticError(f"<1/(1 + 3 sin^2 u)^2> is {quad}, not 5/16")
+    rise2 = sp.factor(2 * c2 * sigma_n**4 * (k_c * duty / J) ** 2 * mean_inv4 / B_u**4 * W)
+    return [
+        Result(
+            "sampled_noise.second_order_kick",
+            second,
+            note=(f"The normalised law's torque at second order in the noise, b along z (|B| = B_mag), Dtheta = 0: products of "
+                  f"draws of two samples and of one, which no later kick cancels (the first-order kick telescopes, these do "
+                  f"not). Variance per component across b: {c2} sigma_n^4 (k/(|B|^2 T_s))^2 for isotropic draws (computed "
+                  "from the normal moments). The sampled -Bdot torque is linear in the reading: no such term (checked)."),
+            assumptions=("isotropic white noise", "the steady state of sampled_noise.torque_perturbation"),
+        ),
+        Result(
+            "sampled_noise.second_order_variance_factor",
+            sp.Integer(c2),
+            note=("E[tau_2,x^2] / (sigma_n^4 (k/(|B|^2 T_s))^2) of sampled_noise.second_order_kick for isotropic white draws "
+                  "(the same for the y component; from the normal moments)."),
+            assumptions=("isotropic white noise",),
+        ),
+        Result(
+            "sampled_noise.second_order_rise.polar",
+            rise2,
+            note=("E|delta_2|^2 across b from the white second-order kicks (g_n sigma_n (sigma_n/|B|), variance factor "
+                  f"{c2}) accumulated by the (x, phi) block of the period map: W = {W}, 1/(2 alpha_s) at small gain, "
+                  "both components, <1/|B|^4> = 5/(16 B_u^4) on a polar orbit in the direct dipole. Against the first "
+                  f"order its ratio is about {c2 // 2} (sigma_n/|B|)^2/alpha_s: the normalised law's small parameter. "
+                  "It feeds the unbraked spin about the field line through sampled_noise.field_line_spin_rate, "
+                  "which this does not give."),
+            assumptions=("isotropic body, direct dipole, circular polar orbit", "isotropic white noise",
+                         "second order in sigma_n/|B|, leading order in alpha_s", "no saturation"),
+        ),
+    ]
 
 
 def derive() -> Derivation:
     """All ``sampled_noise.*`` results."""
     intro = __doc__.split("\n", 2)[2].split("Small parameters")[0].strip()
     map_results, V = _map_results()
+    A, _G = period_map()
     return Derivation(
         group="sampled_noise",
         title="Magnetometer noise and the steady spin of the sampled laws (first order, isotropic body)",
-        results=tuple([_torque_result()] + map_results + [_polar_result(V), _field_line_spin_result()]),
+        results=tuple([_torque_result()] + map_results + [_polar_result(V), _field_line_spin_result()]
+                      + _second_order_results(A)),
         intro=intro,
     )

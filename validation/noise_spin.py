@@ -8,15 +8,17 @@ tests compare the two), at every field magnitude of the window (``alpha_s`` and 
 with ``|B|`` for -Bdot, ``g_n`` for the normalised law), and averaged.  The answers, at the sample
 instants:
 
-- ``jitter_rms_deg_s``: rms of the rate's deviation from the noiseless motion, both components
-  across the field line (``sqrt(<E|delta|^2>)``);
+- ``jitter_rms_deg_s``: rms of the rate's deviation from the noiseless motion across the field line
+  (both components): the first-order part and, for a law that normalises by the measured field, the
+  second-order kicks' random walk (``sampled_noise.second_order_*``);
 - ``increment_rms_deg_s`` and ``increment_correlation``: the sample-to-sample change of the rate
   and its lag-1 correlation (``-1/2`` at small gain: the differenced reading);
-- ``mean_square_rise_rad2_s2``: the first-order rise of the mean ``|w|^2`` (the jitter's power).
+- ``mean_rate_rise_deg_s``, for a law linear in the reading (-Bdot): how much the noise raises the
+  mean rate, half the jitter's power over twice the rate.
 
-What it does not predict: the spin about the field line, which the law does not brake
-(``sampled_noise.field_line_spin_rate``).  The check (:func:`ensemble_check`) shows that the mean
-rate's rise is mostly that spin; the prediction says so and gives no mean rate.
+What it does not predict: the spin about the field line (``sampled_noise.field_line_spin_rate``),
+which the normalised law's second-order kicks feed; so for that law no mean rate is given.  The
+check (:func:`ensemble_check`) measures both.
 
 Premises, each refused with its reason (``applies = False``, ``reasons``): a sampled law with a
 first-order noise response (:meth:`~magstab.numeric.torques.ControlLaw.noise_gain`); a magnetometer
@@ -35,7 +37,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["NoisePrediction", "ensemble_check", "predict", "predict_for_case", "render_table"]
+__all__ = ["Level", "NoisePrediction", "ensemble_check", "map_statistics", "predict", "predict_for_case",
+           "render_table", "white_kick_variance", "write_block"]
 
 #: Premise bounds (see the module notes).
 ISOTROPY_NOISE = 0.05
@@ -59,13 +62,20 @@ class NoisePrediction:
     alpha_range : tuple of float
         Relaxation per sample over the window (min, max).
     jitter_rms_deg_s, increment_rms_deg_s : float or None
-        See the module notes [deg/s].
+        See the module notes [deg/s] (the jitter with the second-order part, for a law not linear
+        in the reading).
     increment_correlation : float or None
         Lag-1 correlation of the sample-to-sample rate change.
     mean_square_rise_rad2_s2 : float or None
-        First-order rise of the mean ``|w|^2`` [rad^2/s^2].
+        The first-order mean square of the deviation across the field line [rad^2/s^2].
     noise_dipole_rms_A_m2 : float
         The noise's dipole rms per axis at the weakest field of the window [A m^2].
+    mean_rate_rise_deg_s : float or None
+        The mean rate's rise [deg/s], for a law linear in the reading given the rate (else None: the
+        normalised law's reading nonlinearity drives more, see the module notes).
+    second_order_square_rise_rad2_s2 : float or None
+        For a law not linear in the reading: the second-order kicks' accumulated mean square across
+        the field line (``sampled_noise.second_order_rise.polar``'s algebra at the window's fields).
     """
 
     applies: bool
@@ -77,6 +87,8 @@ class NoisePrediction:
     increment_correlation: float | None
     mean_square_rise_rad2_s2: float | None
     noise_dipole_rms_A_m2: float
+    mean_rate_rise_deg_s: float | None = None
+    second_order_square_rise_rad2_s2: float | None = None
     premises: tuple[str, ...] = field(default=(
         "isotropic body turning with the field line", "first order in sigma/|B|", "white isotropic noise",
         "no saturation", "the spin about the field line (not braked) is not included"))
@@ -90,6 +102,14 @@ def _period_map(alpha: float, g: float, d: float) -> tuple[np.ndarray, np.ndarra
     """``sampled_noise.period_map`` (the committed artifact) at numbers: ``(A, G)``."""
     AG = np.asarray(_period_map_function()(alpha, g, d), dtype=float)
     return AG[:, :3], AG[:, 3:4]
+
+
+@lru_cache(maxsize=1)
+def _second_order_factor() -> float:
+    """``sampled_noise.second_order_variance_factor`` (the committed artifact)."""
+    from magstab.symbolic import registry
+
+    return float(registry.load("sampled_noise.second_order_variance_factor"))
 
 
 @lru_cache(maxsize=1)
@@ -127,10 +147,27 @@ def map_statistics(alpha: float, g: float, d: float) -> tuple[float, float, floa
     return float(S[0, 0]), inc, lag1 / inc
 
 
+def white_kick_variance(alpha: float, d: float) -> float:
+    """Var x per unit variance of a white kick held like the first-order one (``sampled_noise``'s W), by ``dlyap``.
+
+    Parameters
+    ----------
+    alpha : float
+        Relaxation per sample ``alpha_s``.
+    d : float
+        Duty cycle.
+    """
+    import control
+
+    A, _G = _period_map(alpha, 1.0, d)
+    G2 = np.array([[1.0], [d / 2.0]])
+    return float(control.dlyap(A[:2, :2], G2 @ G2.T)[0, 0])
+
+
 def predict(law: type, gain: float, moments_kg_m2: Sequence[float], period_s: float, duty: float,
             noise_rms_T: Sequence[float], lsb_T: float, B_abs_T: np.ndarray,
             max_dipole_A_m2: float | Sequence[float] | None = None,
-            own_magnetometer_period: bool = False) -> NoisePrediction:
+            own_magnetometer_period: bool = False, rate_rad_s: np.ndarray | None = None) -> NoisePrediction:
     """The first-order noise prediction over a window of field magnitudes (see the module notes).
 
     Parameters
@@ -153,6 +190,10 @@ def predict(law: type, gain: float, moments_kg_m2: Sequence[float], period_s: fl
         The torquers' limit per axis [A m^2].
     own_magnetometer_period : bool
         The magnetometer has a sample period of its own (refused).
+    rate_rad_s : array, optional
+        ``|w|`` at the same instants as ``B_abs_T`` (the steady rate the jitter is added to): with it,
+        a law whose dipole is linear in the reading (``linear_in_reading``) also gets the mean rate's
+        rise, ``<(E|delta|^2/2) / (2 |w|)>`` (the half of the jitter across both ``b`` and ``w``).
     """
     reasons: list[str] = []
     sig = np.asarray(noise_rms_T, dtype=float).reshape(-1)
@@ -199,14 +240,25 @@ def predict(law: type, gain: float, moments_kg_m2: Sequence[float], period_s: fl
     V = np.interp(B, grid, stats[:, 0])
     dV = np.interp(B, grid, stats[:, 1])
     rho = np.interp(B, grid, stats[:, 2])
-    ms = 2.0 * s_eff**2 * float(np.mean(V * g**2))  # both components across b
+    ms_t = 2.0 * s_eff**2 * V * g**2  # both components across b, at each instant
+    ms = float(np.mean(ms_t))
+    second = None
+    if not getattr(law, "linear_in_reading", False):
+        # sampled_noise.second_order_kick: white, variance 14 sigma^4 (k/(|B|^2 T))^2 per component
+        a_grid = np.interp(grid, B[np.argsort(B)], alpha[np.argsort(B)])
+        W = np.interp(B, grid, [white_kick_variance(float(a), duty) for a in a_grid])
+        second = float(np.mean(2.0 * _second_order_factor() * s_eff**4 * (k_eq * duty / (J * B**2)) ** 2 * W))
+    rise = None
+    if rate_rad_s is not None and getattr(law, "linear_in_reading", False):
+        rise = math.degrees(float(np.mean(0.5 * ms_t / (2.0 * np.asarray(rate_rad_s, dtype=float)))))
     inc = 2.0 * s_eff**2 * float(np.mean(dV * g**2))
     corr = float(np.sum(rho * dV * g**2) / np.sum(dV * g**2))
-    return NoisePrediction(True, (), s_eff, alpha_range, math.degrees(math.sqrt(ms)), math.degrees(math.sqrt(inc)),
-                           corr, ms, m_rms)
+    total = ms + (second or 0.0)
+    return NoisePrediction(True, (), s_eff, alpha_range, math.degrees(math.sqrt(total)), math.degrees(math.sqrt(inc)),
+                           corr, ms, m_rms, mean_rate_rise_deg_s=rise, second_order_square_rise_rad2_s2=second)
 
 
-def predict_for_case(cfg: Any, B_abs_T: np.ndarray) -> NoisePrediction | None:
+def predict_for_case(cfg: Any, B_abs_T: np.ndarray, rate_rad_s: np.ndarray | None = None) -> NoisePrediction | None:
     """:func:`predict` for a case with a magnetometer (None without one or with a continuous law).
 
     Parameters
@@ -214,6 +266,8 @@ def predict_for_case(cfg: Any, B_abs_T: np.ndarray) -> NoisePrediction | None:
     cfg : CaseConfig
     B_abs_T : array
         Field magnitudes over the analysis window [T].
+    rate_rad_s : array, optional
+        ``|w|`` at the same instants (see :func:`predict`).
     """
     mag = getattr(cfg, "magnetometer", None)
     if not mag or not cfg.control.sampled:
@@ -222,7 +276,7 @@ def predict_for_case(cfg: Any, B_abs_T: np.ndarray) -> NoisePrediction | None:
                    float(cfg.control.sample_period_s), float(cfg.control.duty_cycle or 1.0),
                    [1e-6 * x for x in mag["noise_rms_uT"]], 1e-6 * float(mag["lsb_uT"]), B_abs_T,
                    max_dipole_A_m2=cfg.control.max_dipole_A_m2,
-                   own_magnetometer_period=mag.get("sample_period_s") is not None)
+                   own_magnetometer_period=mag.get("sample_period_s") is not None, rate_rad_s=rate_rad_s)
 
 
 # --------------------------------------------------------------------------------------------
@@ -299,7 +353,7 @@ def ensemble_check(levels: Sequence[Level] = DEFAULT_LEVELS, members: int = 12, 
     list of dict
         One row per level: measured and predicted numbers (see :func:`render_table`).
     """
-    from magstab.numeric.attitude import quaternion_from_dcm
+    from magstab.numeric.attitude import body_to_reference, quaternion_from_dcm
     from magstab.numeric.integrators import simulate_batch
     from magstab.numeric.models import initial_state
     from magstab.validation.cases import case_model
@@ -311,7 +365,9 @@ def ensemble_check(levels: Sequence[Level] = DEFAULT_LEVELS, members: int = 12, 
     names = system.param_names
     rows: list[dict[str, Any]] = []
     ref_w2: np.ndarray | None = None
+    ref_wI: np.ndarray | None = None
     iB = [system.output_names.index(f"B_body{j}") for j in (1, 2, 3)]
+    iBY = [system.output_names.index(f"B_Y{j}") for j in (1, 2, 3)]
     om = cfg0.orbit.omega0_rad_s
     for level in levels:
         cfg = config_from_dict(_case(level, orbits, law))
@@ -332,13 +388,18 @@ def ensemble_check(levels: Sequence[Level] = DEFAULT_LEVELS, members: int = 12, 
         tw, xw = t[win], x[:, win]
         out = system.outputs.map(int(win.sum()))
         w = xw[:, :, 4:7]
-        lam, Babs = [], None
-        for m in range(members):
-            Y = np.asarray(out(tw[None, :], xw[m].T, np.repeat(p[:, None], tw.size, 1)))
-            Bm = Y[iB].T
-            if Babs is None:
-                Babs = np.linalg.norm(Bm, axis=1)
-            lam.append(np.sum(w[m] * Bm, axis=1) / np.linalg.norm(Bm, axis=1))
+        # the rate in the inertial frame Y and the true field direction there (the same for every
+        # member at a time): the deviation from the noiseless run needs no body frame, which the
+        # unbraked spin about the field line turns away from the noiseless body's
+        w_I = body_to_reference(xw[:, :, 0:4], w)
+        Y = np.asarray(out(tw[None, :], xw[0].T, np.repeat(p[:, None], tw.size, 1)))
+        Babs = np.linalg.norm(Y[iB].T, axis=1)
+        bY = Y[iBY].T / np.linalg.norm(Y[iBY].T, axis=1, keepdims=True)
+        if ref_wI is None:
+            ref_wI = w_I[0]
+        dI = w_I - ref_wI[None]
+        lam_d = np.sum(dI * bY[None], axis=2)  # along the field line (the noiseless run has none)
+        perp2 = np.sum(dI**2, axis=2) - lam_d**2
         dw = np.diff(w, axis=1)
         inc_ms = float(np.mean(np.sum(dw**2, axis=2)))
         corr = float(np.mean(np.sum(dw[:, 1:] * dw[:, :-1], axis=2)) / inc_ms) if inc_ms > 0 else float("nan")
@@ -346,7 +407,8 @@ def ensemble_check(levels: Sequence[Level] = DEFAULT_LEVELS, members: int = 12, 
         if ref_w2 is None:
             ref_w2 = w2
         rate = np.mean(np.sqrt(w2), axis=1)  # each member's mean rate over the window
-        pred = predict_for_case(cfg, Babs) if level.noise_uT > 0 else None
+        clean_rate = np.sqrt(ref_w2[0])
+        pred = predict_for_case(cfg, Babs, clean_rate) if level.noise_uT > 0 else None
         rows.append({
             "noise_uT": level.noise_uT, "lsb_uT": level.lsb_uT, "bias_uT": list(level.bias_uT), "members": members,
             "increment_rms_deg_s": math.degrees(math.sqrt(inc_ms)),
@@ -355,7 +417,10 @@ def ensemble_check(levels: Sequence[Level] = DEFAULT_LEVELS, members: int = 12, 
             "rate_deg_s": {"median": math.degrees(float(np.median(rate))), "p10": math.degrees(float(np.quantile(rate, 0.1))),
                            "p90": math.degrees(float(np.quantile(rate, 0.9)))},
             "rate_orbital_median": float(np.median(rate)) / om,
-            "field_line_spin_rms_deg_s": math.degrees(float(np.sqrt(np.mean(np.square(lam))))),
+            "mean_rate_rise_deg_s": math.degrees(float(np.mean(rate) - np.mean(clean_rate))),
+            "field_line_spin_rms_deg_s": math.degrees(float(np.sqrt(np.mean(lam_d**2)))),
+            # E|delta|^2 across the field line (the braked plane), delta = w_I - w_I(noiseless)
+            "braked_square_rise_deg2_s2": math.degrees(math.degrees(float(np.mean(perp2)))),
             "prediction": None if pred is None else pred.to_dict(),
         })
     return rows
@@ -375,18 +440,25 @@ def render_table(rows: Sequence[Mapping[str, Any]]) -> str:
     """
     head = ("| noise rms [uT] | LSB [uT] | bias [uT] | rate change per sample, rms [deg/s]: measured / predicted "
             "| its lag-1 correlation: measured / predicted | rise of mean \\|w\\|^2 [(deg/s)^2]: measured / first order "
+            "| rise of the mean rate [deg/s]: measured / predicted "
+            "| mean square deviation from the noiseless run across the field line [(deg/s)^2]: measured / first + second order "
             "| last-orbit rate [deg/s]: median (p10 .. p90) | spin about the field line, rms [deg/s] |")
-    lines = [head, "|" + "---|" * 8]
+    lines = [head, "|" + "---|" * 10]
     for r in rows:
         p = r["prediction"] or {}
         rise_pred = p.get("mean_square_rise_rad2_s2")
         rise_pred = None if rise_pred is None else math.degrees(math.degrees(rise_pred))
         rt = r["rate_deg_s"]
+        both = None
+        if rise_pred is not None:
+            both = rise_pred + math.degrees(math.degrees(p.get("second_order_square_rise_rad2_s2") or 0.0))
         lines.append(
             f"| {r['noise_uT']:g} | {r['lsb_uT']:g} | {', '.join(f'{b:g}' for b in r['bias_uT'])} "
             f"| {_f(r['increment_rms_deg_s'])} / {_f(p.get('increment_rms_deg_s'))} "
             f"| {_f(r['increment_correlation'], '.3f')} / {_f(p.get('increment_correlation'), '.3f')} "
             f"| {_f(r['mean_square_rise_deg2_s2'])} / {_f(rise_pred)} "
+            f"| {_f(r['mean_rate_rise_deg_s'])} / {_f(p.get('mean_rate_rise_deg_s'))} "
+            f"| {_f(r['braked_square_rise_deg2_s2'])} / {_f(both)} "
             f"| {rt['median']:.5f} ({rt['p10']:.5f} .. {rt['p90']:.5f}) | {_f(r['field_line_spin_rms_deg_s'])} |")
     return "\n".join(lines) + "\n"
 
@@ -395,8 +467,14 @@ BEGIN = "<!-- noise-spin:begin (generated by `python -m magstab.validation.noise
 END = "<!-- noise-spin:end -->"
 
 
+#: The -Bdot rows of the check: its gain makes k |B_u|^2 the normalised law's A&G gain (the same
+#: relaxation per sample at the equator).
+BDOT_CHECK = {"law": "bdot", "gain": 7800.0}
+BDOT_LEVELS: tuple[Level, ...] = (Level(0.0), Level(0.5), Level(2.0))
+
+
 def write_block(path: str, members: int = 12, orbits: float = 2.0) -> str:
-    """Regenerate the table between :data:`BEGIN` and :data:`END` in ``path``; returns the block.
+    """Regenerate the tables between :data:`BEGIN` and :data:`END` in ``path``; returns the block.
 
     Parameters
     ----------
@@ -405,6 +483,8 @@ def write_block(path: str, members: int = 12, orbits: float = 2.0) -> str:
     members, orbits
         As for :func:`ensemble_check`.
     """
+    import resource
+    import time
     from pathlib import Path
 
     from magstab.errors import InputError
@@ -412,10 +492,22 @@ def write_block(path: str, members: int = 12, orbits: float = 2.0) -> str:
     text = Path(path).read_text()
     if BEGIN not in text or END not in text:
         raise InputError(f"{path}: needs the markers {BEGIN!r} and {END!r}")
+    c0, t0 = resource.getrusage(resource.RUSAGE_SELF), time.perf_counter()
     rows = ensemble_check(members=members, orbits=orbits)
-    om_line = (f"\n{members} seeds per row, {orbits:g} orbits, measured over the last orbit at the sample instants; "
-               f"the last-orbit rate of the noiseless row is {rows[0]['rate_orbital_median']:.5f} omega0.\n")
-    block = BEGIN + "\n\n" + render_table(rows) + om_line + "\n" + END
+    rows_b = ensemble_check(BDOT_LEVELS, members=members, orbits=orbits, law=BDOT_CHECK)
+    c1 = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)
+    block = "\n".join([
+        BEGIN, "",
+        f"Normalised -Bdot (the A&G gain, {CHECK_CASE['control']['sample_period_s']:g} s, duty "
+        f"{CHECK_CASE['control']['duty_cycle']:g}); {members} seeds per row, {orbits:g} orbits, the last orbit at "
+        f"the sample instants; the noiseless last-orbit rate is {rows[0]['rate_orbital_median']:.5f} omega0:", "",
+        render_table(rows),
+        f"-Bdot on the same satellite (k = {BDOT_CHECK['gain']:g} A m^2 s/T); noiseless last-orbit rate "
+        f"{rows_b[0]['rate_orbital_median']:.5f} omega0:", "",
+        render_table(rows_b),
+        f"({len(rows) + len(rows_b)} ensembles, {cpu:.0f} s of CPU, {time.perf_counter() - t0:.0f} s wall.)", "",
+        END])
     head, rest = text.split(BEGIN, 1)
     tail = rest.split(END, 1)[1]
     Path(path).write_text(head + block + tail)

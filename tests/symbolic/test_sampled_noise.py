@@ -120,3 +120,23 @@ def test_field_line_spin_is_not_braked() -> None:
     expr = registry.load("sampled_noise.field_line_spin_rate")
     # no lambda in d lambda/dt: neutral whatever the spin about the line
     assert not any(str(s).startswith("lambda") for s in expr.free_symbols)
+
+
+def test_second_order_kick_variance_by_monte_carlo_of_the_numpy_dipole() -> None:
+    """The full numpy torque minus its first-order part, over eps^2, for seeded draws: its variance per
+    component across b against sampled_noise.second_order_variance_factor (and -Bdot has none)."""
+    rng = np.random.default_rng(2)
+    k, T, Bm = 1.0, 1.0, 1.0
+    B = np.array([0.0, 0.0, Bm])
+    eps = 1e-4
+    n = 20_000
+    n1, n0 = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+    out = np.empty((n, 3))
+    for j in range(n):
+        tau = np.cross(_sampled_torque(k, T, B + eps * n1[j], B + eps * n0[j]), B)
+        first = (k / (Bm * T)) * np.cross(B / Bm, eps * (n1[j] - n0[j]))
+        out[j] = (tau - first) / eps**2
+    factor = float(registry.load("sampled_noise.second_order_variance_factor"))
+    assert np.var(out[:, 0]) == pytest.approx(factor, rel=0.05)
+    assert np.var(out[:, 1]) == pytest.approx(factor, rel=0.05)
+    assert np.abs(out[:, 2]).max() < 1e-3  # along b: none

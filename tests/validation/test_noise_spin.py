@@ -24,7 +24,12 @@ def test_within_its_premises_it_predicts() -> None:
     p = _predict()
     assert p.applies and p.reasons == ()
     assert p.increment_correlation == pytest.approx(-0.5, abs=1e-3)
-    assert p.jitter_rms_deg_s > 0 and p.increment_rms_deg_s > p.jitter_rms_deg_s
+    # the normalised law has the second-order kicks; -Bdot (linear in the reading) has none
+    assert p.second_order_square_rise_rad2_s2 > 0 and p.mean_rate_rise_deg_s is None
+    from magstab.numeric.torques import BDot
+
+    q = _predict(law=BDot, gain=7800.0, rate_rad_s=np.full(B_WINDOW.shape, 2.2e-3))
+    assert q.applies and q.second_order_square_rise_rad2_s2 is None and q.mean_rate_rise_deg_s > 0
 
 
 @pytest.mark.parametrize("over,match", [
@@ -51,30 +56,36 @@ def test_the_shipped_noisy_1u_is_outside_the_premises_its_noise_saturates_the_to
 
 
 @pytest.mark.slow
-def test_ensembles_of_full_runs_against_the_first_order_theory() -> None:
-    """8 seeds per level, 1.5 orbits, the last orbit at the sample instants.  The sample-to-sample rate
-    change is what the first-order theory predicts exactly (increments and their -1/2 correlation); the
-    noiseless runs are far from it; the mean |w|^2 rise is NOT the first-order value (the unbraked spin
-    about the field line), which is why the report gives no mean rate."""
-    levels = (noise_spin.Level(0.0), noise_spin.Level(0.5), noise_spin.Level(0.5, lsb_uT=0.5), noise_spin.Level(2.0))
-    rows = noise_spin.ensemble_check(levels, members=8, orbits=1.5)
-    clean, mid, quant, big = rows
-    pm = mid["prediction"]
-    assert pm["applies"]
-    # first order: the rate change per sample within 3 % (the effect itself is the whole number)
+def test_ensembles_of_full_runs_against_the_derivation() -> None:
+    """8 seeds per level, 1.5 orbits, the last orbit at the sample instants (about 10 s).
+
+    - the sample-to-sample rate change is the first-order theory's (increments and their -1/2
+      correlation), quantisation adding lsb^2/12;
+    - the mean square deviation from the noiseless run across the field line is first + second order,
+      and the second order is most of it at 0.5 uT (the first-order value alone is refuted);
+    - the noiseless ensemble is far from the noisy prediction;
+    - -Bdot (linear in the reading): the mean rate's rise is predicted.
+    """
+    levels = (noise_spin.Level(0.0), noise_spin.Level(0.5), noise_spin.Level(0.5, lsb_uT=0.5))
+    clean, mid, quant = noise_spin.ensemble_check(levels, members=8, orbits=1.5)
+    pm, pq = mid["prediction"], quant["prediction"]
+    assert pm["applies"] and pq["applies"]
     assert mid["increment_rms_deg_s"] == pytest.approx(pm["increment_rms_deg_s"], rel=0.03)
     assert mid["increment_correlation"] == pytest.approx(pm["increment_correlation"], abs=0.02)
-    # quantisation adds lsb^2/12 to the noise variance (4 % in the increments here)
-    pq = quant["prediction"]
     assert quant["increment_rms_deg_s"] == pytest.approx(pq["increment_rms_deg_s"], rel=0.015)
-    assert pq["increment_rms_deg_s"] > 1.03 * pm["increment_rms_deg_s"]
-    # the noiseless ensemble does not match the noisy prediction
+    assert pq["increment_rms_deg_s"] > 1.03 * pm["increment_rms_deg_s"]  # the lsb's part is resolved
+    both = np.degrees(np.degrees(pm["mean_square_rise_rad2_s2"] + pm["second_order_square_rise_rad2_s2"]))
+    first = np.degrees(np.degrees(pm["mean_square_rise_rad2_s2"]))
+    assert mid["braked_square_rise_deg2_s2"] == pytest.approx(both, rel=0.2)
+    assert mid["braked_square_rise_deg2_s2"] > 2.5 * first
     assert clean["increment_rms_deg_s"] < 0.05 * pm["increment_rms_deg_s"]
-    assert clean["increment_correlation"] > 0.9
-    # the mean rate's rise is not first order: at 2 uT it is more than 10x the jitter's power
-    pb = big["prediction"]
-    assert big["mean_square_rise_deg2_s2"] > 10 * np.degrees(np.degrees(pb["mean_square_rise_rad2_s2"]))
-    assert big["field_line_spin_rms_deg_s"] > 5 * mid["field_line_spin_rms_deg_s"]
+    assert clean["increment_correlation"] > 0.9 and clean["braked_square_rise_deg2_s2"] == 0.0
+    b_clean, b_mid = noise_spin.ensemble_check((noise_spin.Level(0.0), noise_spin.Level(2.0)), members=8, orbits=1.5,
+                                               law=noise_spin.BDOT_CHECK)
+    pb = b_mid["prediction"]
+    assert b_mid["mean_rate_rise_deg_s"] == pytest.approx(pb["mean_rate_rise_deg_s"], rel=0.1)
+    assert b_mid["braked_square_rise_deg2_s2"] == pytest.approx(np.degrees(np.degrees(pb["mean_square_rise_rad2_s2"])),
+                                                                rel=0.1)
 
 
 @pytest.mark.parametrize("modname", ["magstab.validation.noise_spin", "magstab.symbolic.sampled_noise"])
