@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from magstab.numeric.torques import BDotNormalized, BDotSign
-from magstab.validation import noise_spin
+from magstab.validation import noise_spin, noise_spin_check
 from magstab.validation.cases.config import load_config, scenario_paths
 
 B_WINDOW = np.linspace(24e-6, 47e-6, 40)
@@ -66,8 +66,8 @@ def test_ensembles_of_full_runs_against_the_derivation() -> None:
     - the noiseless ensemble is far from the noisy prediction;
     - -Bdot (linear in the reading): the mean rate's rise is predicted.
     """
-    levels = (noise_spin.Level(0.0), noise_spin.Level(0.5), noise_spin.Level(0.5, lsb_uT=0.5))
-    clean, mid, quant = noise_spin.ensemble_check(levels, members=8, orbits=1.5)
+    levels = (noise_spin_check.Level(0.0), noise_spin_check.Level(0.5), noise_spin_check.Level(0.5, lsb_uT=0.5))
+    clean, mid, quant = noise_spin_check.ensemble_check(levels, members=8, orbits=1.5)
     pm, pq = mid["prediction"], quant["prediction"]
     assert pm["applies"] and pq["applies"]
     assert mid["increment_rms_deg_s"] == pytest.approx(pm["increment_rms_deg_s"], rel=0.03)
@@ -80,14 +80,15 @@ def test_ensembles_of_full_runs_against_the_derivation() -> None:
     assert mid["braked_square_rise_deg2_s2"] > 2.5 * first
     assert clean["increment_rms_deg_s"] < 0.05 * pm["increment_rms_deg_s"]
     assert clean["increment_correlation"] > 0.9 and clean["braked_square_rise_deg2_s2"] == 0.0
-    b_clean, b_mid = noise_spin.ensemble_check((noise_spin.Level(0.0), noise_spin.Level(2.0)), members=8, orbits=1.5,
-                                               law=noise_spin.BDOT_CHECK)
+    b_clean, b_mid = noise_spin_check.ensemble_check((noise_spin_check.Level(0.0), noise_spin_check.Level(2.0)), members=8, orbits=1.5,
+                                               law=noise_spin_check.BDOT_CHECK)
     pb = b_mid["prediction"]
     assert b_mid["mean_rate_rise_deg_s"] == pytest.approx(pb["mean_rate_rise_deg_s"], rel=0.1)
     assert b_mid["braked_square_rise_deg2_s2"] == pytest.approx(np.degrees(np.degrees(pb["mean_square_rise_rad2_s2"])),
                                                                 rel=0.1)
 
 
-@pytest.mark.parametrize("modname", ["magstab.validation.noise_spin", "magstab.symbolic.sampled_noise"])
+@pytest.mark.parametrize("modname", ["magstab.validation.noise_spin", "magstab.validation.noise_spin_check",
+                                     "magstab.symbolic.sampled_noise"])
 def test_every_parameter_of_a_public_function_is_documented(modname, assert_module_documented) -> None:
     assert_module_documented(modname)
