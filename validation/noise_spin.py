@@ -163,6 +163,44 @@ def white_kick_variance(alpha: float, d: float) -> float:
     return float(control.dlyap(A[:2, :2], G2 @ G2.T)[0, 0])
 
 
+def _cached_statistics(alphas: tuple[float, ...], duty: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """:func:`map_statistics` and :func:`white_kick_variance` at ``alphas``, and the second-order factor,
+    from the disk cache when the same numbers were asked before (a warm ``magstab simulate`` of a
+    noisy case then imports neither sympy nor python-control).
+
+    The key is the committed ``sampled_noise`` artifact, this module's source and the numbers.
+    """
+    import hashlib
+    import json
+    import os
+    from pathlib import Path
+
+    from magstab.numeric.codegen import cache_dir
+
+    here = Path(__file__).resolve()
+    artifact = here.parents[1] / "symbolic" / "derived" / "sampled_noise.json"
+    h = hashlib.sha256(artifact.read_bytes() + here.read_bytes())
+    h.update(json.dumps([[round(a, 15) for a in alphas], round(duty, 15)]).encode())
+    path = cache_dir() / "noise_spin" / f"{h.hexdigest()[:32]}.json"
+    if path.is_file():
+        try:
+            d = json.loads(path.read_text())
+            return np.asarray(d["stats"]), np.asarray(d["W"]), float(d["factor"])
+        except (ValueError, KeyError):  # a damaged entry: compute again
+            pass
+    stats = np.array([map_statistics(a, 1.0, duty) for a in alphas])
+    W = np.array([white_kick_variance(a, duty) for a in alphas])
+    factor = _second_order_factor()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps({"stats": stats.tolist(), "W": W.tolist(), "factor": factor}))
+        tmp.replace(path)
+    except OSError:  # a read-only cache: the numbers are still right
+        pass
+    return stats, W, factor
+
+
 def predict(law: type, gain: float, moments_kg_m2: Sequence[float], period_s: float, duty: float,
             noise_rms_T: Sequence[float], lsb_T: float, B_abs_T: np.ndarray,
             max_dipole_A_m2: float | Sequence[float] | None = None,
@@ -234,8 +272,8 @@ def predict(law: type, gain: float, moments_kg_m2: Sequence[float], period_s: fl
         return NoisePrediction(False, tuple(reasons), s_eff, alpha_range, None, None, None, None, m_rms)
     # the map at a few field magnitudes (alpha and g change with |B|), averaged over the window
     grid = np.quantile(B, np.linspace(0.0, 1.0, 9))
-    stats = np.array([map_statistics(float(np.interp(b, B[np.argsort(B)], alpha[np.argsort(B)])), 1.0, duty)
-                      for b in grid])
+    a_grid = np.interp(grid, B[np.argsort(B)], alpha[np.argsort(B)])
+    stats, W_grid, factor = _cached_statistics(tuple(float(a) for a in a_grid), float(duty))
     V = np.interp(B, grid, stats[:, 0])
     dV = np.interp(B, grid, stats[:, 1])
     rho = np.interp(B, grid, stats[:, 2])
@@ -244,9 +282,8 @@ def predict(law: type, gain: float, moments_kg_m2: Sequence[float], period_s: fl
     second = None
     if not getattr(law, "linear_in_reading", False):
         # sampled_noise.second_order_kick: white, variance 14 sigma^4 (k/(|B|^2 T))^2 per component
-        a_grid = np.interp(grid, B[np.argsort(B)], alpha[np.argsort(B)])
-        W = np.interp(B, grid, [white_kick_variance(float(a), duty) for a in a_grid])
-        second = float(np.mean(2.0 * _second_order_factor() * s_eff**4 * (k_eq * duty / (J * B**2)) ** 2 * W))
+        W = np.interp(B, grid, W_grid)
+        second = float(np.mean(2.0 * factor * s_eff**4 * (k_eq * duty / (J * B**2)) ** 2 * W))
     rise = None
     if rate_rad_s is not None and getattr(law, "linear_in_reading", False):
         rise = math.degrees(float(np.mean(0.5 * ms_t / (2.0 * np.asarray(rate_rad_s, dtype=float)))))
