@@ -89,8 +89,9 @@ class NoisePrediction:
     mean_rate_rise_deg_s: float | None = None
     second_order_square_rise_rad2_s2: float | None = None
     premises: tuple[str, ...] = field(default=(
-        "isotropic body turning with the field line", "first order in sigma/|B|", "white isotropic noise",
-        "no saturation", "the spin about the field line (not braked) is not included"))
+        "isotropic body turning with the field line", "sigma/|B| small (first order; second for a law that "
+        "normalises by the measured field)", "white isotropic noise", "no saturation",
+        "the spin about the field line (braked only as the line turns) is not included"))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""

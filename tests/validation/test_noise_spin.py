@@ -92,3 +92,57 @@ def test_ensembles_of_full_runs_against_the_derivation() -> None:
                                      "magstab.symbolic.sampled_noise"])
 def test_every_parameter_of_a_public_function_is_documented(modname, assert_module_documented) -> None:
     assert_module_documented(modname)
+
+
+ISO_CASE = """
+name = "iso-noise"
+[satellite]
+inertia_kg_m2 = [0.001, 0.001, 0.001]
+[orbit]
+altitude_km = 500.0
+inclination_deg = 90.0
+[field]
+model = "direct-dipole"
+[control]
+law = "bdot-normalized"
+sample_period_s = 0.25
+duty_cycle = 0.6
+[magnetometer]
+noise_rms_uT = [0.5, 0.5, 0.5]
+seed = 3
+[initial]
+rate_deg_s = [3.0, -2.0, 4.0]
+[run]
+orbits = 2.5
+step_s = 0.25
+[analysis]
+window_orbits = [1.5, 2.5]
+"""
+
+
+def test_a_noisy_case_summary_and_report_give_the_prediction_beside_the_measurement(tmp_path) -> None:
+    from magstab.reports.control_law import answers_section
+    from magstab.validation.runs.simulate import simulate_case
+
+    case = tmp_path / "iso.toml"
+    case.write_text(ISO_CASE)
+    res = simulate_case(load_config(case), tmp_path / "out", formats=(), auto_predictions=False)
+    ns = res.summary["answers"]["noise_spin"]
+    p = ns["prediction"]
+    assert p["applies"], p["reasons"]
+    assert ns["measured_increment_rms_deg_s"] == pytest.approx(p["increment_rms_deg_s"], rel=0.03)
+    sec = answers_section(tmp_path / "out" / "summary.json")
+    text = repr(sec.__dict__)
+    assert "rate change per control period" in text and "not predicted" in text
+
+
+def test_a_run_still_detumbling_gets_no_prediction(tmp_path) -> None:
+    from magstab.validation.runs.simulate import simulate_case
+
+    case = tmp_path / "iso.toml"
+    case.write_text(ISO_CASE.replace("rate_deg_s = [3.0, -2.0, 4.0]", "rate_deg_s = [60.0, -40.0, 80.0]")
+                    .replace("orbits = 2.5", "orbits = 0.3").replace("window_orbits = [1.5, 2.5]", "window_orbits = [0.0, 0.3]"))
+    res = simulate_case(load_config(case), tmp_path / "out", formats=(), auto_predictions=False)
+    p = res.summary["answers"]["noise_spin"]["prediction"]
+    assert not p["applies"] and p["jitter_rms_deg_s"] is None
+    assert any("not in the steady state" in r for r in p["reasons"])

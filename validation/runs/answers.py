@@ -283,6 +283,16 @@ def answers(cfg: Any, t: np.ndarray, w_body: np.ndarray, series: dict[str, np.nd
         field = series.get("field_T")
         if field is not None and np.isfinite(field[last_orbit]).any():
             out["noise_spin"] = noise_spin_answer(cfg, t, w_body, field, last_orbit)
+            det = out.get("detumble") or {}
+            if det.get("s") is None and out["noise_spin"]["prediction"] is not None:
+                # the prediction is about the steady state: a run still detumbling has none to compare
+                pr = out["noise_spin"]["prediction"]
+                pr["reasons"] = list(pr["reasons"]) + [f"not in the steady state: not detumbled within the run "
+                                                       f"({det.get('criterion', 'the case criterion')})"]
+                pr["applies"] = False
+                for key in ("jitter_rms_deg_s", "increment_rms_deg_s", "increment_correlation",
+                            "mean_square_rise_rad2_s2", "mean_rate_rise_deg_s", "second_order_square_rise_rad2_s2"):
+                    pr[key] = None
     if cfg.magnet is not None and t.size:
         ang = series["magnet_axis_to_field_deg"]
         out["field_acquisition"] = field_acquisition(t, ang, period)
