@@ -329,7 +329,7 @@ def derive() -> Derivation:
     A, _G = period_map()
     return Derivation(
         group="sampled_noise",
-        title="Magnetometer noise and the steady spin of the sampled laws (first order, isotropic body)",
+        title="Magnetometer noise and the steady spin of the sampled laws (isotropic body: first order, and the normalised law's second)",
         results=tuple([_torque_result()] + map_results + [_polar_result(V), _field_line_spin_result()]
                       + _second_order_results(A)),
         intro=intro,
