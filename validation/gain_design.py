@@ -44,6 +44,10 @@ def _judge_rule(rule_rows: list[dict[str, Any]], best_h: float | None) -> dict[s
     worst = [r["detumble_time_h"] for r in rule_rows]
     if best_h is None:
         return {"verdict": "inconclusive", "reason": "no gain on the grid detumbles within the run"}
+    if best_h == 0.0:
+        # a start already below the criterion: every gain "detumbles" at t = 0, no time to compare
+        return {"verdict": "does not apply", "reason": "the case starts below the detumble criterion: there is no "
+                                                       "detumble time to compare gains by"}
     if any(w is None for w in worst):
         return {"verdict": "refuted", "reason": "at the rule's gain the case does not detumble within the run; "
                                                 f"the grid's best takes {best_h:.3g} h"}
@@ -130,6 +134,9 @@ def _recommend(rows: list[dict[str, Any]], thr: float, n_orb: float, saturating:
     if not ok:
         return None, f"no gain on the grid detumbles below {thr:g} deg/s within {n_orb:g} orbits"
     best = min(times[j] for j in ok)
+    if best == 0.0:
+        return None, (f"the case starts with |omega| already below {thr:g} deg/s: every gain 'detumbles' at t = 0, so "
+                      "the detumble time cannot choose a gain; start the case from a tumble (initial rates) to design it")
     best_point = min(rows[j]["final_spin_axis_to_orbit_normal_deg"] for j in ok)
     fit = [j in ok and times[j] <= (1 + NEAR_BEST) * best
            and rows[j]["final_spin_axis_to_orbit_normal_deg"] <= best_point + POINTING_MARGIN_DEG
@@ -241,6 +248,8 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
     times = [r["detumble_time_h"] for r in rows]
     ok = [j for j, v in enumerate(times) if v is not None]
     j_best = min(ok, key=lambda j: times[j]) if ok else None
+    if j_best is not None and times[j_best] == 0.0:
+        j_best = None  # a start below the criterion: no shortest time, so no edge to flag
     published = None
     if rule is not None:
         # the best over the grid and the rule's own gains (the rule may beat every grid point)
