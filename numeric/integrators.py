@@ -1272,7 +1272,10 @@ def simulate_batch(
         live = np.isnan(diverged_at)
         newly = live & bad.any(axis=1)
         good = live & ~newly
-        out[good, n_done : n_done + n_s] = C[good, :, 1:]
+        if good.all():  # the usual block: a slice, not a gather and a scatter
+            out[:, n_done : n_done + n_s] = C[:, :, 1:]
+        else:
+            out[good, n_done : n_done + n_s] = C[good, :, 1:]
         for b in np.flatnonzero(newly):
             first = int(np.argmax(bad[b]))
             out[b, n_done : n_done + first] = C[b, :first, 1:]

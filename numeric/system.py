@@ -49,6 +49,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+#: Function sets whose preprocessing split passed :meth:`OdeSystem._check_prepared` (ids -> the
+#: Functions themselves, kept alive so that an id is never another Function's).
+_CHECKED_SPLITS: dict[tuple, tuple] = {}
+
 
 @dataclass(frozen=True)
 class OdeSystem:
@@ -142,7 +146,14 @@ class OdeSystem:
         if ps is not None and (ps.n_in() != 4 or [ps.nnz_in(k) for k in range(4)] != [1, nx, nx, nd]):
             raise ValueError(f"{self.name}: post_step_prepared must be (t, x_prev[{nx}], x_new[{nx}], pd[{nd}]) -> x")
         # A copy made with dataclasses.replace(system, rhs=...) would keep a stale split: check
-        # that both routes agree at one state (cheap: a few VM calls per system built).
+        # that both routes agree at one state (cheap: a few VM calls per system built).  A set of
+        # Functions that passed is not checked again (a sweep gives every member a copy of one
+        # model with its own default_params): the check is about the Functions, not the values.
+        funcs = (self.rhs, self.post_step, pre, r, ps)
+        key = tuple(id(f) for f in funcs)
+        hit = _CHECKED_SPLITS.get(key)
+        if hit is not None and all(a is b for a, b in zip(hit, funcs)):
+            return
         pv = self.default_params if self.default_params is not None else np.ones(npar)
         x = np.linspace(0.3, 0.9, nx)
         a = np.asarray(self.rhs(0.7, x, pv), dtype=float).ravel()
@@ -153,6 +164,11 @@ class OdeSystem:
             a2 = np.asarray(self.post_step(0.7, x, xn, pv), dtype=float).ravel()
             b2 = np.asarray(ps(0.7, x, xn, pre(pv)), dtype=float).ravel()
             ok &= np.allclose(a2, b2, rtol=1e-12, atol=1e-12 * np.nanmax(np.abs(a2), initial=1e-300), equal_nan=True)
+        if ok:
+            if len(_CHECKED_SPLITS) > 256:
+                _CHECKED_SPLITS.clear()
+            _CHECKED_SPLITS[key] = funcs  # holds the Functions: their ids stay theirs
+            return
         if not ok:
             raise ValueError(f"{self.name}: rhs_prepared/post_step_prepared do not reproduce rhs/post_step "
                              "(a stale split? after replacing rhs or post_step, drop the split or rebuild it "

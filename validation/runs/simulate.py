@@ -62,7 +62,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Collection, Mapping
 
 import numpy as np
 
@@ -200,7 +200,8 @@ def _json_safe(stats: Mapping[str, Mapping[str, float]]) -> dict:
 
 
 def case_series(
-    cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: np.ndarray, omega0: float
+    cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: np.ndarray, omega0: float,
+    names: Collection[str] | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray, str]:
     """The series a run is judged on, from its trajectory (one definition for simulate and sweep).
 
@@ -215,12 +216,16 @@ def case_series(
         ``system.outputs`` at the samples.
     omega0 : float
         Orbital rate [rad/s].
+    names : collection of str, optional
+        Compute only these series (a sweep's table reads five of them; the others are not
+        computed at all); default: every series.  Each series is the same array either way.
 
     Returns
     -------
     series : dict of name -> ndarray, shape (M,)
         ``deviation_deg``, ``spin_rate_orbital``, ``max_axis_to_orbit_normal_deg``,
-        ``spin_axis_to_max_axis_deg``, ``dipole_A_m2`` and, with a magnet, ``magnet_axis_to_field_deg``.
+        ``spin_axis_to_orbit_normal_deg``, ``spin_axis_to_max_axis_deg``, ``dipole_A_m2`` and, with
+        a magnet, ``magnet_axis_to_field_deg`` (only those in ``names`` when it is given).
     axis : ndarray, shape (3,)
         The body axis the spin rate is taken about (max-inertia axis, or the magnet).
     axis_name : str
@@ -229,60 +234,74 @@ def case_series(
     def out(name: str) -> np.ndarray:
         return y[:, system.output_names.index(name)]
 
+    def wanted(name: str) -> bool:
+        return names is None or name in names
+
     w = x[:, 4:7]
     pa = principal_axes(cfg.satellite.inertia)
-    w_norm = np.linalg.norm(w, axis=1)
-    # the spin axis (angular velocity line) to the orbit normal: defined for every inertia tensor,
-    # and what the -Bdot averaged spin vector predicts
-    n_body = np.column_stack([out(f"n_body{j}") for j in (1, 2, 3)])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cos_n = np.abs(np.sum(w * n_body, axis=1)) / (np.where(w_norm > 0, w_norm, np.nan) * np.linalg.norm(n_body, axis=1))
-    spin_to_normal = np.degrees(np.arccos(np.clip(cos_n, 0.0, 1.0)))
     undefined = np.full(t.shape, np.nan)
+    series: dict[str, np.ndarray] = {}
+    if wanted("spin_axis_to_orbit_normal_deg"):
+        w_norm = np.linalg.norm(w, axis=1)
+        # the spin axis (angular velocity line) to the orbit normal: defined for every inertia
+        # tensor, and what the -Bdot averaged spin vector predicts
+        n_body = np.column_stack([out(f"n_body{j}") for j in (1, 2, 3)])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos_n = np.abs(np.sum(w * n_body, axis=1)) / (np.where(w_norm > 0, w_norm, np.nan)
+                                                          * np.linalg.norm(n_body, axis=1))
+        series["spin_axis_to_orbit_normal_deg"] = np.degrees(np.arccos(np.clip(cos_n, 0.0, 1.0)))
     if pa.max_axis is not None:
         max_axis = pa.max_axis
         # The model's angle is for the signed axis; the claims are about the axis *line* (either
         # sign), which is what the preprint quotes as the pointing accuracy.
-        ang_max = np.degrees(out("angle_maxI_normal"))
-        max_to_normal = np.minimum(ang_max, 180.0 - ang_max)
+        ang_max = np.degrees(out("angle_maxI_normal")) if (
+            wanted("max_axis_to_orbit_normal_deg") or (cfg.control is not None and wanted("deviation_deg"))) else None
+        if wanted("max_axis_to_orbit_normal_deg"):
+            series["max_axis_to_orbit_normal_deg"] = np.minimum(ang_max, 180.0 - ang_max)
     else:
         # A repeated largest moment: no max-inertia axis (the model's closed-form eigenvector is
         # 0/0 there), so its angles are undefined -- NaN, never a number from rounding.
-        max_axis, ang_max, max_to_normal = None, undefined, undefined
+        max_axis, ang_max = None, undefined
+        if wanted("max_axis_to_orbit_normal_deg"):
+            series["max_axis_to_orbit_normal_deg"] = undefined
     if cfg.control is not None:
         axis = max_axis if max_axis is not None else (pa.symmetry_axis if pa.symmetry_axis is not None
                                                       else np.array([1.0, 0.0, 0.0]))
         axis_name = "max_inertia" if max_axis is not None else ("symmetry_axis" if pa.symmetry_axis is not None
                                                                 else "body_x")
-        deviation = ang_max
-        dipole = np.linalg.norm(np.column_stack([out(f"m_ctrl{j}") for j in (1, 2, 3)]), axis=1)
-        # about the max axis, or about the eigenspace of the repeated largest moment
-        rate = pa.rate_about_largest_space(w) / omega0
+        if wanted("deviation_deg"):
+            series["deviation_deg"] = ang_max
+        if wanted("dipole_A_m2"):
+            series["dipole_A_m2"] = np.linalg.norm(np.column_stack([out(f"m_ctrl{j}") for j in (1, 2, 3)]), axis=1)
+        if wanted("spin_rate_orbital"):
+            # about the max axis, or about the eigenspace of the repeated largest moment
+            series["spin_rate_orbital"] = pa.rate_about_largest_space(w) / omega0
     else:
         # Passive cases: the paper's "axial rate" is about the magnet (the Munin satellites'
         # inertia is spherical or nearly so: the max-inertia axis is degenerate or arbitrary).
         m = np.array(cfg.magnet.dipole_A_m2) if cfg.magnet is not None else np.array(cfg.rods[0].axis)
         axis = m / np.linalg.norm(m)
         axis_name = "magnet" if cfg.magnet is not None else "rod_axis"
-        deviation = np.degrees(out("angle_magnet_field")) if cfg.magnet is not None else np.full(t.shape, np.nan)
-        dipole = (
-            np.linalg.norm(np.column_stack([out(f"m_rods{j}") for j in (1, 2, 3)]), axis=1)
-            if cfg.rods
-            else np.full(t.shape, np.linalg.norm(m))
-        )
-        rate = np.abs(np.einsum("ij,j->i", w, axis)) / omega0  # not BLAS: see numeric.inertia
-    series = {
-        "deviation_deg": deviation,
-        "spin_rate_orbital": rate,
-        "max_axis_to_orbit_normal_deg": max_to_normal,
-        "spin_axis_to_orbit_normal_deg": spin_to_normal,
+        if wanted("deviation_deg"):
+            series["deviation_deg"] = (np.degrees(out("angle_magnet_field")) if cfg.magnet is not None
+                                       else np.full(t.shape, np.nan))
+        if wanted("dipole_A_m2"):
+            series["dipole_A_m2"] = (
+                np.linalg.norm(np.column_stack([out(f"m_rods{j}") for j in (1, 2, 3)]), axis=1)
+                if cfg.rods
+                else np.full(t.shape, np.linalg.norm(m))
+            )
+        if wanted("spin_rate_orbital"):
+            series["spin_rate_orbital"] = np.abs(np.einsum("ij,j->i", w, axis)) / omega0  # not BLAS: see numeric.inertia
+    if wanted("spin_axis_to_max_axis_deg"):
         # to the max axis line, or to the plane of a repeated largest moment (0 inside it)
-        "spin_axis_to_max_axis_deg": pa.spin_axis_to_largest_space_deg(w) if pa.shape != "spherical" else undefined,
-        "dipole_A_m2": dipole,
-    }
-    if cfg.magnet is not None:
+        series["spin_axis_to_max_axis_deg"] = (pa.spin_axis_to_largest_space_deg(w) if pa.shape != "spherical"
+                                               else undefined)
+    if cfg.magnet is not None and wanted("magnet_axis_to_field_deg"):
         series["magnet_axis_to_field_deg"] = np.degrees(out("angle_magnet_field"))
-    return series, axis, axis_name
+    order = ("deviation_deg", "spin_rate_orbital", "max_axis_to_orbit_normal_deg", "spin_axis_to_orbit_normal_deg",
+             "spin_axis_to_max_axis_deg", "dipole_A_m2", "magnet_axis_to_field_deg")
+    return {k: series[k] for k in order if k in series}, axis, axis_name
 
 
 class RunStream:

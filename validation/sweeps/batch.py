@@ -235,7 +235,7 @@ def _member_series(members: list[tuple]) -> list[tuple[np.ndarray, dict[str, np.
             y = outputs_at(model, t, x, p0)
         else:
             y = np.concatenate([outputs_at(model, members[k][2], members[k][3], members[k][4]) for k in stack])
-        series = case_series(cfg, system, t, x, y, w0)[0]
+        series = case_series(cfg, system, t, x, y, w0, names=RESULT_SERIES)[0]  # what the table reads
         edges = np.cumsum([0] + [members[k][2].size for k in stack])
         for j, k in enumerate(stack):
             sl = slice(edges[j], edges[j + 1])
