@@ -459,3 +459,45 @@ def test_dask_worker_death_is_rescheduled(tmp_path, monkeypatch):
                         progress=None, batch_fn=dying_batch)
     assert (tmp_path / "marker").exists()
     assert res.counts["ok"] == 2
+
+
+@pytest.mark.parametrize("scenario", ["bdot-short", "munin-5.3-earth-rotation"])
+def test_table_columns_unchanged_by_the_lean_judging(tmp_path, monkeypatch, scenario):
+    """The sweep's judging (only the series its table reads, members stacked into one numpy pass)
+    gives bitwise the rows of the plain route: every series ``case_series`` defines, computed
+    member by member."""
+    import magstab.validation.runs.simulate as S
+    import magstab.validation.sweeps.batch as B
+
+    if scenario == "bdot-short":
+        case, specs = short_case(tmp_path, orbits=0.5), ["initial.quaternion_wxyz=uniform-so3",
+                                                        "initial.rate_orbital[0]=normal:1.1:0.3"]
+    else:
+        raw = tomllib.loads(scenario_paths()[scenario].read_text())
+        text = scenario_paths()[scenario].read_text().replace(f"orbits = {raw['run']['orbits']!r}", "orbits = 0.1", 1)
+        text = text.replace(f"window_orbits = {raw['analysis']['window_orbits']!r}".replace(",", ","),
+                            "window_orbits = [0.05, 0.1]")
+        case = tmp_path / "case.toml"
+        case.write_text(text)
+        specs = ["initial.rate_orbital[1]=normal:2:0.5"]
+    plan = plan_sweep(case, specs, runs=5, seed=4, batch_size=100)
+    lean = run_batch(batch_task(plan, 0))
+    assert [r["status"] for r in lean] == ["ok"] * plan.n_runs
+    full_series = S.case_series
+    seen: list = []
+
+    def every_series(cfg, system, t, x, y, omega0, names=None):
+        seen.append(names)
+        out = full_series(cfg, system, t, x, y, omega0)
+        if names is not None:  # the subset is the full call's arrays, bit for bit
+            sub = full_series(cfg, system, t, x, y, omega0, names=names)[0]
+            assert set(sub) == set(names) & set(out[0])
+            for k, v in sub.items():
+                np.testing.assert_array_equal(v, out[0][k], err_msg=k)
+        return out
+
+    monkeypatch.setattr(S, "case_series", every_series)
+    monkeypatch.setattr(B, "SERIES_STACK_SAMPLES", 1)  # one member per judging pass
+    plain = run_batch(batch_task(plan, 0))
+    assert len(seen) == plan.n_runs and all(n is not None for n in seen)
+    _rows_equal(lean, plain)
