@@ -104,8 +104,9 @@ def _dynamics_hash(system, memo: dict) -> str:
     """Hash of what the integrator compiles: right-hand side, post-step, names (not the outputs,
     which are evaluated with each member's own Function)."""
     # every Function the integrator may compile (the parameter-preprocessing split too, when the
-    # model carries one)
-    funcs = [system.rhs, system.post_step] + [getattr(system, n, None) for n in ("prepare", "rhs_prepared", "post_step_prepared")]
+    # model carries one, and the switching instants' Functions, which set the steps per sample)
+    funcs = [system.rhs, system.post_step] + [getattr(system, n, None) for n in (
+        "prepare", "rhs_prepared", "post_step_prepared", "event_time", "events_within", "at_event")]
     k = tuple(id(f) for f in funcs)
     if k not in memo:
         h = hashlib.sha256()
@@ -243,21 +244,43 @@ def _member_series(members: list[tuple]) -> list[tuple[np.ndarray, dict[str, np.
     return out
 
 
-#: outputs Function id -> (that Function, the first model seen with it), for :func:`_outputs_model`.
+#: outputs Function id -> (that Function, the model whose compiled map evaluates it), for
+#: :func:`_outputs_model`.
 _OUTPUT_MODELS: dict[int, tuple[Any, Any]] = {}
+#: SHA-256 of a serialised outputs Function -> the first model seen with it (in this process).
+_OUTPUT_MODELS_BY_HASH: dict[str, Any] = {}
 
 
 def _outputs_model(system):
     """The model whose compiled outputs map evaluates ``system``'s outputs: members that reuse one
     model (:func:`~magstab.validation.cases.case_model.reuse`, the same outputs Function with their
-    own parameter vector) share one map per process instead of loading it once per member."""
+    own parameter vector) share one map per process instead of loading it once per member, and so
+    do the models of later batches whose outputs Function serialises to the same text (the same
+    computation: the map built for the first is the map of the others)."""
     hit = _OUTPUT_MODELS.get(id(system.outputs))
     if hit is not None and hit[0] is system.outputs:
         return hit[1]
     if len(_OUTPUT_MODELS) > 64:
         _OUTPUT_MODELS.clear()
-    _OUTPUT_MODELS[id(system.outputs)] = (system.outputs, system)
-    return system
+    if len(_OUTPUT_MODELS_BY_HASH) > 16:
+        _OUTPUT_MODELS_BY_HASH.clear()
+    digest = hashlib.sha256(system.outputs.serialize().encode()).hexdigest()
+    model = _OUTPUT_MODELS_BY_HASH.setdefault(digest, system)
+    _OUTPUT_MODELS[id(system.outputs)] = (system.outputs, model)
+    return model
+
+
+#: Dynamics hash (:func:`_dynamics_hash`) -> the first model seen with it in this process: the model
+#: every later batch's group with that hash integrates through, so its compiled block Functions
+#: (keyed by the model object) are built once per process, not once per batch.
+_INTEGRATION_MODELS: dict[str, Any] = {}
+
+
+def _integration_model(digest: str, system):
+    """The model a group of members with dynamics hash ``digest`` is integrated with."""
+    if len(_INTEGRATION_MODELS) > 16 and digest not in _INTEGRATION_MODELS:
+        _INTEGRATION_MODELS.clear()
+    return _INTEGRATION_MODELS.setdefault(digest, system)
 
 
 def _fill_rows(rows: Mapping[int, dict], done: list[tuple], settle_deg: float) -> None:
@@ -384,12 +407,12 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
             return
         _fill_rows(rows, [(rid, cfg, system, np.asarray(traj.t, float), np.asarray(traj.x, float), p)], settle)
 
-    for (_, method, dt, every, _rt, _at), members in ready.items():
+    for (dyn, method, dt, every, _rt, _at), members in ready.items():
         if method != "rk4" or len(members) == 1:
             for m in members:
                 single(*m)
             continue
-        rep = members[0][2]
+        rep = _integration_model(dyn, members[0][2])
         X0 = np.vstack([m[3] for m in members])
         P = np.vstack([np.asarray(m[2].default_params, dtype=float) for m in members])
         t_end = max(m[1].run.duration_s for m in members)
