@@ -12,7 +12,8 @@
     1.1 +- 0.3 omega0: end to end in a fresh process (plan, batches on 2 local processes, every
     member judged, ``results.parquet`` and ``results.csv`` written, the summary page), and the
     same sweep on a ``distributed.LocalCluster`` of two single-threaded workers started
-    beforehand.  Target: <= 120 s on 2 cores, Dask no slower than local.
+    beforehand with :data:`magstab.validation.sweeps.run.LEAN_DASK_WORKER_CONFIG`.  Target: <= 120 s
+    on 2 cores, Dask no slower than local.
 
 Usage::
 
@@ -112,10 +113,14 @@ def sweep_row(members: int, log=print) -> dict:
         r.update(_table_facts(tmp / "local"))
         row["local"] = r
         log(f"sweep {members} local: {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU (this process's children)")
+        import dask
         from distributed import LocalCluster
 
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None) as cluster:
+        from magstab.validation.sweeps.run import LEAN_DASK_WORKER_CONFIG
+
+        # the workers as docs/sweeps.md says to start them (distributed's profiler and monitors slowed)
+        with dask.config.set(LEAN_DASK_WORKER_CONFIG), LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None) as cluster:
             d = _timed(base + ["--out", str(tmp / "dask"), "--scheduler", cluster.scheduler_address])
         d.update(_table_facts(tmp / "dask"))
         d["note"] = "CPU time of the client process only (the cluster's workers are not its children)"

@@ -655,9 +655,19 @@ class _LaneMap:
         self._ZL[:, 0] = Z[0, 0]  # one time grid for the whole batch
         self._ZL[:, 1:] = X.reshape(ng, L * nx)
         self._inner(self._ZL, h, self._CL)
-        out[:, :, 0] = np.repeat(self._CL[:, :, 0], L, axis=0)[:nb]
-        xs = self._CL[:, :, 1:].reshape(ng, self._n_s, L, nx).transpose(0, 2, 1, 3).reshape(ng * L, self._n_s, nx)
-        out[:, :, 1:] = xs[:nb]
+        n_s = self._n_s
+        # lane block g holds members g L .. g L + L - 1: one strided copy into the result (a view
+        # of it per whole lane block, the last lane block's members apart), no intermediate array
+        src = self._CL[:, :, 1:].reshape(ng, n_s, L, nx).transpose(0, 2, 1, 3)
+        full, rest = divmod(nb, L)
+        if full:
+            dst = out[: full * L].view()
+            dst.shape = (full, L, n_s, out.shape[2])  # raises rather than copy
+            dst[..., 0] = self._CL[:full, None, :, 0]
+            dst[..., 1:] = src[:full]
+        if rest:
+            out[full * L :, :, 0] = self._CL[full, :, 0]
+            out[full * L :, :, 1:] = src[full, :rest]
 
 
 # --------------------------------------------------------------------------------------------

@@ -55,11 +55,26 @@ from magstab.validation.sweeps.store import (
     write_part,
 )
 
-__all__ = ["SCHEDULER_TIMEOUT_S", "SweepProgress", "SweepResult", "batch_task", "failed_rows", "print_progress",
+__all__ = ["LEAN_DASK_WORKER_CONFIG", "SCHEDULER_TIMEOUT_S", "SweepProgress", "SweepResult", "batch_task", "failed_rows", "print_progress",
            "run_sweep"]
 
 #: Seconds to wait for a Dask scheduler to answer before ``--scheduler`` is an input error.
 SCHEDULER_TIMEOUT_S = 10
+
+#: Dask settings for the workers of a sweep (``dask.config.set`` before starting a
+#: ``LocalCluster``, or the ``DASK_DISTRIBUTED__...`` environment variables of ``dask worker``).
+#: With distributed's defaults each worker samples its task thread's stack every 10 ms (the
+#: statistical profiler), ticks its event loop every 20 ms and its nanny measures memory every
+#: 100 ms: measured beside 7 s of batches on 2 single-threaded workers, 2.6 s of CPU in the
+#: workers' event loops, the nannies and the scheduler, a third more CPU than the work on a machine
+#: whose cores the batches fill.  These settings bring it to about 0.5 s (docs/sweeps.md).
+LEAN_DASK_WORKER_CONFIG: dict[str, object] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.tick.limit": "60s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "2s",
+}
 
 
 # --------------------------------------------------------------------------------------------
@@ -202,8 +217,12 @@ def _dask_client(address: str):
         from distributed import Client
     except ImportError as exc:  # pragma: no cover - dask is a dependency
         raise InputError(f"--scheduler = {address!r}: dask.distributed is not installed ({exc})") from None
+    import dask
+
     try:
-        return Client(address, timeout=f"{SCHEDULER_TIMEOUT_S}s")
+        # this process waits on the batches: its event loop need not tick every 20 ms
+        with dask.config.set({k: v for k, v in LEAN_DASK_WORKER_CONFIG.items() if k.startswith("distributed.admin.")}):
+            return Client(address, timeout=f"{SCHEDULER_TIMEOUT_S}s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(
             f"--scheduler = {address!r}: no Dask scheduler answers there ({exc}); allowed: the address "
