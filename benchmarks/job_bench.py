@@ -121,17 +121,39 @@ def sweep_row(members: int, log=print) -> dict:
         # the workers as docs/sweeps.md says to start them (distributed's profiler and monitors slowed)
         with dask.config.set(LEAN_DASK_WORKER_CONFIG), LocalCluster(
                 n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None) as cluster:
+            cluster_cpu = _cluster_cpu(cluster)
+            c0 = cluster_cpu()
             d = _timed(base + ["--out", str(tmp / "dask"), "--scheduler", cluster.scheduler_address])
+            d["cluster_cpu_s"] = cluster_cpu() - c0
         d.update(_table_facts(tmp / "dask"))
-        d["note"] = "CPU time of the client process only (the cluster's workers are not its children)"
+        d["note"] = ("cpu_s: the client process (magstab sweep); cluster_cpu_s: the workers, their nannies and "
+                     "the scheduler (this process) while it ran")
         row["dask"] = d
-        log(f"sweep {members} dask: {d['wall_s']:.1f} s wall")
+        log(f"sweep {members} dask: {d['wall_s']:.1f} s wall, {d['cpu_s']:.1f} s CPU of the client, "
+            f"{d['cluster_cpu_s']:.1f} s of the cluster")
     steps = row["local"].get("steps_per_member", 0)
     row["trajectory_steps"] = members * steps
     row["load_average_at_end"] = os.getloadavg()
     row["projected_wall_s_2_cores"] = projected_wall_s(row)
     row["targets"] = sweep_targets(row)
     return row
+
+
+def _cluster_cpu(cluster):
+    """A function giving the CPU seconds so far of ``cluster``'s worker processes, their nannies and
+    this process (the scheduler's)."""
+    import psutil
+    from distributed import Client
+
+    with Client(cluster) as c:
+        pids = list(c.run(os.getpid).values())
+    procs = [psutil.Process(p) for p in pids] + [psutil.Process(psutil.Process(p).ppid()) for p in pids]
+    me = psutil.Process()
+
+    def cpu() -> float:
+        return sum(sum(p.cpu_times()[:2]) for p in procs + [me])
+
+    return cpu
 
 
 def sweep_targets(row: dict) -> dict:

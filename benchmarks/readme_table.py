@@ -167,7 +167,14 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
                   f"RK4 steps = {sw['trajectory_steps']:.3g} trajectory-steps; local {loc['wall_s']:.0f} s wall, of which "
                   f"{loc.get('batches_elapsed_s', float('nan')):.0f} s running the batches (the rest: the plan, process "
                   f"start, the table and the summary), {loc['cpu_s']:.0f} s CPU in all; {loc.get('ok', 0):,} of "
-                  f"{loc.get('rows', 0):,} runs ok; Dask {dk['wall_s']:.0f} s wall."]
+                  f"{loc.get('rows', 0):,} runs ok; Dask {dk['wall_s']:.0f} s wall"
+                  + (f", {dk['cpu_s'] + dk['cluster_cpu_s']:.0f} s CPU in all (client {dk['cpu_s']:.0f} s, workers, nannies "
+                     f"and scheduler {dk['cluster_cpu_s']:.0f} s; workers started with `LEAN_DASK_WORKER_CONFIG`, "
+                     f"docs/sweeps.md), {dk.get('ok', 0):,} runs ok. Cores the job had: local "
+                     f"{loc['cpu_s'] / loc['wall_s']:.2f}, Dask {(dk['cpu_s'] + dk['cluster_cpu_s']) / dk['wall_s']:.2f} "
+                     f"(CPU / wall; the rest went to other work on the shared machine): the wall ratio of one run "
+                     f"is as much the machine's load as the path; in CPU, Dask / local = "
+                     f"{(dk['cpu_s'] + dk['cluster_cpu_s']) / loc['cpu_s']:.2f}." if "cluster_cpu_s" in dk else ".")]
         if not full or loc["wall_s"] > 120:
             per = 1e9 * loc["cpu_s"] / max(1, sw["trajectory_steps"])
             target_steps = 10_000 * loc.get("steps_per_member", 0)
@@ -179,7 +186,8 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
                       "batch rows above were measured in another run); the projection is an estimate, not a measurement."]
         if not sw["targets"]["dask no slower"]["met"]:
             lines += ["", f"*Dask (not met)*: {dk['wall_s']:.0f} s against {loc['wall_s']:.0f} s local in this run "
-                      "(run after the local one, at the load above); the cause is not established."]
+                      "(run after the local one, at the load above); distributed's own work beside the batches is "
+                      "measured by `benchmarks/dask_overhead.py` (docs/sweeps.md)."]
     return lines
 
 
