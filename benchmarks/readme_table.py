@@ -179,11 +179,17 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
             per = 1e9 * loc["cpu_s"] / max(1, sw["trajectory_steps"])
             target_steps = 10_000 * loc.get("steps_per_member", 0)
             lanes = f"{kernel_ns:.0f} CPU ns of the integration alone (`magstab-serial` above)" if kernel_ns else "the integration alone"
+            budget = 2e9 * 120 / max(1, target_steps)
             lines += ["", f"*Sweep (not met)*: {per:.0f} CPU ns per trajectory-step in all in this run (integration, "
                       f"judging every logged sample, the plan's validation of every case, process start), against {lanes}; "
                       f"120 s on 2 cores for 10,000 members ({target_steps:.3g} trajectory-steps) allow "
-                      f"{2e9 * 120 / max(1, target_steps):.0f} ns. CPU time under this load is itself inflated (the "
-                      "batch rows above were measured in another run); the projection is an estimate, not a measurement."]
+                      f"{budget:.0f} ns. "
+                      + (f"The job's {loc['cpu_s']:.0f} s of CPU fit that budget: on two free cores it needs at least "
+                         f"{loc['cpu_s'] / 2:.0f} s (its CPU over 2 cores, if nothing waits); it had "
+                         f"{loc['cpu_s'] / loc['wall_s']:.2f} of the cores in this run, the rest taken by other work, so "
+                         "this run does not show the 120 s." if full and per <= budget else
+                         "CPU time under this load is itself inflated (the batch rows above were measured in another "
+                         "run); the projection is an estimate, not a measurement.")]
         if not sw["targets"]["dask no slower"]["met"]:
             lines += ["", f"*Dask (not met)*: {dk['wall_s']:.0f} s against {loc['wall_s']:.0f} s local in this run "
                       "(run after the local one, at the load above); distributed's own work beside the batches is "
