@@ -65,9 +65,8 @@ SCHEDULER_TIMEOUT_S = 10
 #: ``LocalCluster``, or the ``DASK_DISTRIBUTED__...`` environment variables of ``dask worker``).
 #: With distributed's defaults each worker samples its task thread's stack every 10 ms (the
 #: statistical profiler), ticks its event loop every 20 ms and its nanny measures memory every
-#: 100 ms: measured beside 7 s of batches on 2 single-threaded workers, 2.6 s of CPU in the
-#: workers' event loops, the nannies and the scheduler, a third more CPU than the work on a machine
-#: whose cores the batches fill.  These settings bring it to about 0.5 s (docs/sweeps.md).
+#: 100 ms: a quarter more CPU than the batches themselves on a machine whose cores the batches
+#: fill; with these settings 6-8 % (``benchmarks/dask_overhead.py``, numbers in docs/sweeps.md).
 LEAN_DASK_WORKER_CONFIG: dict[str, object] = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
