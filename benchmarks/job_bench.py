@@ -12,7 +12,8 @@
     1.1 +- 0.3 omega0: end to end in a fresh process (plan, batches on 2 local processes, every
     member judged, ``results.parquet`` and ``results.csv`` written, the summary page), and the
     same sweep on a ``distributed.LocalCluster`` of two single-threaded workers started
-    beforehand.  Target: <= 120 s on 2 cores, Dask no slower than local.
+    beforehand with :data:`magstab.validation.sweeps.run.LEAN_DASK_WORKER_CONFIG`.  Target: <= 120 s
+    on 2 cores, Dask no slower than local.
 
 Usage::
 
@@ -112,21 +113,47 @@ def sweep_row(members: int, log=print) -> dict:
         r.update(_table_facts(tmp / "local"))
         row["local"] = r
         log(f"sweep {members} local: {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU (this process's children)")
+        import dask
         from distributed import LocalCluster
 
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None) as cluster:
+        from magstab.validation.sweeps.run import LEAN_DASK_WORKER_CONFIG
+
+        # the workers as docs/sweeps.md says to start them (distributed's profiler and monitors slowed)
+        with dask.config.set(LEAN_DASK_WORKER_CONFIG), LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None) as cluster:
+            cluster_cpu = _cluster_cpu(cluster)
+            c0 = cluster_cpu()
             d = _timed(base + ["--out", str(tmp / "dask"), "--scheduler", cluster.scheduler_address])
+            d["cluster_cpu_s"] = cluster_cpu() - c0
         d.update(_table_facts(tmp / "dask"))
-        d["note"] = "CPU time of the client process only (the cluster's workers are not its children)"
+        d["note"] = ("cpu_s: the client process (magstab sweep); cluster_cpu_s: the workers, their nannies and "
+                     "the scheduler (this process) while it ran")
         row["dask"] = d
-        log(f"sweep {members} dask: {d['wall_s']:.1f} s wall")
+        log(f"sweep {members} dask: {d['wall_s']:.1f} s wall, {d['cpu_s']:.1f} s CPU of the client, "
+            f"{d['cluster_cpu_s']:.1f} s of the cluster")
     steps = row["local"].get("steps_per_member", 0)
     row["trajectory_steps"] = members * steps
     row["load_average_at_end"] = os.getloadavg()
     row["projected_wall_s_2_cores"] = projected_wall_s(row)
     row["targets"] = sweep_targets(row)
     return row
+
+
+def _cluster_cpu(cluster):
+    """A function giving the CPU seconds so far of ``cluster``'s worker processes, their nannies and
+    this process (the scheduler's)."""
+    import psutil
+    from distributed import Client
+
+    with Client(cluster) as c:
+        pids = list(c.run(os.getpid).values())
+    procs = [psutil.Process(p) for p in pids] + [psutil.Process(psutil.Process(p).ppid()) for p in pids]
+    me = psutil.Process()
+
+    def cpu() -> float:
+        return sum(sum(p.cpu_times()[:2]) for p in procs + [me])
+
+    return cpu
 
 
 def sweep_targets(row: dict) -> dict:
