@@ -21,8 +21,13 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
 - ``field_line_trap.axial_torque``: on the sliding surface the torque's component along the spin is
   ``-J omega l . Omega_vec = 0``: to first order in the cone angle the trapped spin is not braked at all;
 - ``field_line_trap.decay_rate``: exactly (any dipole torque is across B), ``d ln|omega|/dt = -Omega_b delta/cos c``
-  with ``delta`` the momentum's lag behind the turning field line: the trap's decay is that lag, of higher order
-  and not derived (the lifetime is left to the run);
+  with ``delta`` the momentum's lag behind the turning field line: the trap's decay is that lag;
+- ``field_line_trap.relay_mean_offset``: a relay acting on information ``tau_d`` old (``s' = a - K sign(s(t - tau_d))``)
+  leaves its variable ``a tau_d`` off the surface on average, whatever its authority ``K``; with the lag's drift the
+  field line's turning, ``...delay_lag``: ``delta = Omega_b tau_d``, ``...delay_decay_rate`` ``-Omega_b^2 tau_d / cos c``
+  and ``...lifetime`` from ``omega_start`` to ``omega_thr``; ``...sampled_delay``: a sampled law's loop delay
+  ``(3 - d) T_s / 2``.  The continuous law has ``tau_d = 0``: no lag and no lifetime at this order (its runs' lag is
+  of higher order, not derived);
 - ``field_line_trap.magnet_cone``: the passive analogue, a magnet along the symmetry axis of a prolate body:
   turning uniformly at ``omega_c`` about the field line (no spin relative to it) with the magnet on a cone,
   ``cos beta = m |B| / ((I_t - I_x) omega_c^2)``; the field is then fixed in the body
@@ -43,9 +48,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from magstab.symbolic.law_symbols import J, m_max, omega
+from magstab.symbolic.law_symbols import J, duty, m_max, omega, omega_start, omega_thr, T_s
 from magstab.symbolic.registry import Derivation, Result
-from magstab.symbolic.symbols import B_mag, Omega_b, magnet_cone, magnet_top, v_par, v_perp
+from magstab.symbolic.symbols import B_mag, Omega_b, magnet_cone, magnet_top, relay, v_par, v_perp
 
 __all__ = ["spin_mean_dipole", "derive"]
 
@@ -180,6 +185,76 @@ def _decay_results() -> list[Result]:
         "higher order, measured by the run (not derived)."), assumptions=small)]
 
 
+def _relay_results(decay: sp.Expr) -> list[Result]:
+    """What sets the lag: a relay acting on information ``tau_d`` old leaves its sliding variable ``a tau_d``
+    behind the surface (``a`` the uncontrolled drift), whatever its authority; hence the lag, decay and lifetime.
+
+    ``decay`` is ``field_line_trap.decay_rate`` (``d ln|omega|/dt`` in ``delta_lag``, ``c_lag``, ``Omega_b``).
+    """
+    tau, a, K = relay
+    # 1-D delayed relay s' = a - K sign(s(t - tau)), 0 < a < K: the limit cycle is four straight segments.
+    # (start value, slope, duration): falls for tau after crossing 0 downward, rises back to 0, rises for tau after
+    # crossing 0 upward, falls back to 0.
+    segs = [(0, -(K - a), tau), (-(K - a) * tau, K + a, (K - a) * tau / (K + a)),
+            (0, K + a, tau), ((K + a) * tau, -(K - a), (K + a) * tau / (K - a))]
+    for (s0, k, d), nxt in zip(segs, segs[1:] + segs[:1]):
+        if sp.simplify(s0 + k * d - nxt[0]) != 0:
+            raise ArithmeticError("delayed relay: the limit cycle's segments do not join")
+    area = sum(s0 * d + k * d**2 / 2 for s0, k, d in segs)
+    period = sum(d for _s0, _k, d in segs)
+    mean = sp.simplify(sp.factor(area) / sp.factor(period))
+    if K in mean.free_symbols:
+        raise ArithmeticError(f"delayed relay: the mean offset {mean} depends on the authority")
+    # the lag coordinate delta = (b_hat - h) . e_Om: with no torque h stays and b_hat turns at Omega_b along e_Om,
+    # so the lag's uncontrolled drift is Omega_b (the law's torque moves h and so delta; the relay's K drops out)
+    t = sp.Symbol("t", real=True)
+    b_hat = sp.Matrix([sp.cos(Omega_b * t), sp.sin(Omega_b * t), 0])
+    h = sp.Matrix([1, 0, 0])
+    e_om = sp.diff(b_hat, t) / Omega_b
+    drift = sp.simplify(sp.diff((b_hat - h).dot(e_om.subs(t, 0)), t).subs(t, 0))
+    lag = mean.subs(a, drift)
+    # the sampled law's loop delay: D_k = (B_k - B_{k-1})/T_s is the mean rate over [t_k - T_s, t_k] (age T_s/2 at
+    # t_k), and its dipole acts over the actuation phase [t_k + (1 - d) T_s, t_k + T_s)
+    x = sp.Symbol("x", positive=True)
+    age = sp.simplify(sp.integrate(T_s / 2 + x, (x, (1 - duty) * T_s, T_s)) / (duty * T_s))
+    dl, cl = (next(s for s in decay.free_symbols if s.name == n) for n in ("delta_lag", "c_lag"))
+    decay_tau = sp.simplify(decay.subs(dl, lag))
+    # lifetime: d omega/dt = omega * decay with c_lag the cone angle Omega_b/omega, from omega_start to omega_thr
+    w = sp.Symbol("omega_l", positive=True)
+    integrand = sp.simplify(1 / (w * decay_tau.subs(cl, Omega_b / w)))
+    life = sp.simplify(-sp.integrate(integrand, (w, omega_thr, omega_start)))
+    relay_premise = ("one relay on a scalar sliding variable with a constant loop delay tau_d and a constant drift a "
+                     "(0 < a < K)",)
+    trap = relay_premise + ("the lag delta_lag is that sliding variable (the spin axis on the trap's sliding surface, "
+                            "field_line_trap.cone_angle), its drift the field line's turning Omega_b",
+                            "spin about a principal axis; the lag small against the cone angle")
+    return [
+        Result("field_line_trap.relay_mean_offset", mean, note=(
+            "Time mean of s on the limit cycle of s' = a - K sign(s(t - tau_d)): the relay switches tau_d after each "
+            "zero crossing, so s overshoots by (K - a) tau_d below and (K + a) tau_d above; the mean is a tau_d, "
+            "independent of the authority K. A law without delay (tau_d = 0, the continuous sign law) leaves no mean "
+            "offset at this order."), assumptions=relay_premise),
+        Result("field_line_trap.delay_lag", lag, note=(
+            "The momentum's lag behind the turning field line when the law acts on information tau_d old: the lag's "
+            "uncontrolled drift is the field line's turning rate Omega_b (derived: h fixed, b_hat turning), so "
+            "field_line_trap.relay_mean_offset gives delta_lag = Omega_b tau_d. Zero for the continuous law."),
+            assumptions=trap),
+        Result("field_line_trap.sampled_delay", age, note=(
+            "Mean age of the information the sampled law acts on: the finite difference over the last period is the "
+            "rate at mid-period, and the dipole is held over the actuation phase (1 - d) T_s .. T_s after the sample; "
+            "the same (3 - d) T_s / 2 as the phase lag in sampled_bdot's torque ratio."),
+            assumptions=("control.sample_period_s = T_s, control.duty_cycle = d",)),
+        Result("field_line_trap.delay_decay_rate", decay_tau, note=(
+            "d ln|omega|/dt of the trapped spin from field_line_trap.decay_rate with the delay's lag "
+            "(field_line_trap.delay_lag): -Omega_b^2 tau_d / cos c_lag."), assumptions=trap),
+        Result("field_line_trap.lifetime", life, note=(
+            "Time for the trapped spin to fall from omega_start to omega_thr under field_line_trap.delay_decay_rate with "
+            "c_lag the cone angle Omega_b/omega: (Ci(Omega_b/omega_thr) - Ci(Omega_b/omega_start)) / (Omega_b^2 tau_d), "
+            "close to ln(omega_start/omega_thr) / (Omega_b^2 tau_d) while the cone is narrow. Unbounded for tau_d = 0: "
+            "the continuous law's lifetime is not set at this order."), assumptions=trap),
+    ]
+
+
 def _magnet_results() -> list[Result]:
     """Passive magnet + rods: the relative equilibrium spinning about the field line, and what the rods see."""
     beta = sp.Symbol("beta_c", positive=True)  # angle between the magnet (symmetry) axis and the field line
@@ -307,5 +382,7 @@ def _top_results() -> list[Result]:
 def derive() -> Derivation:
     """All ``field_line_trap.*`` results."""
     intro = __doc__.split("\n", 2)[2].split("Small parameters:")[0].strip()
+    decay = _decay_results()
     return Derivation(group="field_line_trap", title="The sign law's field-line trap: lock, cone angle, braking",
-                      results=tuple(_momentum_results() + _trap_results() + _decay_results() + _magnet_results()), intro=intro)
+                      results=tuple(_momentum_results() + _trap_results() + decay + _relay_results(decay[0].expr)
+                                    + _magnet_results()), intro=intro)

@@ -96,3 +96,7 @@ magnet_top = (sp.Symbol("omega_p", real=True), sp.Symbol("omega_ax", real=True),
               sp.Symbol("u_cone", real=True), sp.Symbol("E_top", real=True), sp.Symbol("H_field", real=True),
               sp.Symbol("delta_lag", real=True), sp.Symbol("c_lag", real=True))  # ... and the momentum's lag, angle
 register(Omega_f, h_small, *W_weights, *q_profile, B_mag, Omega_b, v_par, v_perp, *magnet_cone, *magnet_top)
+# The trap's delayed relay (field_line_trap.relay_mean_offset, ...delay_lag, ...lifetime): the loop delay of the law's
+# information [s], the sliding variable's uncontrolled drift and the relay's authority (same units as the drift).
+relay = sp.symbols("tau_d a_drift K_relay", positive=True)
+register(*relay)

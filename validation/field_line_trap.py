@@ -8,7 +8,10 @@ largest trapped rate ``(4/pi) m_max |B| / (J Omega_b)`` (``field_line_trap.lock_
 spin axis' moment ``J = h . J h``).  The trapped spin's first-order braking is zero
 (``field_line_trap.axial_torque``); its decay is ``-Omega_b delta / cos c`` exactly
 (``field_line_trap.decay_rate``), with the momentum's lag ``delta`` behind the turning field line, which
-the run measures (the lag, and so the lifetime, is not derived).
+the run measures.  :func:`lag_study` asks what sets that lag: the continuous law at two or three RK4 steps
+(the integrator's share) and the sampled law at two periods, against ``field_line_trap.delay_lag``
+(``delta = Omega_b tau_d``, ``tau_d`` the loop delay ``field_line_trap.sampled_delay``; zero for the continuous law)
+and ``field_line_trap.delay_decay_rate``.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["trap_check", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
+__all__ = ["trap_check", "lag_study", "lag_table", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
            "symmetric_moments", "nutation_mean_angle"]
 
 
@@ -90,6 +93,92 @@ def trap_check(cfg: Any, *, orbits: float | None = None, output_every: int = 10)
             "lag_deg": float(np.degrees(decay_lag[1][sel].mean())),
         })
     return rows
+
+
+def _delay_rows(label: str, step: float, period: float | None, rows: list[dict[str, float]], T_orbit: float,
+                omega0: float) -> dict[str, float | str]:
+    """Means over ``rows`` (per-orbit :func:`trap_check` rows) of the measured and derived lag and decay."""
+    tau = 0.0 if period is None else _registry("field_line_trap.sampled_delay", {"T_s": period, "duty": 1.0})
+    lag_d, dec_d = [], []
+    for r in rows:
+        Ob = r["Omega_b_omega0"] * omega0
+        lag_d.append(_registry("field_line_trap.delay_lag", {"Omega_b": Ob, "tau_d": tau}) if tau > 0 else 0.0)
+        c = math.radians(r["angle_to_field_deg"])
+        dec_d.append(-_registry("field_line_trap.delay_decay_rate", {"Omega_b": Ob, "tau_d": tau, "c_lag": c}) * T_orbit
+                     if tau > 0 else 0.0)
+    lag_m = float(np.mean([r["lag_deg"] for r in rows]))
+    dec_m = float(np.mean([r["decay_along_field_per_orbit"] for r in rows]))
+    return {"run": label, "step_s": step, "T_s": float("nan") if period is None else period, "tau_d_s": tau,
+            "lag_deg": lag_m, "lag_derived_deg": math.degrees(float(np.mean(lag_d))),
+            "decay_per_orbit": dec_m, "decay_derived_per_orbit": float(np.mean(dec_d)),
+            "lag_over_Omega_b_s": math.radians(lag_m) / (float(np.mean([r["Omega_b_omega0"] for r in rows])) * omega0)}
+
+
+def lag_study(case: dict[str, Any], *, steps: tuple[float, ...] = (1.0, 0.5, 0.25),
+              periods: tuple[float, ...] = (1.0, 2.0), first_orbit: int = 3) -> list[dict[str, float | str]]:
+    """What sets the trapped spin's lag: the continuous law at several RK4 steps, the sampled law at several periods.
+
+    Each run is :func:`trap_check` of the case (the continuous law at step ``h``; the sampled law, duty 1, at the
+    case's step); per run the means over orbits ``first_orbit`` to the last of the momentum's measured lag behind
+    the turning field line and of the measured decay of the momentum along it, against the derived
+    ``field_line_trap.delay_lag`` and ``field_line_trap.delay_decay_rate`` with the loop delay
+    ``field_line_trap.sampled_delay`` (0 for the continuous law: derived lag and decay 0 at that order).
+
+    Parameters
+    ----------
+    case : dict
+        A raw continuous sign-law case (as read from its TOML).
+    steps : tuple of float
+        RK4 steps of the continuous runs [s].
+    periods : tuple of float
+        Sample periods of the sampled runs [s] (each at the case's step).
+    first_orbit : int
+        First orbit (1-based) of the window the means are taken over (after the capture).
+
+    Returns
+    -------
+    list of dict
+        One row per run: ``run``, ``step_s``, ``T_s`` (NaN: continuous), ``tau_d_s``, ``lag_deg``,
+        ``lag_derived_deg``, ``decay_per_orbit``, ``decay_derived_per_orbit`` (of the momentum along the field line),
+        ``lag_over_Omega_b_s`` (the measured lag as a delay, ``delta / Omega_b``).
+    """
+    from magstab.validation.cases.config import config_from_dict
+
+    def variant(section: str, **keys: float) -> Any:
+        raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in case.items()}
+        raw[section].update(keys)
+        return config_from_dict(raw, where=f"lag study ({section} {keys})")
+
+    out = []
+    for h in steps:
+        cfg = variant("run", step_s=h)
+        rows = trap_check(cfg, output_every=max(1, int(round(5.0 / h))))
+        out.append(_delay_rows("continuous", h, None, rows[first_orbit - 1:], cfg.orbit.period_s, cfg.orbit.omega0_rad_s))
+    for Ts in periods:
+        cfg = variant("control", sample_period_s=Ts)
+        rows = trap_check(cfg, output_every=max(1, int(round(5.0 / cfg.run.step_s))))
+        out.append(_delay_rows("sampled", cfg.run.step_s, Ts, rows[first_orbit - 1:], cfg.orbit.period_s,
+                               cfg.orbit.omega0_rad_s))
+    return out
+
+
+def lag_table(rows: list[dict[str, float | str]]) -> str:
+    """Markdown table of :func:`lag_study` rows.
+
+    Parameters
+    ----------
+    rows : list of dict
+        From :func:`lag_study`.
+    """
+    head = ("| law | RK4 step [s] | T_s [s] | loop delay tau_d [s] | lag measured [deg] | lag derived Omega_b tau_d [deg] "
+            "| lag / Omega_b [s] | decay measured [1/orbit] | decay derived [1/orbit] |\n|---|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for r in rows:
+        Ts = "—" if math.isnan(float(r["T_s"])) else f"{float(r['T_s']):g}"
+        lines.append(f"| {r['run']} | {float(r['step_s']):g} | {Ts} | {float(r['tau_d_s']):.3g} | {float(r['lag_deg']):.3g} | "
+                     f"{float(r['lag_derived_deg']):.3g} | {float(r['lag_over_Omega_b_s']):.3g} | "
+                     f"{float(r['decay_per_orbit']):.3g} | {float(r['decay_derived_per_orbit']):.3g} |")
+    return "\n".join(lines)
 
 
 def _lag_decay(A: np.ndarray, w: np.ndarray, J: np.ndarray, b_hat: np.ndarray, t: np.ndarray,
@@ -192,9 +281,12 @@ def trap_rows(cfg: Any) -> list[list[str]]:
          "field_line_trap.cone_angle"],
         ["trapped spin: braking", "0 to first order in the cone angle (field_line_trap.axial_torque)",
          "d ln|ω|/dt = −Ω_b δ / cos c exactly (field_line_trap.decay_rate), δ the momentum's lag behind the turning "
-         "field line: the lag is of higher order and not derived"],
-        ["trapped spin: lifetime", "undefined (not derived: it is set by that lag)",
-         "the trap outlasts the linear-braking detumble time; measure it with simulate"],
+         "field line: a law acting on τ_d-old information lags by Ω_b τ_d (field_line_trap.delay_lag); the "
+         "continuous law's τ_d is 0"],
+        ["trapped spin: lifetime", "undefined: unbounded to the order derived, where the continuous law leaves no lag "
+         "(field_line_trap.lifetime with loop delay τ_d = 0)",
+         "full runs lag at higher order (shrinking with the RK4 step, not derived; docs/laws.md): the trap outlasts the "
+         "linear-braking detumble time; measure it with simulate"],
     ]
 
 

@@ -117,6 +117,81 @@ def test_3u_sign_law_decay_is_the_momentum_lag() -> None:
     assert res[1] * 1.3 < res[0], res
 
 
+@pytest.mark.slow
+def test_what_sets_the_trapped_lag(measurement) -> None:
+    """The shipped 3U, orbits 3-6: the continuous law at RK4 steps 1, 0.5, 0.25 s and the sampled law (duty 1) at
+    T_s = 1, 2 s, the measured lag of the momentum behind the turning field line against field_line_trap.delay_lag
+    (delta = Omega_b tau_d, tau_d = field_line_trap.sampled_delay; 0 for the continuous law).
+
+    Continuous law: the lag, expressed as a delay delta/Omega_b, shrinks with the step and converges (first-order
+    extrapolation to h = 0 stays above 0.5 s): part of it is the integrator's, the rest the continuous law's, of an
+    order the delay derivation does not reach. Sampled law: the lag grows in proportion to T_s as derived (the ratio
+    of the two periods' lags within 20 % of 2), but at about twice the derived coefficient (a recorded
+    disagreement: lag/(Omega_b tau_d) between 1.5 and 2.5)."""
+    import tomllib
+
+    from magstab.validation.cases.config import SCENARIO_DIR
+    from magstab.validation.field_line_trap import lag_study
+
+    raw = tomllib.loads((SCENARIO_DIR / "cubesat-3u-bdot-sign.toml").read_text(encoding="utf-8"))
+    rows = lag_study(raw)
+    cont = [r for r in rows if r["run"] == "continuous"]
+    samp = [r for r in rows if r["run"] == "sampled"]
+    d = [r["lag_over_Omega_b_s"] for r in cont]  # steps 1, 0.5, 0.25 s
+    assert d[0] > d[1] > d[2] > 0.0, d
+    assert d[0] - d[1] > d[1] - d[2], d  # converging
+    extrap = 2 * d[2] - d[1]  # first order in h
+    assert extrap > 0.5, d
+    ratio = samp[1]["lag_deg"] / samp[0]["lag_deg"]
+    want = samp[1]["lag_derived_deg"] / samp[0]["lag_derived_deg"]
+    assert abs(ratio / want - 1) < 0.2, (ratio, want)
+    coef = [r["lag_deg"] / r["lag_derived_deg"] for r in samp]
+    assert all(1.5 < c < 2.5 for c in coef), coef
+    for r in rows:
+        assert r["decay_per_orbit"] > 0.0, r
+    for r, h in zip(cont, ("h1", "h05", "h025")):
+        measurement(f"field_line_trap.lag.cont_{h}_s", r["lag_over_Omega_b_s"],
+                    f"3U sign law, continuous, RK4 {r['step_s']:g} s: orbits 3-6 lag / Omega_b [s]")
+        measurement(f"field_line_trap.lag.cont_{h}_decay", r["decay_per_orbit"],
+                    f"3U sign law, continuous, RK4 {r['step_s']:g} s: orbits 3-6 decay along the field line [1/orbit]")
+    measurement("field_line_trap.lag.cont_extrap_s", extrap,
+                "3U sign law, continuous: lag / Omega_b extrapolated to h = 0 (first order, 0.5 and 0.25 s) [s]")
+    for r, k in zip(samp, ("Ts1", "Ts2")):
+        measurement(f"field_line_trap.lag.{k}_deg", r["lag_deg"], f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 3-6 lag [deg]")
+        measurement(f"field_line_trap.lag.{k}_derived_deg", r["lag_derived_deg"],
+                    f"the same from field_line_trap.delay_lag, tau_d = {r['tau_d_s']:g} s [deg]")
+        measurement(f"field_line_trap.lag.{k}_decay", r["decay_per_orbit"],
+                    f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 3-6 decay along the field line [1/orbit]")
+        measurement(f"field_line_trap.lag.{k}_decay_derived", r["decay_derived_per_orbit"],
+                    f"the same from field_line_trap.delay_decay_rate [1/orbit]")
+        measurement(f"field_line_trap.lag.{k}_coef", r["lag_deg"] / r["lag_derived_deg"],
+                    f"T_s = {r['T_s']:g} s: measured over derived lag")
+
+
+def test_delayed_relay_mean_offset_is_the_numerical_relay() -> None:
+    """Independent route: s' = a - K sign(s(t - tau)) stepped in numpy; its long-run mean against
+    field_line_trap.relay_mean_offset (a tau, whatever K), and the lifetime against a quadrature of its decay."""
+    from scipy.integrate import quad
+
+    expr = load("field_line_trap.relay_mean_offset")
+    tau, dt = 1.0, 1e-3
+    for a, K in ((0.1, 1.0), (0.24, 1.0), (0.5, 2.0)):
+        n_d = int(round(tau / dt))
+        s = np.zeros(200_000)
+        s[: n_d + 1] = 0.01
+        for k in range(n_d, s.size - 1):
+            s[k + 1] = s[k] + (a - K * np.sign(s[k - n_d])) * dt
+        got = s[s.size // 4:].mean()
+        want = float(expr.subs({sp.Symbol("a_drift", positive=True): a, sp.Symbol("tau_d", positive=True): tau}))
+        assert got == pytest.approx(want, rel=0.03, abs=2e-3 * K), (a, K)
+    life = load("field_line_trap.lifetime")
+    vals = {"Omega_b": 2e-3, "tau_d": 2.0, "omega_start": math.radians(1.6), "omega_thr": math.radians(0.5)}
+    got = float(life.subs({s_: vals[s_.name] for s_ in life.free_symbols}))
+    rate = lambda w: vals["Omega_b"] ** 2 * vals["tau_d"] / math.cos(vals["Omega_b"] / w)  # d ln w / dt, c = Omega_b/w
+    want = quad(lambda w: 1.0 / (w * rate(w)), vals["omega_thr"], vals["omega_start"])[0]
+    assert got == pytest.approx(want, rel=1e-6)
+
+
 def _rk4_magnet(I: np.ndarray, m: np.ndarray, B: np.ndarray, R: np.ndarray, w: np.ndarray, dt: float, n: int):
     """Independent route: Euler's equations and the DCM (body -> inertial) of a magnet in a fixed field, RK4."""
     Iinv = np.linalg.inv(I)
