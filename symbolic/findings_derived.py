@@ -117,6 +117,7 @@ measurements agree with the derived term within its neglected order (`omega0 T_s
 def _trap() -> str:
     k = "field_line_trap.3u."
     k2 = "field_line_trap.magnet3u."
+    k2l = "field_line_trap.lag."
     return f"""## The sign law's field-line trap
 
 On the shipped 3U (`magstab simulate cubesat-3u-bdot-sign`) the sign law parks the spin axis a few degrees off
@@ -138,8 +139,14 @@ the local field line and hardly brakes it. Averaged over the fast spin (`symboli
 - exactly, for any dipole torque (its component along B is zero), the momentum along the field line changes only
   through the line's turning: `d ln|ω|/dt = {_expr('field_line_trap.decay_rate')}` (`field_line_trap.decay_rate`), with
   `delta_lag` the momentum's lag behind the turning field line and `c_lag` its angle to it. The trap's decay is
-  therefore that lag, which the first-order sliding surface puts at zero; the lag itself is of higher order and
-  **not derived**, so neither is the trap's lifetime (the report says "undefined").
+  therefore that lag, which the first-order sliding surface puts at zero;
+- a relay acting on information `tau_d` old leaves its variable `a tau_d` off its surface on average
+  (`field_line_trap.relay_mean_offset` = {_expr('field_line_trap.relay_mean_offset')}, whatever its authority); the lag's drift is
+  the field line's turning, so `delta_lag` = {_expr('field_line_trap.delay_lag')} (`...delay_lag`), the decay
+  {_expr('field_line_trap.delay_decay_rate')} (`...delay_decay_rate`) and the time from `omega_start` to `omega_thr`
+  {_expr('field_line_trap.lifetime')} (`...lifetime`); the sampled law's loop delay is
+  {_expr('field_line_trap.sampled_delay')} (`...sampled_delay`). The continuous law has `tau_d = 0`: no lag at this
+  order, and its lifetime is unbounded to the order derived (the report says "undefined").
 
 Full run of the 3U, orbits 2–6 (`tests/validation/test_field_line_trap.py`): the measured angle between spin axis
 and field line follows the derived `Omega_b/|ω|` to within {_m(k + 'max_rel_dev', '.1%')} (orbit 6:
@@ -151,8 +158,24 @@ momentum's measured lag behind the turning field line falls from {_m(k + 'lag_or
 {_m(k + 'lag_orbit6_deg', '.2g')}°; with that lag `field_line_trap.decay_rate` gives
 {_m(k + 'decay_from_lag_orbit6', '.2g')} per orbit in orbit 6 against {_m(k + 'decay_along_field_orbit6', '.2g')} measured
 for the momentum along the field line. The remainder is the integrator's: it shrinks when the step is halved (a
-test). The report of a sign-law case (`magstab report`, control-law section) gives its lock rate and cone angle and
-says that the trap's lifetime is undefined (not derived).
+test).
+
+What sets the lag (`field_line_trap.lag_study`, orbits 3–6 of the 3U; slow test `test_what_sets_the_trapped_lag`):
+for the continuous law the lag, as a delay `delta/Omega_b`, is {_m(k2l + 'cont_h1_s', '.3g')}, {_m(k2l + 'cont_h05_s', '.3g')}
+and {_m(k2l + 'cont_h025_s', '.3g')} s at RK4 steps 1, 0.5 and 0.25 s (decay {_m(k2l + 'cont_h1_decay', '.3g')},
+{_m(k2l + 'cont_h05_decay', '.3g')}, {_m(k2l + 'cont_h025_decay', '.3g')} per orbit): part of it is the integrator's
+(it falls as the step shrinks, by less each halving), and the first-order extrapolation to
+`h = 0` leaves {_m(k2l + 'cont_extrap_s', '.3g')} s, which the delay derivation (`tau_d = 0`) does not give: the
+continuous law's own lag is of higher order and **not derived**. For the sampled law (duty 1) the lag is
+{_m(k2l + 'Ts1_deg', '.3g')}° and {_m(k2l + 'Ts2_deg', '.3g')}° at `T_s` = 1 and 2 s against
+{_m(k2l + 'Ts1_derived_deg', '.3g')}° and {_m(k2l + 'Ts2_derived_deg', '.3g')}° derived (`Omega_b tau_d`, `tau_d = T_s`),
+decay {_m(k2l + 'Ts1_decay', '.3g')} and {_m(k2l + 'Ts2_decay', '.3g')} per orbit against
+{_m(k2l + 'Ts1_decay_derived', '.3g')} and {_m(k2l + 'Ts2_decay_derived', '.3g')}: the lag grows in proportion to `T_s`
+as derived, but **disagrees** in its coefficient by a factor {_m(k2l + 'Ts1_coef', '.3g')} and
+{_m(k2l + 'Ts2_coef', '.3g')}, so the derived lifetime is not quoted as the sampled law's. The cause is not established:
+the derivation is one relay on the spin-averaged dipole, while in these runs the torquer on the body's minor axis
+switches many times per turn (a sliding mode of its own) and the other two mostly follow `v_par`. The report of a sign-law case (`magstab report`,
+control-law section) gives its lock rate and cone angle and says that the trap's lifetime is undefined.
 
 **The passive analogue** (magnet + hysteresis rods): a prolate body symmetric about its magnet axis (axial moment
 `I_x`, transverse `I_t`) is a symmetric top in the field. Turning uniformly at `omega_c` about the field line with no
