@@ -166,13 +166,14 @@ and {_m(k2l + 'cont_h025_s', '.3g')} s at RK4 steps 1, 0.5 and 0.25 s (decay {_m
 {_m(k2l + 'cont_h05_decay', '.3g')}, {_m(k2l + 'cont_h025_decay', '.3g')} per orbit): part of it is the integrator's
 (it falls as the step shrinks, by less each halving), and the first-order extrapolation to
 `h = 0` leaves {_m(k2l + 'cont_extrap_s', '.3g')} s, which the delay derivation (`tau_d = 0`) does not give: the
-continuous law's own lag is of higher order and **not derived**. For the sampled law (duty 1) the lag is
-{_m(k2l + 'Ts1_deg', '.3g')}° and {_m(k2l + 'Ts2_deg', '.3g')}° at `T_s` = 1 and 2 s against
-{_m(k2l + 'Ts1_derived_deg', '.3g')}° and {_m(k2l + 'Ts2_derived_deg', '.3g')}° derived (`Omega_b tau_d`, `tau_d = T_s`),
-decay {_m(k2l + 'Ts1_decay', '.3g')} and {_m(k2l + 'Ts2_decay', '.3g')} per orbit against
-{_m(k2l + 'Ts1_decay_derived', '.3g')} and {_m(k2l + 'Ts2_decay_derived', '.3g')}: the lag grows in proportion to `T_s`
-as derived, but **disagrees** in its coefficient by a factor {_m(k2l + 'Ts1_coef', '.3g')} and
-{_m(k2l + 'Ts2_coef', '.3g')}, so the derived lifetime is not quoted as the sampled law's. The cause is not established:
+continuous law's own lag is of higher order and **not derived**. For the sampled law (duty 1) the lag, as a delay,
+is {_m(k2l + 'Ts05_s', '.3g')}, {_m(k2l + 'Ts1_s', '.3g')}, {_m(k2l + 'Ts2_s', '.3g')} and {_m(k2l + 'Ts3_s', '.3g')} s at
+`T_s` = 0.5, 1, 2 and 3 s, against the derived `tau_d = T_s` (at 1 and 2 s: {_m(k2l + 'Ts1_deg', '.3g')}° and
+{_m(k2l + 'Ts2_deg', '.3g')}° measured, {_m(k2l + 'Ts1_derived_deg', '.3g')}° and {_m(k2l + 'Ts2_derived_deg', '.3g')}°
+derived; decay {_m(k2l + 'Ts1_decay', '.3g')} and {_m(k2l + 'Ts2_decay', '.3g')} per orbit against
+{_m(k2l + 'Ts1_decay_derived', '.3g')} and {_m(k2l + 'Ts2_decay_derived', '.3g')}). The lag grows with `T_s` but
+**disagrees** with the derived growth: the measured growth over the derived one is {_m(k2l + 'slope_05_1', '.3g')},
+{_m(k2l + 'slope_1_2', '.3g')} and {_m(k2l + 'slope_2_3', '.3g')} between consecutive periods (derived: 1), so the derived lifetime is not quoted as the sampled law's. The cause is not established:
 the derivation is one relay on the spin-averaged dipole, while in these runs the torquer on the body's minor axis
 switches many times per turn (a sliding mode of its own) and the other two mostly follow `v_par`. The report of a sign-law case (`magstab report`,
 control-law section) gives its lock rate and cone angle and says that the trap's lifetime is undefined.

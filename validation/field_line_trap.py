@@ -115,7 +115,7 @@ def _delay_rows(label: str, step: float, period: float | None, rows: list[dict[s
 
 
 def lag_study(case: dict[str, Any], *, steps: tuple[float, ...] = (1.0, 0.5, 0.25),
-              periods: tuple[float, ...] = (1.0, 2.0), first_orbit: int = 3) -> list[dict[str, float | str]]:
+              periods: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0), first_orbit: int = 3) -> list[dict[str, float | str]]:
     """What sets the trapped spin's lag: the continuous law at several RK4 steps, the sampled law at several periods.
 
     Each run is :func:`trap_check` of the case (the continuous law at step ``h``; the sampled law, duty 1, at the
