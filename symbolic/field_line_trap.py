@@ -237,7 +237,9 @@ def _relay_results(decay: sp.Expr) -> list[Result]:
         Result("field_line_trap.delay_lag", lag, note=(
             "The momentum's lag behind the turning field line when the law acts on information tau_d old: the lag's "
             "uncontrolled drift is the field line's turning rate Omega_b (derived: h fixed, b_hat turning), so "
-            "field_line_trap.relay_mean_offset gives delta_lag = Omega_b tau_d. Zero for the continuous law."),
+            "field_line_trap.relay_mean_offset gives delta_lag = Omega_b tau_d. Zero for the continuous law. Full runs of the "
+            "3U disagree: the continuous law's lag shrinks with the RK4 step but not to zero, and the sampled law's grows "
+            "with T_s faster than Omega_b T_s (validation.field_line_trap.lag_study; numbers in docs/findings-derived.md)."),
             assumptions=trap),
         Result("field_line_trap.sampled_delay", age, note=(
             "Mean age of the information the sampled law acts on: the finite difference over the last period is the "
@@ -251,7 +253,8 @@ def _relay_results(decay: sp.Expr) -> list[Result]:
             "Time for the trapped spin to fall from omega_start to omega_thr under field_line_trap.delay_decay_rate with "
             "c_lag the cone angle Omega_b/omega: (Ci(Omega_b/omega_thr) - Ci(Omega_b/omega_start)) / (Omega_b^2 tau_d), "
             "close to ln(omega_start/omega_thr) / (Omega_b^2 tau_d) while the cone is narrow. Unbounded for tau_d = 0: "
-            "the continuous law's lifetime is not set at this order."), assumptions=trap),
+            "the continuous law's lifetime is not set at this order. Not quoted for a case: the runs' lag is not this "
+            "derivation's (field_line_trap.delay_lag)."), assumptions=trap),
     ]
 
 
