@@ -50,10 +50,9 @@ def _sign_rows(n: dict[str, Any], cfg: Any) -> list[list[str]]:
         rows.append([f"detumble {fmt(n['initial_rate_deg_s'], 3)} → {fmt(n['threshold_deg_s'], 3)} deg/s",
                      f"{fmt(t)} s = {fmt(t / 3600)} h = {fmt(t / P)} orbits", "bdot_sign.detumble_time"])
     rows.append(["small parameter ω0/ω_thr", fmt(n["omega0_over_threshold"]), "the tumble estimate needs it ≪ 1"])
-    if "sampled" not in n:  # the field-line trap is derived for the continuous sign law
-        from magstab.validation.field_line_trap import trap_rows
+    from magstab.validation.field_line_trap import trap_rows  # the field-line trap (continuous and sampled)
 
-        rows += trap_rows(cfg)
+    rows += trap_rows(cfg)
     return rows
 
 

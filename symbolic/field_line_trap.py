@@ -23,11 +23,12 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
 - ``field_line_trap.decay_rate``: exactly (any dipole torque is across B), ``d ln|omega|/dt = -Omega_b delta/cos c``
   with ``delta`` the momentum's lag behind the turning field line: the trap's decay is that lag;
 - ``field_line_trap.relay_mean_offset``: a relay acting on information ``tau_d`` old (``s' = a - K sign(s(t - tau_d))``)
-  leaves its variable ``a tau_d`` off the surface on average, whatever its authority ``K``; with the lag's drift the
-  field line's turning, ``...delay_lag``: ``delta = Omega_b tau_d``, ``...delay_decay_rate`` ``-Omega_b^2 tau_d / cos c``
+  leaves its variable ``a tau_d`` off the surface on average, whatever its authority ``K``; a relay turning with the
+  body at ``omega`` twice that (``...rotating_relay_lag``); with the lag's drift the field line's turning,
+  ``...delay_lag``: ``delta = 2 Omega_b tau_d``, ``...delay_decay_rate`` ``-2 Omega_b^2 tau_d / cos c``
   and ``...lifetime`` from ``omega_start`` to ``omega_thr``; ``...sampled_delay``: a sampled law's loop delay
-  ``(3 - d) T_s / 2``.  The continuous law has ``tau_d = 0``: no lag and no lifetime at this order (its runs' lag is
-  of higher order, not derived);
+  ``(3 - d) T_s / 2``.  The continuous law has ``tau_d = 0``: no lag and no end of the trap at this order (its runs'
+  steady lag is the integrator's discrete sliding mode, of the order of the step);
 - ``field_line_trap.magnet_cone``: the passive analogue, a magnet along the symmetry axis of a prolate body:
   turning uniformly at ``omega_c`` about the field line (no spin relative to it) with the magnet on a cone,
   ``cos beta = m |B| / ((I_t - I_x) omega_c^2)``; the field is then fixed in the body
@@ -212,13 +213,32 @@ def _relay_results(decay: sp.Expr) -> list[Result]:
     h = sp.Matrix([1, 0, 0])
     e_om = sp.diff(b_hat, t) / Omega_b
     drift = sp.simplify(sp.diff((b_hat - h).dot(e_om.subs(t, 0)), t).subs(t, 0))
-    lag = mean.subs(a, drift)
+    # the relay is one body axis (the torquer that switches many times per turn: its direction q turns at omega about
+    # the spin axis); the offset D = s q + rho q_perp, with s = D . q what it senses. s' = a.q - K u + omega rho and
+    # rho' = a.q_perp - omega s: the uncontrolled rho turns into the relay's direction, so the relay's drift is not a.q
+    # alone. With the relay's mean offset s_bar = tau (drift of s), rho's periodic solution gives the mean lag.
+    ph = sp.Symbol("phi_r", real=True)
+    cA, cB, cC = sp.symbols("c_A c_B c_C", real=True)
+    rho = cA * sp.cos(ph) + cB * sp.sin(ph) + cC
+    s_bar = tau * (a * sp.cos(ph) + omega * rho)  # e1 = the drift's direction, q = (cos phi, sin phi)
+    ode = sp.expand(omega * sp.diff(rho, ph) + a * sp.sin(ph) + omega * s_bar)
+    sol = sp.solve([ode.coeff(sp.cos(ph)), ode.coeff(sp.sin(ph)), ode.subs({sp.cos(ph): 0, sp.sin(ph): 0})],
+                   [cA, cB, cC], dict=True)
+    if len(sol) != 1:
+        raise ArithmeticError(f"rotating relay: {sol}")
+    rho, s_bar = rho.subs(sol[0]), s_bar.subs(sol[0])
+    rot_lag = sp.simplify(sp.integrate(-rho * sp.sin(ph) + s_bar * sp.cos(ph), (ph, 0, 2 * sp.pi)) / (2 * sp.pi))
+    rot_cross = sp.simplify(sp.integrate(rho * sp.cos(ph) + s_bar * sp.sin(ph), (ph, 0, 2 * sp.pi)) / (2 * sp.pi))
+    if sp.simplify(sp.series(rot_lag, tau, 0, 2).removeO() - 2 * mean) != 0:
+        raise ArithmeticError(f"rotating relay: lag {rot_lag} is not 2 a tau to first order")
+    lag = sp.simplify(rot_lag.subs(a, drift))
+    lag_first = sp.series(lag, tau, 0, 2).removeO()
     # the sampled law's loop delay: D_k = (B_k - B_{k-1})/T_s is the mean rate over [t_k - T_s, t_k] (age T_s/2 at
     # t_k), and its dipole acts over the actuation phase [t_k + (1 - d) T_s, t_k + T_s)
     x = sp.Symbol("x", positive=True)
     age = sp.simplify(sp.integrate(T_s / 2 + x, (x, (1 - duty) * T_s, T_s)) / (duty * T_s))
     dl, cl = (next(s for s in decay.free_symbols if s.name == n) for n in ("delta_lag", "c_lag"))
-    decay_tau = sp.simplify(decay.subs(dl, lag))
+    decay_tau = sp.simplify(decay.subs(dl, lag_first))
     # lifetime: d omega/dt = omega * decay with c_lag the cone angle Omega_b/omega, from omega_start to omega_thr
     w = sp.Symbol("omega_l", positive=True)
     integrand = sp.simplify(1 / (w * decay_tau.subs(cl, Omega_b / w)))
@@ -226,7 +246,8 @@ def _relay_results(decay: sp.Expr) -> list[Result]:
     relay_premise = ("one relay on a scalar sliding variable with a constant loop delay tau_d and a constant drift a "
                      "(0 < a < K)",)
     trap = relay_premise + ("the lag delta_lag is that sliding variable (the spin axis on the trap's sliding surface, "
-                            "field_line_trap.cone_angle), its drift the field line's turning Omega_b",
+                            "field_line_trap.cone_angle), its drift the field line's turning Omega_b; one body-axis "
+                            "relay turning at omega (field_line_trap.rotating_relay_lag)",
                             "spin about a principal axis; the lag small against the cone angle")
     return [
         Result("field_line_trap.relay_mean_offset", mean, note=(
@@ -234,12 +255,23 @@ def _relay_results(decay: sp.Expr) -> list[Result]:
             "zero crossing, so s overshoots by (K - a) tau_d below and (K + a) tau_d above; the mean is a tau_d, "
             "independent of the authority K. A law without delay (tau_d = 0, the continuous sign law) leaves no mean "
             "offset at this order."), assumptions=relay_premise),
+        Result("field_line_trap.rotating_relay_lag", rot_lag, note=(
+            "Mean offset, along the drift a, of a relay whose direction q turns at omega (one body-axis torquer of a "
+            "spinning body, sensing s = D . q and pushing along q), when its own mean offset is tau times its drift: "
+            "the offset across q (rho) turns into q at omega and doubles the drift the relay sees, so the mean is "
+            "2 a tau / (1 + omega^2 tau^2), twice the fixed relay's (field_line_trap.relay_mean_offset) at small "
+            "omega tau."), assumptions=relay_premise + ("the relay's direction turns uniformly at omega",)),
+        Result("field_line_trap.rotating_relay_cross", rot_cross, note=(
+            "Mean offset of the same relay across the drift: a / (2 omega) at tau = 0. For the trap (a = Omega_b) the "
+            "momentum sits Omega_b/(2 omega) off the spin averaged law's switching surface, towards the field line."),
+            assumptions=relay_premise + ("the relay's direction turns uniformly at omega",)),
         Result("field_line_trap.delay_lag", lag, note=(
             "The momentum's lag behind the turning field line when the law acts on information tau_d old: the lag's "
             "uncontrolled drift is the field line's turning rate Omega_b (derived: h fixed, b_hat turning), so "
-            "field_line_trap.relay_mean_offset gives delta_lag = Omega_b tau_d. Zero for the continuous law. Full runs of the "
-            "3U disagree: the continuous law's lag shrinks with the RK4 step but not to zero, and the sampled law's grows "
-            "with T_s faster than Omega_b T_s (validation.field_line_trap.lag_study; numbers in docs/findings-derived.md)."),
+            "field_line_trap.rotating_relay_lag gives delta_lag = 2 Omega_b tau_d / (1 + omega^2 tau_d^2), with tau_d the "
+            "relay's mean offset per unit drift (the loop delay, for a delayed relay: field_line_trap.relay_mean_offset). "
+            "Zero for the continuous law; a fixed-step integrator's discrete sliding mode has a tau_d of the order of "
+            "its step (not derived here; measured by validation.field_line_trap.lag_study)."),
             assumptions=trap),
         Result("field_line_trap.sampled_delay", age, note=(
             "Mean age of the information the sampled law acts on: the finite difference over the last period is the "
@@ -248,13 +280,12 @@ def _relay_results(decay: sp.Expr) -> list[Result]:
             assumptions=("control.sample_period_s = T_s, control.duty_cycle = d",)),
         Result("field_line_trap.delay_decay_rate", decay_tau, note=(
             "d ln|omega|/dt of the trapped spin from field_line_trap.decay_rate with the delay's lag "
-            "(field_line_trap.delay_lag): -Omega_b^2 tau_d / cos c_lag."), assumptions=trap),
+            "(field_line_trap.delay_lag, first order in omega tau_d): -2 Omega_b^2 tau_d / cos c_lag."), assumptions=trap),
         Result("field_line_trap.lifetime", life, note=(
             "Time for the trapped spin to fall from omega_start to omega_thr under field_line_trap.delay_decay_rate with "
-            "c_lag the cone angle Omega_b/omega: (Ci(Omega_b/omega_thr) - Ci(Omega_b/omega_start)) / (Omega_b^2 tau_d), "
-            "close to ln(omega_start/omega_thr) / (Omega_b^2 tau_d) while the cone is narrow. Unbounded for tau_d = 0: "
-            "the continuous law's lifetime is not set at this order. Not quoted for a case: the runs' lag is not this "
-            "derivation's (field_line_trap.delay_lag)."), assumptions=trap),
+            "c_lag the cone angle Omega_b/omega: (Ci(Omega_b/omega_thr) - Ci(Omega_b/omega_start)) / (2 Omega_b^2 tau_d), "
+            "close to ln(omega_start/omega_thr) / (2 Omega_b^2 tau_d) while the cone is narrow. Unbounded for tau_d = 0: "
+            "the continuous law's trap does not end at this order."), assumptions=trap),
     ]
 
 

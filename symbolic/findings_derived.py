@@ -141,12 +141,14 @@ the local field line and hardly brakes it. Averaged over the fast spin (`symboli
   `delta_lag` the momentum's lag behind the turning field line and `c_lag` its angle to it. The trap's decay is
   therefore that lag, which the first-order sliding surface puts at zero;
 - a relay acting on information `tau_d` old leaves its variable `a tau_d` off its surface on average
-  (`field_line_trap.relay_mean_offset` = {_expr('field_line_trap.relay_mean_offset')}, whatever its authority); the lag's drift is
-  the field line's turning, so `delta_lag` = {_expr('field_line_trap.delay_lag')} (`...delay_lag`), the decay
-  {_expr('field_line_trap.delay_decay_rate')} (`...delay_decay_rate`) and the time from `omega_start` to `omega_thr`
-  {_expr('field_line_trap.lifetime')} (`...lifetime`); the sampled law's loop delay is
-  {_expr('field_line_trap.sampled_delay')} (`...sampled_delay`). The continuous law has `tau_d = 0`: no lag at this
-  order, and its lifetime is unbounded to the order derived (the report says "undefined").
+  (`field_line_trap.relay_mean_offset` = {_expr('field_line_trap.relay_mean_offset')}, whatever its authority); a relay whose
+  direction turns with the body at `omega` (one body-axis torquer of the spinning body) sees the offset across it turn
+  into its own direction, which doubles the drift it must hold: {_expr('field_line_trap.rotating_relay_lag')}
+  (`...rotating_relay_lag`). The lag's drift is the field line's turning, so `delta_lag` =
+  {_expr('field_line_trap.delay_lag')} (`...delay_lag`), the decay {_expr('field_line_trap.delay_decay_rate')}
+  (`...delay_decay_rate`) and the time from `omega_start` to `omega_thr` {_expr('field_line_trap.lifetime')}
+  (`...lifetime`); the sampled law's loop delay is {_expr('field_line_trap.sampled_delay')} (`...sampled_delay`). The
+  continuous law has `tau_d = 0`: no lag, and no end of the trap, at this order (the report says "undefined").
 
 Full run of the 3U, orbits 2–6 (`tests/validation/test_field_line_trap.py`): the measured angle between spin axis
 and field line follows the derived `Omega_b/|ω|` to within {_m(k + 'max_rel_dev', '.1%')} (orbit 6:
@@ -160,23 +162,21 @@ momentum's measured lag behind the turning field line falls from {_m(k + 'lag_or
 for the momentum along the field line. The remainder is the integrator's: it shrinks when the step is halved (a
 test).
 
-What sets the lag (`field_line_trap.lag_study`, orbits 3–6 of the 3U; slow test `test_what_sets_the_trapped_lag`):
-for the continuous law the lag, as a delay `delta/Omega_b`, is {_m(k2l + 'cont_h1_s', '.3g')}, {_m(k2l + 'cont_h05_s', '.3g')}
-and {_m(k2l + 'cont_h025_s', '.3g')} s at RK4 steps 1, 0.5 and 0.25 s (decay {_m(k2l + 'cont_h1_decay', '.3g')},
-{_m(k2l + 'cont_h05_decay', '.3g')}, {_m(k2l + 'cont_h025_decay', '.3g')} per orbit): part of it is the integrator's
-(it falls as the step shrinks, by less each halving), and the first-order extrapolation to
-`h = 0` leaves {_m(k2l + 'cont_extrap_s', '.3g')} s, which the delay derivation (`tau_d = 0`) does not give: the
-continuous law's own lag is of higher order and **not derived**. For the sampled law (duty 1) the lag, as a delay,
-is {_m(k2l + 'Ts05_s', '.3g')}, {_m(k2l + 'Ts1_s', '.3g')}, {_m(k2l + 'Ts2_s', '.3g')} and {_m(k2l + 'Ts3_s', '.3g')} s at
-`T_s` = 0.5, 1, 2 and 3 s, against the derived `tau_d = T_s` (at 1 and 2 s: {_m(k2l + 'Ts1_deg', '.3g')}° and
-{_m(k2l + 'Ts2_deg', '.3g')}° measured, {_m(k2l + 'Ts1_derived_deg', '.3g')}° and {_m(k2l + 'Ts2_derived_deg', '.3g')}°
-derived; decay {_m(k2l + 'Ts1_decay', '.3g')} and {_m(k2l + 'Ts2_decay', '.3g')} per orbit against
-{_m(k2l + 'Ts1_decay_derived', '.3g')} and {_m(k2l + 'Ts2_decay_derived', '.3g')}). The lag grows with `T_s` but
-**disagrees** with the derived growth: the measured growth over the derived one is {_m(k2l + 'slope_05_1', '.3g')},
-{_m(k2l + 'slope_1_2', '.3g')} and {_m(k2l + 'slope_2_3', '.3g')} between consecutive periods (derived: 1), so the derived lifetime is not quoted as the sampled law's. The cause is not established:
-the derivation is one relay on the spin-averaged dipole, while in these runs the torquer on the body's minor axis
-switches many times per turn (a sliding mode of its own) and the other two mostly follow `v_par`. The report of a sign-law case (`magstab report`,
-control-law section) gives its lock rate and cone angle and says that the trap's lifetime is undefined.
+What sets the lag (`field_line_trap.lag_study`: 14 orbits of the 3U, means over orbits 8–14, after the capture and
+the lag's post-capture transient; slow test `test_what_sets_the_trapped_lag`): for the continuous law the steady lag,
+as a delay `delta/Omega_b`, is {_m(k2l + 'cont_h1_s', '.3g')}, {_m(k2l + 'cont_h05_s', '.3g')} and
+{_m(k2l + 'cont_h025_s', '.3g')} s at RK4 steps 1, 0.5 and 0.25 s (decay {_m(k2l + 'cont_h1_decay', '.3g')},
+{_m(k2l + 'cont_h05_decay', '.3g')}, {_m(k2l + 'cont_h025_decay', '.3g')} per orbit): it halves with the step (ratios
+{_m(k2l + 'halving_1_05', '.3g')} and {_m(k2l + 'halving_05_025', '.3g')}), so it is the integrator's discrete sliding
+mode (RK4 through the sign law, `tau_d` of the order of the step; its coefficient is not derived) and the continuous
+law's own lag is zero to the order derived. For the sampled law (duty 1) the lag is {_m(k2l + 'Ts1_deg', '.3g')}° and
+{_m(k2l + 'Ts2_deg', '.3g')}° at `T_s` = 1 and 2 s against {_m(k2l + 'Ts1_derived_deg', '.3g')}° and
+{_m(k2l + 'Ts2_derived_deg', '.3g')}° derived (`2 Omega_b tau_d`, `tau_d = T_s`; ratio {_m(k2l + 'Ts1_ratio', '.3g')} and
+{_m(k2l + 'Ts2_ratio', '.3g')}), its decay {_m(k2l + 'Ts1_decay', '.3g')} and {_m(k2l + 'Ts2_decay', '.3g')} per orbit
+against {_m(k2l + 'Ts1_decay_derived', '.3g')} and {_m(k2l + 'Ts2_decay_derived', '.3g')} derived (the `T_s` = 2 s run
+slows most, so its cone angle `Omega_b/|ω|`, a small parameter of the derivation, is the largest). The report of a sign-law case (`magstab report`,
+control-law section) gives its lock rate and cone angle, says that the continuous law's trap lifetime is undefined,
+and gives a sampled law's (duty 1) from `field_line_trap.lifetime`.
 
 **The passive analogue** (magnet + hysteresis rods): a prolate body symmetric about its magnet axis (axial moment
 `I_x`, transverse `I_t`) is a symmetric top in the field. Turning uniformly at `omega_c` about the field line with no

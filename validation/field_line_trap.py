@@ -10,7 +10,7 @@ spin axis' moment ``J = h . J h``).  The trapped spin's first-order braking is z
 (``field_line_trap.decay_rate``), with the momentum's lag ``delta`` behind the turning field line, which
 the run measures.  :func:`lag_study` asks what sets that lag: the continuous law at two or three RK4 steps
 (the integrator's share) and the sampled law at two periods, against ``field_line_trap.delay_lag``
-(``delta = Omega_b tau_d``, ``tau_d`` the loop delay ``field_line_trap.sampled_delay``; zero for the continuous law)
+(``delta = 2 Omega_b tau_d``, ``tau_d`` the loop delay ``field_line_trap.sampled_delay``; zero for the continuous law)
 and ``field_line_trap.delay_decay_rate``.
 """
 
@@ -102,7 +102,8 @@ def _delay_rows(label: str, step: float, period: float | None, rows: list[dict[s
     lag_d, dec_d = [], []
     for r in rows:
         Ob = r["Omega_b_omega0"] * omega0
-        lag_d.append(_registry("field_line_trap.delay_lag", {"Omega_b": Ob, "tau_d": tau}) if tau > 0 else 0.0)
+        lag_d.append(_registry("field_line_trap.delay_lag", {"Omega_b": Ob, "tau_d": tau,
+                                                             "omega": math.radians(r["rate_deg_s"])}) if tau > 0 else 0.0)
         c = math.radians(r["angle_to_field_deg"])
         dec_d.append(-_registry("field_line_trap.delay_decay_rate", {"Omega_b": Ob, "tau_d": tau, "c_lag": c}) * T_orbit
                      if tau > 0 else 0.0)
@@ -115,7 +116,8 @@ def _delay_rows(label: str, step: float, period: float | None, rows: list[dict[s
 
 
 def lag_study(case: dict[str, Any], *, steps: tuple[float, ...] = (1.0, 0.5, 0.25),
-              periods: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0), first_orbit: int = 3) -> list[dict[str, float | str]]:
+              periods: tuple[float, ...] = (1.0, 2.0), orbits: int = 14,
+              first_orbit: int = 8) -> list[dict[str, float | str]]:
     """What sets the trapped spin's lag: the continuous law at several RK4 steps, the sampled law at several periods.
 
     Each run is :func:`trap_check` of the case (the continuous law at step ``h``; the sampled law, duty 1, at the
@@ -132,8 +134,11 @@ def lag_study(case: dict[str, Any], *, steps: tuple[float, ...] = (1.0, 0.5, 0.2
         RK4 steps of the continuous runs [s].
     periods : tuple of float
         Sample periods of the sampled runs [s] (each at the case's step).
+    orbits : int
+        Run length [orbits].
     first_orbit : int
-        First orbit (1-based) of the window the means are taken over (after the capture).
+        First orbit (1-based) of the window the means are taken over: after the capture and after the lag's
+        post-capture transient (on the shipped 3U it falls over orbits 2-7).
 
     Returns
     -------
@@ -146,7 +151,9 @@ def lag_study(case: dict[str, Any], *, steps: tuple[float, ...] = (1.0, 0.5, 0.2
 
     def variant(section: str, **keys: float) -> Any:
         raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in case.items()}
-        raw[section].update(keys)
+        raw.setdefault("run", {})
+        raw["run"] = {**raw["run"], "orbits": float(orbits)}
+        raw[section] = {**raw[section], **keys}
         return config_from_dict(raw, where=f"lag study ({section} {keys})")
 
     out = []
@@ -170,7 +177,7 @@ def lag_table(rows: list[dict[str, float | str]]) -> str:
     rows : list of dict
         From :func:`lag_study`.
     """
-    head = ("| law | RK4 step [s] | T_s [s] | loop delay tau_d [s] | lag measured [deg] | lag derived Omega_b tau_d [deg] "
+    head = ("| law | RK4 step [s] | T_s [s] | loop delay tau_d [s] | lag measured [deg] | lag derived 2 Omega_b tau_d [deg] "
             "| lag / Omega_b [s] | decay measured [1/orbit] | decay derived [1/orbit] |\n|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for r in rows:
@@ -271,7 +278,8 @@ def trap_rows(cfg: Any) -> list[list[str]]:
     from magstab.validation.document import fmt
 
     n = trap_numbers(cfg)
-    return [
+    life = _sampled_lifetime_row(cfg, n)
+    rows = [
         ["field-line trap: largest trapped rate (4/π) m_max |B| / (J Ω_b)",
          f"{fmt(n['lock_rate_deg_s'])} deg/s (J = {fmt(n['J_kg_m2'])} kg m², ⟨|B|⟩ = {fmt(n['B_mean_T'] * 1e9)} nT, "
          f"field turning Ω_b = {fmt(n['Omega_b_omega0'])} ω0)",
@@ -281,13 +289,48 @@ def trap_rows(cfg: Any) -> list[list[str]]:
          "field_line_trap.cone_angle"],
         ["trapped spin: braking", "0 to first order in the cone angle (field_line_trap.axial_torque)",
          "d ln|ω|/dt = −Ω_b δ / cos c exactly (field_line_trap.decay_rate), δ the momentum's lag behind the turning "
-         "field line: a law acting on τ_d-old information lags by Ω_b τ_d (field_line_trap.delay_lag); the "
+         "field line: a law acting on τ_d-old information lags by 2 Ω_b τ_d (field_line_trap.delay_lag); the "
          "continuous law's τ_d is 0"],
+    ]
+    if life is not None:
+        return rows + [life]
+    return rows + [
         ["trapped spin: lifetime", "undefined: unbounded to the order derived, where the continuous law leaves no lag "
          "(field_line_trap.lifetime with loop delay τ_d = 0)",
-         "full runs lag at higher order (shrinking with the RK4 step, not derived; docs/laws.md): the trap outlasts the "
-         "linear-braking detumble time; measure it with simulate"],
+         "a fixed-step run's steady lag is its integrator's (of the order of the step, its coefficient not derived; "
+         "docs/laws.md), so its trap ends "
+         "sooner than the law's: the trap outlasts the linear-braking detumble time"],
     ]
+
+
+def _sampled_lifetime_row(cfg: Any, n: dict[str, float]) -> list[str] | None:
+    """The sampled law's derived trap lifetime row (None for the continuous law).
+
+    From the rate the trap holds (the lock rate, or the initial rate when lower) to the 0.5 deg/s of the cone-angle
+    row, with the loop delay ``field_line_trap.sampled_delay``; checked against full runs at duty 1 only, so a
+    duty below 1 gets "does not apply".
+    """
+    from magstab.validation.document import fmt
+
+    if not cfg.control.sampled:
+        return None
+    T_s, d = float(cfg.control.sample_period_s), float(cfg.control.duty_cycle)
+    name = "trapped spin: lifetime (sampled law)"
+    if d < 1.0:
+        return [name, "does not apply: derived and checked for duty 1 only (the lock rate with torquers off part of "
+                      "each period is not derived)", "field_line_trap.lifetime"]
+    tau = _registry("field_line_trap.sampled_delay", {"T_s": T_s, "duty": d})
+    w1 = math.radians(min(n["lock_rate_deg_s"], n["initial_rate_deg_s"]))
+    w2 = math.radians(0.5)
+    if w1 <= w2:
+        return [name, "does not apply: the trap holds no rate above 0.5 deg/s", "field_line_trap.lifetime"]
+    t = _registry("field_line_trap.lifetime", {"Omega_b": n["Omega_b_rad_s"], "tau_d": tau, "omega_start": w1,
+                                               "omega_thr": w2})
+    P = cfg.orbit.period_s
+    return [name, f"{fmt(t / 3600)} h = {fmt(t / P)} orbits from {fmt(math.degrees(w1))} to 0.5 deg/s "
+                  f"(loop delay τ_d = {fmt(tau)} s)",
+            "field_line_trap.lifetime, δ = 2 Ω_b τ_d (field_line_trap.delay_lag; full runs at T_s = 1, 2 s, duty 1: "
+            "docs/laws.md); an upper bound when the trap captures below the lock rate"]
 
 
 #: The passive check's case: a prolate 3U with a magnet along its long (minimum-moment) axis, no rods.

@@ -37,3 +37,14 @@ def test_claims_shown():
 def test_continuous_sign_law_says_the_field_line_trap() -> None:
     s = _md(law_section(case("t", control={"law": "bdot-sign", "max_dipole_A_m2": 3e-4}, inclination_deg=51.6)))
     assert "field-line trap" in s and "deg/s" in s and "cone angle" in s and "not derived" in s
+
+
+def test_sampled_sign_law_gives_the_derived_trap_lifetime_at_duty_one() -> None:
+    """The sampled sign law's trap lifetime is field_line_trap.lifetime with the loop delay T_s (duty 1) in hours and
+    orbits; below duty 1 (not checked against runs) the row says it does not apply."""
+    one = _md(law_section(case("s1", control={"law": "bdot-sign", "max_dipole_A_m2": 0.2, "sample_period_s": 1.0},
+                               inclination_deg=51.6)))
+    assert "trapped spin: lifetime (sampled law)" in one and "orbits from" in one and "τ_d = 1 s" in one
+    half = _md(law_section(case("s2", control={"law": "bdot-sign", "max_dipole_A_m2": 0.2, "sample_period_s": 2.0,
+                                               "duty_cycle": 0.5}, inclination_deg=51.6)))
+    assert "does not apply: derived and checked for duty 1 only" in half

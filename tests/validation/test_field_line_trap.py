@@ -119,14 +119,15 @@ def test_3u_sign_law_decay_is_the_momentum_lag() -> None:
 
 @pytest.mark.slow
 def test_what_sets_the_trapped_lag(measurement) -> None:
-    """The shipped 3U, orbits 3-6: the continuous law at RK4 steps 1, 0.5, 0.25 s and the sampled law (duty 1) at
-    T_s = 0.5, 1, 2, 3 s, the measured lag of the momentum behind the turning field line against
-    field_line_trap.delay_lag (delta = Omega_b tau_d, tau_d = field_line_trap.sampled_delay; 0 for the continuous law).
+    """The shipped 3U, 14 orbits, means over orbits 8-14 (after the capture and the lag's post-capture transient):
+    the continuous law at RK4 steps 1, 0.5, 0.25 s and the sampled law (duty 1) at T_s = 1, 2 s, the measured lag of
+    the momentum behind the turning field line against field_line_trap.delay_lag (delta = 2 Omega_b tau_d,
+    tau_d = field_line_trap.sampled_delay; 0 for the continuous law).
 
-    Continuous law: the lag, expressed as a delay delta/Omega_b, shrinks with the step and converges (first-order
-    extrapolation to h = 0 stays above 0.5 s): part of it is the integrator's, the rest the continuous law's, of an
-    order the delay derivation does not reach. Sampled law: the lag grows with T_s, faster than derived (a recorded
-    disagreement: between T_s = 1 and 2 s the measured lag grows by 1.5 to 2.5 times the derived growth)."""
+    Continuous law: the steady lag is the integrator's: it halves when the step is halved (ratio within 25 % of 2)
+    and at 0.25 s is below 0.5 s as a delay, as tau_d = 0 says of the continuous law itself. Sampled law: the lag is
+    the derived 2 Omega_b tau_d within 20 % (the derivation's small parameter, the cone angle Omega_b/omega, grows as
+    the sampled runs slow, most at T_s = 2 s)."""
     import tomllib
 
     from magstab.validation.cases.config import SCENARIO_DIR
@@ -138,38 +139,56 @@ def test_what_sets_the_trapped_lag(measurement) -> None:
     samp = [r for r in rows if r["run"] == "sampled"]
     d = [r["lag_over_Omega_b_s"] for r in cont]  # steps 1, 0.5, 0.25 s
     assert d[0] > d[1] > d[2] > 0.0, d
-    assert d[0] - d[1] > d[1] - d[2], d  # converging
-    extrap = 2 * d[2] - d[1]  # first order in h
-    assert extrap > 0.5, d
-    lags = [r["lag_deg"] for r in samp]  # T_s = 0.5, 1, 2, 3 s
-    assert all(x < y for x, y in zip(lags, lags[1:])), lags
-    slopes = [(samp[j + 1]["lag_deg"] - samp[j]["lag_deg"]) / (samp[j + 1]["lag_derived_deg"] - samp[j]["lag_derived_deg"])
-              for j in range(len(samp) - 1)]
-    assert 1.5 < slopes[1] < 2.5, slopes  # the recorded disagreement (derived: 1)
+    halving = [d[0] / d[1], d[1] / d[2]]
+    assert all(abs(x / 2 - 1) < 0.25 for x in halving), halving
+    assert d[2] < 0.5, d
+    ratios = [r["lag_deg"] / r["lag_derived_deg"] for r in samp]  # T_s = 1, 2 s
+    assert all(abs(x - 1) < 0.2 for x in ratios), ratios
     for r in rows:
         assert r["decay_per_orbit"] > 0.0, r
     for r, h in zip(cont, ("h1", "h05", "h025")):
         measurement(f"field_line_trap.lag.cont_{h}_s", r["lag_over_Omega_b_s"],
-                    f"3U sign law, continuous, RK4 {r['step_s']:g} s: orbits 3-6 lag / Omega_b [s]")
+                    f"3U sign law, continuous, RK4 {r['step_s']:g} s: orbits 8-14 lag / Omega_b [s]")
         measurement(f"field_line_trap.lag.cont_{h}_decay", r["decay_per_orbit"],
-                    f"3U sign law, continuous, RK4 {r['step_s']:g} s: orbits 3-6 decay along the field line [1/orbit]")
-    measurement("field_line_trap.lag.cont_extrap_s", extrap,
-                "3U sign law, continuous: lag / Omega_b extrapolated to h = 0 (first order, 0.5 and 0.25 s) [s]")
-    for j, k in enumerate(("05_1", "1_2", "2_3")):
-        measurement(f"field_line_trap.lag.slope_{k}", slopes[j],
-                    f"sampled sign law: growth of the measured lag over the derived one, T_s {k.replace('_', ' to ')} s")
-    for r, k in zip(samp, ("Ts05", "Ts1", "Ts2", "Ts3")):
-        measurement(f"field_line_trap.lag.{k}_deg", r["lag_deg"], f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 3-6 lag [deg]")
+                    f"3U sign law, continuous, RK4 {r['step_s']:g} s: orbits 8-14 decay along the field line [1/orbit]")
+    for j, (k, what) in enumerate((("1_05", "1 and 0.5"), ("05_025", "0.5 and 0.25"))):
+        measurement(f"field_line_trap.lag.halving_{k}", halving[j],
+                    f"3U sign law, continuous, orbits 8-14: ratio of the lags at RK4 steps {what} s")
+    for x, k in zip(ratios, ("Ts1", "Ts2")):
+        measurement(f"field_line_trap.lag.{k}_ratio", x, "sampled sign law, orbits 8-14: measured over derived lag")
+    for r, k in zip(samp, ("Ts1", "Ts2")):
+        measurement(f"field_line_trap.lag.{k}_deg", r["lag_deg"], f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 8-14 lag [deg]")
         measurement(f"field_line_trap.lag.{k}_s", r["lag_over_Omega_b_s"],
-                    f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 3-6 lag / Omega_b [s]")
+                    f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 8-14 lag / Omega_b [s]")
         measurement(f"field_line_trap.lag.{k}_derived_deg", r["lag_derived_deg"],
                     f"the same from field_line_trap.delay_lag, tau_d = {r['tau_d_s']:g} s [deg]")
         measurement(f"field_line_trap.lag.{k}_decay", r["decay_per_orbit"],
-                    f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 3-6 decay along the field line [1/orbit]")
+                    f"3U sampled sign law, T_s = {r['T_s']:g} s: orbits 8-14 decay along the field line [1/orbit]")
         measurement(f"field_line_trap.lag.{k}_decay_derived", r["decay_derived_per_orbit"],
                     f"the same from field_line_trap.delay_decay_rate [1/orbit]")
-        measurement(f"field_line_trap.lag.{k}_coef", r["lag_deg"] / r["lag_derived_deg"],
-                    f"T_s = {r['T_s']:g} s: measured over derived lag")
+
+
+def test_rotating_relay_lag_is_the_numerical_relay() -> None:
+    """Independent route: D' = a e1 - K sign(D(t - tau) . q(t - tau)) q(t), q turning at omega, stepped in numpy; its
+    long-run mean along and across the drift against field_line_trap.rotating_relay_lag and ...rotating_relay_cross.
+    Within 10 %: the derivation takes the relay's own cycle (about 4 tau here) as short against the turn, and the
+    effect tested, the doubling against the fixed relay's a tau, is 100 %."""
+    lag, cross = load("field_line_trap.rotating_relay_lag"), load("field_line_trap.rotating_relay_cross")
+    a, K, w, tau, dt = 0.3, 1.0, 0.1, 1.0, 2e-3
+    n, nd = 400_000, int(round(tau / dt))
+    t = np.arange(n) * dt
+    q = np.stack([np.cos(w * t), np.sin(w * t)], 1)
+    D = np.zeros((n, 2))
+    D[: nd + 1] = [0.0, 0.01]
+    for k in range(nd, n - 1):
+        u = math.copysign(1.0, D[k - nd, 0] * q[k - nd, 0] + D[k - nd, 1] * q[k - nd, 1])
+        D[k + 1, 0] = D[k, 0] + (a - K * u * q[k, 0]) * dt
+        D[k + 1, 1] = D[k, 1] - K * u * q[k, 1] * dt
+    got = D[n // 4:].mean(axis=0)
+    bind = {"a_drift": a, "tau_d": tau, "omega": w}
+    want = [float(e.subs({s_: bind[s_.name] for s_ in e.free_symbols})) for e in (lag, cross)]
+    assert got[0] == pytest.approx(want[0], rel=0.1) and got[1] == pytest.approx(want[1], rel=0.1), (got, want)
+    assert got[0] > 1.5 * a * tau  # not the fixed relay's a tau
 
 
 def test_delayed_relay_mean_offset_is_the_numerical_relay() -> None:
@@ -191,7 +210,7 @@ def test_delayed_relay_mean_offset_is_the_numerical_relay() -> None:
     life = load("field_line_trap.lifetime")
     vals = {"Omega_b": 2e-3, "tau_d": 2.0, "omega_start": math.radians(1.6), "omega_thr": math.radians(0.5)}
     got = float(life.subs({s_: vals[s_.name] for s_ in life.free_symbols}))
-    rate = lambda w: vals["Omega_b"] ** 2 * vals["tau_d"] / math.cos(vals["Omega_b"] / w)  # d ln w / dt, c = Omega_b/w
+    rate = lambda w: 2 * vals["Omega_b"] ** 2 * vals["tau_d"] / math.cos(vals["Omega_b"] / w)  # -d ln w/dt, c = Omega_b/w
     want = quad(lambda w: 1.0 / (w * rate(w)), vals["omega_thr"], vals["omega_start"])[0]
     assert got == pytest.approx(want, rel=1e-6)
 
