@@ -174,7 +174,10 @@ law's own lag is zero to the order derived. For the sampled law (duty 1) the lag
 {_m(k2l + 'Ts2_derived_deg', '.3g')}° derived (`2 Omega_b tau_d`, `tau_d = T_s`; ratio {_m(k2l + 'Ts1_ratio', '.3g')} and
 {_m(k2l + 'Ts2_ratio', '.3g')}), its decay {_m(k2l + 'Ts1_decay', '.3g')} and {_m(k2l + 'Ts2_decay', '.3g')} per orbit
 against {_m(k2l + 'Ts1_decay_derived', '.3g')} and {_m(k2l + 'Ts2_decay_derived', '.3g')} derived (the `T_s` = 2 s run
-slows most, so its cone angle `Omega_b/|ω|`, a small parameter of the derivation, is the largest). The report of a sign-law case (`magstab report`,
+slows most, so its cone angle `Omega_b/|ω|`, a small parameter of the derivation, is the largest). The sampled law's
+`tau_d` is taken as the mean age of its information, which is the delayed relay's derived offset per unit drift; for
+the sampled relay itself (difference of two samples, dipole held) that offset is not derived, so the agreement rests
+on these runs. The report of a sign-law case (`magstab report`,
 control-law section) gives its lock rate and cone angle, says that the continuous law's trap lifetime is undefined,
 and gives a sampled law's (duty 1) from `field_line_trap.lifetime`.
 
