@@ -8,7 +8,10 @@ largest trapped rate ``(4/pi) m_max |B| / (J Omega_b)`` (``field_line_trap.lock_
 spin axis' moment ``J = h . J h``).  The trapped spin's first-order braking is zero
 (``field_line_trap.axial_torque``); its decay is ``-Omega_b delta / cos c`` exactly
 (``field_line_trap.decay_rate``), with the momentum's lag ``delta`` behind the turning field line, which
-the run measures (the lag, and so the lifetime, is not derived).
+the run measures.  :func:`lag_study` asks what sets that lag: the continuous law at two or three RK4 steps
+(the integrator's share) and the sampled law at two periods, against ``field_line_trap.delay_lag``
+(``delta = 2 Omega_b tau_d``, ``tau_d`` the loop delay ``field_line_trap.sampled_delay``; zero for the continuous law)
+and ``field_line_trap.delay_decay_rate``.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["trap_check", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
+__all__ = ["trap_check", "lag_study", "lag_table", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
            "symmetric_moments", "nutation_mean_angle"]
 
 
@@ -90,6 +93,99 @@ def trap_check(cfg: Any, *, orbits: float | None = None, output_every: int = 10)
             "lag_deg": float(np.degrees(decay_lag[1][sel].mean())),
         })
     return rows
+
+
+def _delay_rows(label: str, step: float, period: float | None, rows: list[dict[str, float]], T_orbit: float,
+                omega0: float) -> dict[str, float | str]:
+    """Means over ``rows`` (per-orbit :func:`trap_check` rows) of the measured and derived lag and decay."""
+    tau = 0.0 if period is None else _registry("field_line_trap.sampled_delay", {"T_s": period, "duty": 1.0})
+    lag_d, dec_d = [], []
+    for r in rows:
+        Ob = r["Omega_b_omega0"] * omega0
+        lag_d.append(_registry("field_line_trap.delay_lag", {"Omega_b": Ob, "tau_d": tau,
+                                                             "omega": math.radians(r["rate_deg_s"])}) if tau > 0 else 0.0)
+        c = math.radians(r["angle_to_field_deg"])
+        dec_d.append(-_registry("field_line_trap.delay_decay_rate", {"Omega_b": Ob, "tau_d": tau, "c_lag": c}) * T_orbit
+                     if tau > 0 else 0.0)
+    lag_m = float(np.mean([r["lag_deg"] for r in rows]))
+    dec_m = float(np.mean([r["decay_along_field_per_orbit"] for r in rows]))
+    return {"run": label, "step_s": step, "T_s": float("nan") if period is None else period, "tau_d_s": tau,
+            "lag_deg": lag_m, "lag_derived_deg": math.degrees(float(np.mean(lag_d))),
+            "decay_per_orbit": dec_m, "decay_derived_per_orbit": float(np.mean(dec_d)),
+            "lag_over_Omega_b_s": math.radians(lag_m) / (float(np.mean([r["Omega_b_omega0"] for r in rows])) * omega0)}
+
+
+def lag_study(case: dict[str, Any], *, steps: tuple[float, ...] = (1.0, 0.5, 0.25),
+              periods: tuple[float, ...] = (1.0, 2.0), orbits: int = 14,
+              first_orbit: int = 8) -> list[dict[str, float | str]]:
+    """What sets the trapped spin's lag: the continuous law at several RK4 steps, the sampled law at several periods.
+
+    Each run is :func:`trap_check` of the case (the continuous law at step ``h``; the sampled law, duty 1, at the
+    case's step); per run the means over orbits ``first_orbit`` to the last of the momentum's measured lag behind
+    the turning field line and of the measured decay of the momentum along it, against the derived
+    ``field_line_trap.delay_lag`` and ``field_line_trap.delay_decay_rate`` with the loop delay
+    ``field_line_trap.sampled_delay`` (0 for the continuous law: derived lag and decay 0 at that order).
+
+    Parameters
+    ----------
+    case : dict
+        A raw continuous sign-law case (as read from its TOML).
+    steps : tuple of float
+        RK4 steps of the continuous runs [s].
+    periods : tuple of float
+        Sample periods of the sampled runs [s] (each at the case's step).
+    orbits : int
+        Run length [orbits].
+    first_orbit : int
+        First orbit (1-based) of the window the means are taken over: after the capture and after the lag's
+        post-capture transient (on the shipped 3U it falls over orbits 2-7).
+
+    Returns
+    -------
+    list of dict
+        One row per run: ``run``, ``step_s``, ``T_s`` (NaN: continuous), ``tau_d_s``, ``lag_deg``,
+        ``lag_derived_deg``, ``decay_per_orbit``, ``decay_derived_per_orbit`` (of the momentum along the field line),
+        ``lag_over_Omega_b_s`` (the measured lag as a delay, ``delta / Omega_b``).
+    """
+    from magstab.validation.cases.config import config_from_dict
+
+    def variant(section: str, **keys: float) -> Any:
+        raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in case.items()}
+        raw.setdefault("run", {})
+        raw["run"] = {**raw["run"], "orbits": float(orbits)}
+        raw[section] = {**raw[section], **keys}
+        return config_from_dict(raw, where=f"lag study ({section} {keys})")
+
+    out = []
+    for h in steps:
+        cfg = variant("run", step_s=h)
+        rows = trap_check(cfg, output_every=max(1, int(round(5.0 / h))))
+        out.append(_delay_rows("continuous", h, None, rows[first_orbit - 1:], cfg.orbit.period_s, cfg.orbit.omega0_rad_s))
+    for Ts in periods:
+        cfg = variant("control", sample_period_s=Ts)
+        rows = trap_check(cfg, output_every=max(1, int(round(5.0 / cfg.run.step_s))))
+        out.append(_delay_rows("sampled", cfg.run.step_s, Ts, rows[first_orbit - 1:], cfg.orbit.period_s,
+                               cfg.orbit.omega0_rad_s))
+    return out
+
+
+def lag_table(rows: list[dict[str, float | str]]) -> str:
+    """Markdown table of :func:`lag_study` rows.
+
+    Parameters
+    ----------
+    rows : list of dict
+        From :func:`lag_study`.
+    """
+    head = ("| law | RK4 step [s] | T_s [s] | loop delay tau_d [s] | lag measured [deg] | lag derived 2 Omega_b tau_d [deg] "
+            "| lag / Omega_b [s] | decay measured [1/orbit] | decay derived [1/orbit] |\n|---|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for r in rows:
+        Ts = "—" if math.isnan(float(r["T_s"])) else f"{float(r['T_s']):g}"
+        lines.append(f"| {r['run']} | {float(r['step_s']):g} | {Ts} | {float(r['tau_d_s']):.3g} | {float(r['lag_deg']):.3g} | "
+                     f"{float(r['lag_derived_deg']):.3g} | {float(r['lag_over_Omega_b_s']):.3g} | "
+                     f"{float(r['decay_per_orbit']):.3g} | {float(r['decay_derived_per_orbit']):.3g} |")
+    return "\n".join(lines)
 
 
 def _lag_decay(A: np.ndarray, w: np.ndarray, J: np.ndarray, b_hat: np.ndarray, t: np.ndarray,
@@ -182,7 +278,8 @@ def trap_rows(cfg: Any) -> list[list[str]]:
     from magstab.validation.document import fmt
 
     n = trap_numbers(cfg)
-    return [
+    life = _sampled_lifetime_row(cfg, n)
+    rows = [
         ["field-line trap: largest trapped rate (4/π) m_max |B| / (J Ω_b)",
          f"{fmt(n['lock_rate_deg_s'])} deg/s (J = {fmt(n['J_kg_m2'])} kg m², ⟨|B|⟩ = {fmt(n['B_mean_T'] * 1e9)} nT, "
          f"field turning Ω_b = {fmt(n['Omega_b_omega0'])} ω0)",
@@ -192,10 +289,48 @@ def trap_rows(cfg: Any) -> list[list[str]]:
          "field_line_trap.cone_angle"],
         ["trapped spin: braking", "0 to first order in the cone angle (field_line_trap.axial_torque)",
          "d ln|ω|/dt = −Ω_b δ / cos c exactly (field_line_trap.decay_rate), δ the momentum's lag behind the turning "
-         "field line: the lag is of higher order and not derived"],
-        ["trapped spin: lifetime", "undefined (not derived: it is set by that lag)",
-         "the trap outlasts the linear-braking detumble time; measure it with simulate"],
+         "field line: a law acting on τ_d-old information lags by 2 Ω_b τ_d (field_line_trap.delay_lag); the "
+         "continuous law's τ_d is 0"],
     ]
+    if life is not None:
+        return rows + [life]
+    return rows + [
+        ["trapped spin: lifetime", "undefined: unbounded to the order derived, where the continuous law leaves no lag "
+         "(field_line_trap.lifetime with loop delay τ_d = 0)",
+         "a fixed-step run's steady lag is its integrator's (of the order of the step, its coefficient not derived; "
+         "docs/laws.md), so its trap ends "
+         "sooner than the law's: the trap outlasts the linear-braking detumble time"],
+    ]
+
+
+def _sampled_lifetime_row(cfg: Any, n: dict[str, float]) -> list[str] | None:
+    """The sampled law's derived trap lifetime row (None for the continuous law).
+
+    From the rate the trap holds (the lock rate, or the initial rate when lower) to the 0.5 deg/s of the cone-angle
+    row, with the loop delay ``field_line_trap.sampled_delay``; checked against full runs at duty 1 only, so a
+    duty below 1 gets "does not apply".
+    """
+    from magstab.validation.document import fmt
+
+    if not cfg.control.sampled:
+        return None
+    T_s, d = float(cfg.control.sample_period_s), float(cfg.control.duty_cycle)
+    name = "trapped spin: lifetime (sampled law)"
+    if d < 1.0:
+        return [name, "does not apply: derived and checked for duty 1 only (the lock rate with torquers off part of "
+                      "each period is not derived)", "field_line_trap.lifetime"]
+    tau = _registry("field_line_trap.sampled_delay", {"T_s": T_s, "duty": d})
+    w1 = math.radians(min(n["lock_rate_deg_s"], n["initial_rate_deg_s"]))
+    w2 = math.radians(0.5)
+    if w1 <= w2:
+        return [name, "does not apply: the trap holds no rate above 0.5 deg/s", "field_line_trap.lifetime"]
+    t = _registry("field_line_trap.lifetime", {"Omega_b": n["Omega_b_rad_s"], "tau_d": tau, "omega_start": w1,
+                                               "omega_thr": w2})
+    P = cfg.orbit.period_s
+    return [name, f"{fmt(t / 3600)} h = {fmt(t / P)} orbits from {fmt(math.degrees(w1))} to 0.5 deg/s "
+                  f"(loop delay τ_d = {fmt(tau)} s)",
+            "field_line_trap.lifetime, δ = 2 Ω_b τ_d (field_line_trap.delay_lag; full runs at T_s = 1, 2 s, duty 1: "
+            "docs/laws.md); an upper bound when the trap captures below the lock rate"]
 
 
 #: The passive check's case: a prolate 3U with a magnet along its long (minimum-moment) axis, no rods.
