@@ -127,7 +127,8 @@ def test_what_sets_the_trapped_lag(measurement) -> None:
     Continuous law: the steady lag is the integrator's: it halves when the step is halved (ratio within 25 % of 2)
     and at 0.25 s is below 0.5 s as a delay, as tau_d = 0 says of the continuous law itself. Sampled law: the lag is
     the derived 2 Omega_b tau_d within 20 % (the derivation's small parameter, the cone angle Omega_b/omega, grows as
-    the sampled runs slow, most at T_s = 2 s)."""
+    the sampled runs slow, most at T_s = 2 s). Said plainly: the 20 % was set after the ratios (1.05 and 1.15) had been
+    seen, and tau_d = (3 - d) T_s / 2 is a premise (the information's mean age), not derived from the law."""
     import tomllib
 
     from magstab.validation.cases.config import SCENARIO_DIR
