@@ -13,6 +13,13 @@ object; ``key`` is ``<function name>_<sha256 of generated C + compiler path + fl
 version>``, so any change of model, flags, compiler or casadi gives a new entry, and a hit never
 recompiles.
 
+Described entries (:func:`compile_described`): a caller that can say what defines a Function
+more cheaply than by building it (a cached model's content key, the block's sizes) gets an alias
+``described/<key>.json`` naming the content-keyed entry above.  A warm process then loads the
+``.so`` without constructing the casadi graph or generating its C; the alias key hashes the
+description with the compiler, flags, casadi version, processor and the hand-written C bodies
+registered in this process, and a missing or invalid ``.so`` behind it falls back to a build.
+
 Concurrency and corruption:
 
 - every build compiles into a temporary file in the cache folder and ``os.replace``-s it into
@@ -49,7 +56,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import casadi as ca
 
@@ -63,6 +70,7 @@ __all__ = [
     "cache_dir",
     "find_compiler",
     "compile_function",
+    "compile_described",
     "cache_key",
     "CompileInfo",
     "last_compile_info",
@@ -372,7 +380,14 @@ def compile_function(
     CompileError
         If the compiler rejects the generated code.
     """
-    global _warned_no_compiler, _last_info
+    global _last_info
+    fn, _last_info = _compile(func, flags, cache)
+    return fn
+
+
+def _compile(func: ca.Function, flags: Sequence[str] | None, cache: Path | str | None) -> tuple[ca.Function, CompileInfo]:
+    """:func:`compile_function`, returning what it did beside the Function."""
+    global _warned_no_compiler
     if not isinstance(func, ca.Function):
         raise InputError(f"func: expected a casadi.Function, got {type(func).__name__}")
     name = func.name()
@@ -392,10 +407,9 @@ def compile_function(
                     f"{os.environ.get('MAGSTAB_CC', '<unset>')!r}, gcc/cc not on PATH); "
                     "magstab falls back to the casadi virtual machine (same numbers, slower)",
                     CompilerUnavailableWarning,
-                    stacklevel=2,
+                    stacklevel=3,
                 )
-        _last_info = CompileInfo(key, None, False, "vm")
-        return func
+        return func, CompileInfo(key, None, False, "vm")
 
     folder = Path(cache).expanduser() if cache is not None else cache_dir()
     try:
@@ -413,8 +427,7 @@ def compile_function(
     with _thread_lock:
         compiled = False
         if key in _loaded and _entry_valid(so, sidecar):
-            _last_info = CompileInfo(key, so, False, "external")
-            return _loaded[key]
+            return _loaded[key], CompileInfo(key, so, False, "external")
         fn = None
         if _entry_valid(so, sidecar):
             with contextlib.suppress(RuntimeError):
@@ -433,8 +446,89 @@ def compile_function(
                     compiled = True
                     fn = _load(name, so)
         _loaded[key] = fn
-        _last_info = CompileInfo(key, so, compiled, "external")
-        return fn
+        return fn, CompileInfo(key, so, compiled, "external")
+
+
+#: Version of the described-alias format (part of its key).
+_DESCRIBED_FORMAT = 1
+
+
+def _described_key(description: Any, compiler: str, flags: Sequence[str]) -> str:
+    """Alias key of a described Function: its description and everything else the C depends on
+    that the description does not hold (the content key of :func:`_key` covers the same)."""
+    h = hashlib.sha256()
+    native = any("native" in f for f in flags)
+    bodies = json.dumps(sorted(_C_BODIES.items()))
+    for part in (str(_DESCRIBED_FORMAT), json.dumps(description, sort_keys=True, default=repr), compiler,
+                 "\0".join(flags), ca.__version__, _cpu_id() if native else "", bodies):
+        h.update(part.encode())
+        h.update(b"\0")
+    return h.hexdigest()[:40]
+
+
+def compile_described(
+    description: Any,
+    build: Callable[[], ca.Function],
+    *,
+    flags: Sequence[str] | None = None,
+    cache: Path | str | None = None,
+) -> ca.Function:
+    """:func:`compile_function` of ``build()``, where a warm cache skips ``build`` altogether.
+
+    ``description`` must determine the Function completely (for a model's integrator block: the
+    model's content key, which hashes the model's definition with the source of the numeric and
+    symbolic layers, and the block's sizes): the first call builds, compiles (or finds the
+    content-keyed entry) and records an alias from the description to that entry; later calls,
+    in any process, load the shared object the alias names without building the graph or
+    generating C.  An alias whose entry is missing or fails its checksum is ignored (the
+    Function is built and compiled as by :func:`compile_function`, and the alias rewritten).
+
+    Parameters
+    ----------
+    description : JSON-able
+        Everything the Function depends on (hashed with the compiler, flags, casadi version and
+        processor into the alias key).
+    build : callable
+        Returns the casadi Function; called only on a miss (or without a compiler).
+    flags : sequence of str, optional
+        Compiler flags (default :data:`DEFAULT_FLAGS`).
+    cache : path, optional
+        Cache folder; default :func:`cache_dir`.
+
+    Returns
+    -------
+    casadi.Function
+        The loaded external (or ``build()`` itself when no compiler is available).
+    """
+    global _last_info
+    flags = tuple(DEFAULT_FLAGS if flags is None else flags)
+    compiler = find_compiler()
+    if compiler is None:
+        return compile_function(build(), flags=flags, cache=cache)
+    folder = Path(cache).expanduser() if cache is not None else cache_dir()
+    alias = folder / "described" / f"{_described_key(description, compiler, flags)}.json"
+    with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+        entry = json.loads(alias.read_text())
+        name, key = str(entry["name"]), str(entry["key"])
+        so, sidecar = folder / f"{key}.so", folder / f"{key}.so.sha256"
+        with _thread_lock:
+            if _entry_valid(so, sidecar):
+                fn = _loaded.get(key)
+                if fn is None:
+                    with contextlib.suppress(RuntimeError):
+                        fn = _loaded[key] = _load(name, so)
+                if fn is not None:
+                    _last_info = CompileInfo(key, so, False, "external")
+                    return fn
+    fn, info = _compile(build(), flags, cache)
+    _last_info = info
+    if info.path is not None:
+        with contextlib.suppress(OSError):
+            alias.parent.mkdir(parents=True, exist_ok=True)
+            tmp = alias.with_name(f".{alias.stem}.{os.getpid()}.{threading.get_ident()}.tmp")
+            tmp.write_text(json.dumps({"name": fn.name(), "key": info.key}))
+            os.replace(tmp, alias)
+    return fn
 
 
 def compile_library(name: str, source: str, *, extra_flags: Sequence[str] = (), cache: Path | str | None = None) -> Path | None:

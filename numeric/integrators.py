@@ -60,8 +60,9 @@ import casadi as ca
 import numpy as np
 
 from magstab.errors import DivergenceError, InputError, RunInterrupted
-from magstab.numeric.codegen import compile_function
+from magstab.numeric.codegen import compile_described, compile_function
 from magstab.numeric.system import OdeSystem
+from magstab.numeric.system_cache import content_key
 
 __all__ = [
     "Trajectory",
@@ -453,14 +454,30 @@ def rolled_steps(step: ca.Function, n_steps: int, *, max_fold: int = MAX_FOLD, u
     return ca.Function(f"{name}_{n_steps}", [z, p, h], [roll(step, s, name)(zm, p, h)], ["z", "p", "h"], ["z_next"])
 
 
-def _cached(system: OdeSystem, key: tuple, build) -> ca.Function:
+def _cached(system: OdeSystem, key: tuple, build: Callable[[], ca.Function], compiled: bool = False) -> ca.Function:
+    """``build()`` (the casadi graph of a block of ``system``), compiled when ``compiled``, once
+    per system and ``key`` in this process.
+
+    A system from the model cache has a content key (:func:`magstab.numeric.system_cache.content_key`):
+    its compiled blocks are looked up by that key and ``key`` (the block's kind and sizes), so a
+    warm process loads the shared object without building the graph or generating its C
+    (:func:`magstab.numeric.codegen.compile_described`).  Other systems are compiled by the
+    content of their generated C.
+    """
     full = (id(system),) + key
     with _fn_lock:
         hit = _fn_cache.get(full)
         if hit is not None and hit[0] is system:
             _fn_cache.move_to_end(full)
             return hit[1]
-    fn = build()
+    if not compiled:
+        fn = build()
+    else:
+        ck = content_key(system)
+        if ck is None:
+            fn = compile_function(build())
+        else:
+            fn = compile_described({"system": ck, "block": list(key)}, build)
     with _fn_lock:
         _fn_cache[full] = (system, fn)
         while len(_fn_cache) > _FN_CACHE_SIZE:
@@ -488,9 +505,9 @@ def rk4_chunk_function(system: OdeSystem, n_steps: int, *, compiled: bool = True
     def build() -> ca.Function:
         fn = ca.Function(f"{system.name}_rk4_chunk{n_steps}{_seg_tag(segments)}", *_chunk_graph(system, n_steps, 1, segments),
                          ["z", "p", "h"], ["z_next"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("chunk", n_steps, compiled, segments), build)
+    return _cached(system, ("chunk", n_steps, compiled, segments), build, compiled)
 
 
 def _segments_of(system: OdeSystem, segments: int) -> int:
@@ -552,9 +569,9 @@ def _rk4_block_function(system: OdeSystem, n_steps: int, n_samples: int, compile
     def build() -> ca.Function:
         fn = ca.Function(f"{system.name}_rk4_block{n_steps}x{n_samples}{_seg_tag(segments)}",
                          *_chunk_graph(system, n_steps, n_samples, segments), ["z", "p", "h"], ["Z"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("block", n_steps, n_samples, compiled, segments), build)
+    return _cached(system, ("block", n_steps, n_samples, compiled, segments), build, compiled)
 
 
 #: Members of a batch advanced together by one compiled step when they share the parameter
@@ -604,9 +621,9 @@ def _lane_block_function(system: OdeSystem, lanes: int, n_steps: int, n_samples:
         out = chunk(z, pd, h) if n_samples == 1 else chunk.mapaccum(n_samples)(z, pd, h)
         fn = ca.Function(f"{system.name}_rk4_lanes{lanes}_block{n_steps}x{n_samples}", [z, p, h], [out],
                          ["z", "p", "h"], ["Z"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("lanes", lanes, n_steps, n_samples, compiled), build)
+    return _cached(system, ("lanes", lanes, n_steps, n_samples, compiled), build, compiled)
 
 
 _omp_state: list[bool] = []
@@ -823,9 +840,9 @@ def _outputs_map(system: OdeSystem, n: int, compiled: bool) -> ca.Function:
             prepare, outputs = split
             Y = outputs.map(n)(T, X, ca.repmat(prepare(p), 1, n))
         fn = ca.Function(f"{system.name}_outputs_map{n}", [T, X, p], [Y], ["T", "X", "p"], ["Y"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("outputs", n, compiled), build)
+    return _cached(system, ("outputs", n, compiled), build, compiled)
 
 
 def _eval_outputs(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray,

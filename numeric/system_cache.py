@@ -11,6 +11,7 @@ that does not load is rebuilt.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -23,7 +24,11 @@ import numpy as np
 from magstab.numeric.codegen import cache_dir
 from magstab.numeric.system import OdeSystem
 
-__all__ = ["cached_arrays", "cached_function", "cached_system", "source_digest"]
+__all__ = ["cached_arrays", "cached_function", "cached_system", "content_key", "source_digest", "with_default_params"]
+
+#: Attribute a system from :func:`cached_system` carries: its cache key.  Set on the instance, not
+#: a dataclass field, so that a copy with changed Functions (``dataclasses.replace``) has none.
+_CONTENT_KEY = "_magstab_content_key"
 
 _FUNCS = ("rhs", "post_step", "outputs", "prepare", "rhs_prepared", "post_step_prepared", "event_time",
           "events_within", "at_event")
@@ -69,6 +74,11 @@ def _load(d: dict[str, Any]) -> OdeSystem:
                      **kw)
 
 
+def _key(description: Any) -> str:
+    text = json.dumps(description, sort_keys=True, default=repr)
+    return hashlib.sha256((source_digest() + "\0" + text).encode()).hexdigest()[:32]
+
+
 def _cached(folder_name: str, suffix: str, description: Any, build: Callable[[], Any],
             dump: Callable[[Any], str], load: Callable[[str], Any]) -> Any:
     """``build()``, or what it built before for the same ``description`` (one cache entry kind).
@@ -76,8 +86,7 @@ def _cached(folder_name: str, suffix: str, description: Any, build: Callable[[],
     The key hashes the description with :func:`source_digest`; a write is atomic (temporary
     file + rename); an entry that does not load is rebuilt; a read-only cache only costs time.
     """
-    text = json.dumps(description, sort_keys=True, default=repr)
-    key = hashlib.sha256((source_digest() + "\0" + text).encode()).hexdigest()[:32]
+    key = _key(description)
     folder = cache_dir() / folder_name
     path = folder / f"{key}{suffix}"
     if path.is_file():
@@ -96,6 +105,38 @@ def _cached(folder_name: str, suffix: str, description: Any, build: Callable[[],
     return obj
 
 
+def content_key(system: OdeSystem) -> str | None:
+    """The key :func:`cached_system` gave ``system`` (hash of its description and of the numeric
+    and symbolic layers' source), or None for a system built otherwise or copied since.
+
+    Compiled blocks of a system with a key are found in the compile cache by this key and the
+    block's sizes, without building their casadi graph
+    (:func:`magstab.numeric.codegen.compile_described`).
+
+    Parameters
+    ----------
+    system : OdeSystem
+    """
+    return getattr(system, _CONTENT_KEY, None)
+
+
+def with_default_params(system: OdeSystem, p: np.ndarray) -> OdeSystem:
+    """A copy of ``system`` with other default parameters and the same content key (the
+    default parameters are values, not part of any Function or of the generated C).
+
+    Parameters
+    ----------
+    system : OdeSystem
+    p : numpy.ndarray
+        The new ``default_params``.
+    """
+    out = dataclasses.replace(system, default_params=p)
+    key = content_key(system)
+    if key is not None:
+        object.__setattr__(out, _CONTENT_KEY, key)
+    return out
+
+
 def cached_system(description: Any, build: Callable[[], OdeSystem]) -> OdeSystem:
     """``build()``, or the system it built before for the same ``description``
     (``<cache>/systems/<key>.json``).
@@ -107,7 +148,10 @@ def cached_system(description: Any, build: Callable[[], OdeSystem]) -> OdeSystem
     build : callable
         Builds the system on a miss.
     """
-    return _cached("systems", ".json", description, build, lambda s: json.dumps(_dump(s)), lambda t: _load(json.loads(t)))
+    system = _cached("systems", ".json", description, build, lambda s: json.dumps(_dump(s)), lambda t: _load(json.loads(t)))
+    # a fresh object from build() or _load(): the key describes exactly it
+    object.__setattr__(system, _CONTENT_KEY, _key(description))
+    return system
 
 
 def cached_function(description: Any, build: Callable[[], ca.Function]) -> ca.Function:

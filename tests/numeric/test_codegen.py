@@ -229,7 +229,7 @@ def test_bad_input_is_named():
         compile_function(lambda x: x)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("name", "compile_function".split())
+@pytest.mark.parametrize("name", "compile_function compile_described".split())
 def test_every_parameter_is_documented(name, assert_documented):
     import magstab.numeric.codegen as mod
 
@@ -269,3 +269,64 @@ def test_registered_body_replaces_casadis(cache):
     outer = ca.Function("body_swap_outer", [y], [wrapped(y) + y])
     assert np.allclose(np.asarray(compile_function(outer)([1.0, 2.0])).ravel(), [8.0, 10.0])
     assert np.allclose(np.asarray(outer([1.0, 2.0])).ravel(), [3.0, 6.0])  # the VM keeps the graph
+
+
+# --------------------------------------------------------------------------------------------
+# described entries: a warm lookup by description does not build the Function
+
+
+def _counting(tag: str, calls: list):
+    def build() -> ca.Function:
+        calls.append(tag)
+        return _function(tag)
+
+    return build
+
+
+@needs_cc
+def test_described_entry_skips_the_build_when_warm_and_rebuilds_on_a_new_description(cache, monkeypatch):
+    calls: list = []
+    g1 = codegen.compile_described({"model": "a", "n": 1}, _counting("desc", calls))
+    first = last_compile_info()
+    assert calls == ["desc"] and first.compiled
+    codegen._loaded.clear()  # as a new process: nothing loaded yet
+    g2 = codegen.compile_described({"model": "a", "n": 1}, _counting("desc", calls))
+    assert calls == ["desc"]  # unchanged description: no graph built, no C generated
+    assert last_compile_info().key == first.key and not last_compile_info().compiled
+    np.testing.assert_array_equal(_values(g1), _values(g2))
+    # a changed description builds again (its Function differs: a new entry is compiled)
+    codegen.compile_described({"model": "b", "n": 1}, _counting("desc2", calls))
+    assert calls == ["desc", "desc2"] and last_compile_info().compiled
+    # so does another compiler flag set (part of the key, as for content-keyed entries)
+    codegen.compile_described({"model": "a", "n": 1}, _counting("desc", calls), flags=("-O2", "-fPIC", "-shared"))
+    assert calls[-1] == "desc" and len(calls) == 3
+    # and a hand-written C body registered in this process
+    monkeypatch.setattr(codegen, "_C_BODIES", {"elsewhere": "return 0;"})
+    codegen.compile_described({"model": "a", "n": 1}, _counting("desc", calls))
+    assert len(calls) == 4
+
+
+@needs_cc
+def test_described_entry_behind_a_damaged_object_is_rebuilt(cache):
+    calls: list = []
+    codegen.compile_described({"model": "damaged"}, _counting("dmg", calls))
+    so = last_compile_info().path
+    codegen._loaded.clear()
+    so.write_bytes(b"not a shared object")  # the sidecar no longer matches
+    g = codegen.compile_described({"model": "damaged"}, _counting("dmg", calls))
+    assert calls == ["dmg", "dmg"] and last_compile_info().compiled and last_compile_info().path == so
+    np.testing.assert_allclose(_values(g), _values(_function("dmg")), rtol=1e-13, atol=1e-14)
+    # an unreadable alias is ignored, not trusted
+    codegen._loaded.clear()
+    for alias in (cache / "described").glob("*.json"):
+        alias.write_text("{not json")
+    codegen.compile_described({"model": "damaged"}, _counting("dmg", calls))
+    assert len(calls) == 3 and not last_compile_info().compiled  # built, found by its C, not recompiled
+
+
+def test_described_without_a_compiler_is_the_vm(cache, monkeypatch):
+    monkeypatch.setenv("MAGSTAB_CC", "")
+    monkeypatch.setattr(codegen, "_warned_no_compiler", True)
+    calls: list = []
+    g = codegen.compile_described({"model": "vm"}, _counting("vmd", calls))
+    assert calls == ["vmd"] and last_compile_info().backend == "vm" and isinstance(g, ca.Function)

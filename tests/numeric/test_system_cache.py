@@ -100,3 +100,62 @@ def test_cached_igrf_system_generates_the_c_of_the_built_one(tmp_path, monkeypat
     assert a is not b
     ka, kb = (cache_key(rk4_chunk_function(s, 4, compiled=False)) for s in (a, b))
     assert ka == kb
+
+
+def test_blocks_of_a_cached_system_load_without_building_their_graph(tmp_path, monkeypatch) -> None:
+    """A warm process finds the compiled block by the system's content key and the block's sizes
+    (no casadi graph built, no C generated); another description builds; a copy with other
+    Functions has no key, one with other default parameters keeps it."""
+    import dataclasses
+
+    import pytest
+
+    from magstab.numeric import codegen, integrators
+    from magstab.numeric.codegen import find_compiler, last_compile_info
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("MAGSTAB_CACHE_DIR", str(tmp_path))
+    orbit = CircularOrbit.from_altitude(750e3, 75.0, 0.0, 0.0)
+
+    def build():
+        return build_model("direct-dipole", [1.4, 1.6, 2.0], orbit, bdot_gain=5e5)
+
+    a = system_cache.cached_system({"case": "warm"}, build)
+    assert system_cache.content_key(a) is not None
+    z = np.concatenate([[0.0], [1.0, 0.0, 0.0, 0.0, 1e-3, -2e-3, 3e-3]])
+    za = np.asarray(integrators.rk4_chunk_function(a, 7)(z, a.default_params, 1.0))
+
+    # as a new process: nothing in memory; building the graph would fail
+    integrators._fn_cache.clear()
+    codegen._loaded.clear()
+    graphs = []
+    real = integrators._chunk_graph
+    monkeypatch.setattr(integrators, "_chunk_graph", lambda *a_, **k: graphs.append(1) or real(*a_, **k))
+    b = system_cache.cached_system({"case": "warm"}, build)
+    zb = np.asarray(integrators.rk4_chunk_function(b, 7)(z, b.default_params, 1.0))
+    assert graphs == [] and not last_compile_info().compiled
+    np.testing.assert_array_equal(za, zb)
+
+    # another block size, or another model description: built (and found or compiled by its C)
+    integrators.rk4_chunk_function(b, 8)
+    assert graphs == [1]
+    c = system_cache.cached_system({"case": "other"}, build)
+    integrators.rk4_chunk_function(c, 7)
+    assert graphs == [1, 1]
+    # an edit of the numeric or symbolic source (their digest is in every content key): built
+    monkeypatch.setattr(system_cache, "_digest", ["an edited source"])
+    e = system_cache.cached_system({"case": "warm"}, build)
+    assert system_cache.content_key(e) != system_cache.content_key(b)
+    integrators.rk4_chunk_function(e, 7)
+    assert graphs == [1, 1, 1]
+
+    # copies: replaced Functions lose the key, new default parameters keep it
+    assert system_cache.content_key(dataclasses.replace(b, outputs=None)) is None
+    d = system_cache.with_default_params(b, b.default_params * 2)
+    assert system_cache.content_key(d) == system_cache.content_key(b)
+    np.testing.assert_array_equal(d.default_params, b.default_params * 2)
+
+
+def test_public_functions_are_documented(assert_module_documented) -> None:
+    assert_module_documented("magstab.numeric.system_cache")

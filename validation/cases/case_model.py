@@ -33,6 +33,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from magstab.numeric.attitude import quaternion_from_dcm
+from magstab.numeric.system_cache import with_default_params
 from magstab.validation.cases.config import CaseConfig, RodConfig
 
 __all__ = [
@@ -426,7 +427,7 @@ def reuse(rep: ReusableModel, cfg: CaseConfig):
     p = np.array(rep.system.default_params, dtype=float)
     for k, v in vals.items():
         p[names.index(k)] = v
-    return dataclasses.replace(rep.system, default_params=p)
+    return with_default_params(rep.system, p)
 
 
 def make_reusable(cfg: CaseConfig, system, torques) -> ReusableModel:
