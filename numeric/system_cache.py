@@ -24,7 +24,8 @@ import numpy as np
 from magstab.numeric.codegen import cache_dir
 from magstab.numeric.system import OdeSystem
 
-__all__ = ["cached_arrays", "cached_function", "cached_system", "content_key", "source_digest", "with_default_params"]
+__all__ = ["cached_arrays", "cached_function", "cached_json", "cached_system", "content_key", "source_digest",
+           "with_default_params"]
 
 #: Attribute a system from :func:`cached_system` carries: its cache key.  Set on the instance, not
 #: a dataclass field, so that a copy with changed Functions (``dataclasses.replace``) has none.
@@ -182,3 +183,20 @@ def cached_arrays(description: Any, build: Callable[[], tuple[np.ndarray, ...]])
 
     return _cached("arrays", ".json", description, build, dump,
                    lambda t: tuple(np.asarray(a, dtype=float) for a in json.loads(t)))
+
+
+def cached_json(description: Any, build: Callable[[], Any]) -> Any:
+    """:func:`cached_system` for a JSON value (``<cache>/values/<key>.json``), e.g. the outcome of
+    a sympy derivation that a command would otherwise redo (and import sympy for) every run.
+
+    The key holds :func:`source_digest` (the numeric and symbolic layers); a derivation written
+    elsewhere puts the digest of its own source in ``description``.
+
+    Parameters
+    ----------
+    description : JSON-able
+        Everything the value depends on.
+    build : callable
+        Returns a JSON-able value (dict keys strings); what a hit returns is its JSON round trip.
+    """
+    return _cached("values", ".json", description, build, json.dumps, json.loads)

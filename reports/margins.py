@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
-import control
 import numpy as np
 
 from magstab.numeric.inertia import principal_axes as _principal_axes
@@ -189,13 +188,30 @@ class AxisStability:
             return 1.0 / (2 * np.pi * -self.poles.real)
 
 
+def state_poles(A: np.ndarray) -> np.ndarray:
+    """Eigenvalues of the state matrix ``A``, complex: the poles of ``dx/dt = A x``.
+
+    What python-control's ``StateSpace.poles`` returns (``numpy.linalg.eigvals(A).astype(complex)``),
+    computed without importing python-control, whose import (scipy.signal's) cost 2.4 s of CPU
+    of a ``magstab report`` whose analysis takes a few seconds.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Square state matrix.
+    """
+    return np.linalg.eigvals(np.asarray(A, dtype=float)).astype(complex)
+
+
 def axis_stability(case: AxisCase, Theta: float, eps: float) -> AxisStability:
-    """Hurwitz determinants of the polynomial and python-control poles of the linear model."""
+    """Hurwitz determinants of the polynomial and the poles of the linear model (eigenvalues of
+    its state matrix, checked against the polynomial's roots in the tests), with each pole's
+    natural frequency ``|lam|`` and damping ratio ``-Re lam / |lam|`` (python-control's ``damp``)."""
     coeffs = charpoly_coefficients(case, Theta, eps)
     A = linear_matrix(case, Theta, eps)
-    n = A.shape[0]
-    sys = control.ss(A, np.zeros((n, 1)), np.eye(n), np.zeros((n, 1)))
-    wn, zeta, poles = control.damp(sys, doprint=False)
+    poles = state_poles(A)
+    wn = np.abs(poles)
+    zeta = -poles.real / wn
     order = np.lexsort((poles.imag, poles.real))
     margin, idx = hurwitz_margin(coeffs)
     return AxisStability(
@@ -212,7 +228,7 @@ def axis_stability(case: AxisCase, Theta: float, eps: float) -> AxisStability:
 
 
 def exponents_over_eps(case: AxisCase, Theta: float, eps_grid: np.ndarray) -> np.ndarray:
-    """Exponents of the linear model for each ``eps`` (rows), via python-control ``poles``.
+    """Exponents of the linear model for each ``eps`` (rows): the poles per gain (:func:`state_poles`).
 
     A root locus in the gain.  python-control's ``root_locus_map`` is SISO-only and the gain enters
     (2.2) through a rank-3 matrix, so the closed-loop poles are computed per gain instead.
@@ -220,8 +236,7 @@ def exponents_over_eps(case: AxisCase, Theta: float, eps_grid: np.ndarray) -> np
     out = np.empty((len(eps_grid), 5), dtype=complex)
     for k, e in enumerate(eps_grid):
         A = linear_matrix(case, Theta, float(e))
-        p = control.ss(A, np.zeros((5, 1)), np.eye(5), np.zeros((5, 1))).poles()
-        out[k] = np.sort_complex(p)
+        out[k] = np.sort_complex(state_poles(A))
     return out
 
 

@@ -7,7 +7,7 @@ turned half a spin):
 
 - the first-order exponents (``bdot.exponents.first_order.alpha0``) and the slowest time constant;
 - the eigenvalues of the linear system about the member at the satellite's finite ``eps``
-  (``spin_phase.linearized``, python-control ``poles``) -- checks the first-order expansion;
+  (``spin_phase.linearized``, its state matrix's eigenvalues) -- checks the first-order expansion;
 - the Floquet multipliers of the *full* model's one-orbit map about the member, in the cone field
   (the exact derivative of the compiled RK4 map, :func:`magstab.numeric.periodic.flow_map`) -- checks
   the symbolic linearisation by an independent route;
@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
-import control
 import numpy as np
 
 from magstab.reports import margins as mg
@@ -100,7 +99,7 @@ def linear_rows(case: mg.AxisCase, Theta: float, eps: float,
         args = case.args(Theta, eps) + (math.radians(a_deg),)
         eta = np.ravel(np.asarray(_compiled("bdot.exponents.first_order.alpha0")(*args), float))
         M = np.asarray(_compiled("spin_phase.linearized")(*args), float).reshape(5, 5)
-        poles = control.ss(M, np.zeros((5, 1)), np.eye(5), np.zeros((5, 1))).poles()
+        poles = mg.state_poles(M)
         rows.append(PhaseRow(a_deg, tuple(float(-e * eps) for e in eta), tuple(sorted(float(-p.real) for p in poles))))
     return rows
 

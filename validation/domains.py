@@ -44,12 +44,28 @@ __all__ = ["mirror_symmetry", "effective_inclination_deg", "retrograde_note"]
 def mirror_symmetry() -> dict[str, bool]:
     """Derive the prograde/retrograde mirror symmetry (sympy; the module docstring's four steps).
 
+    The outcome is kept in the disk cache (:func:`magstab.numeric.system_cache.cached_json`),
+    keyed by the source of this module and of the numeric and symbolic layers, so that a report
+    or run on a retrograde orbit does not import sympy and redo the derivation (1.2 s of CPU)
+    every time; any edit of that source derives it again.
+
     Returns
     -------
     dict
         Step name -> True when sympy reduces the identity to zero; a False entry means the
         symmetry (and with it every retrograde prediction) is not established.
     """
+    import hashlib
+    from pathlib import Path
+
+    from magstab.numeric.system_cache import cached_json
+
+    own = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+    return {str(k): bool(v) for k, v in cached_json({"mirror_symmetry": own}, _derive_mirror_symmetry).items()}
+
+
+def _derive_mirror_symmetry() -> dict[str, bool]:
+    """:func:`mirror_symmetry`, derived (sympy)."""
     import sympy as sp
 
     from magstab.symbolic import fields

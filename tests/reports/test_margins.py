@@ -92,3 +92,23 @@ def test_repeated_moments_give_a_neutral_axis_and_no_best_gain(J, verdicts) -> N
         assert np.isnan(e_best) and rate == pytest.approx(0.0, abs=1e-12)
     else:
         assert np.isfinite(e_best) and rate > 0
+
+
+def test_state_poles_are_python_controls_poles_and_damping() -> None:
+    """The report's poles, natural frequencies and damping ratios are bit for bit python-control's
+    (``StateSpace.poles``, ``damp``), which the report no longer imports (its import costs seconds)."""
+    import control
+
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        case = mg.axis_cases(_random_inertia(rng))[2]
+        Theta, eps = rng.uniform(0.3, 1.3), rng.uniform(0.01, 0.5)
+        A = mg.linear_matrix(case, Theta, eps)
+        sys = control.ss(A, np.zeros((5, 1)), np.eye(5), np.zeros((5, 1)))
+        wn, zeta, poles = control.damp(sys, doprint=False)
+        np.testing.assert_array_equal(mg.state_poles(A), sys.poles())
+        st = mg.axis_stability(case, Theta, eps)
+        order = np.lexsort((poles.imag, poles.real))
+        np.testing.assert_array_equal(st.poles, poles[order])
+        np.testing.assert_array_equal(st.damping, zeta[order])
+        np.testing.assert_array_equal(st.wn, wn[order])

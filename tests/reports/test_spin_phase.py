@@ -20,7 +20,7 @@ def _triaxial(rng: np.random.Generator) -> np.ndarray:
 
 
 def test_first_order_exponents_are_the_small_eps_limit_of_the_eigenvalues() -> None:
-    """Independent route: python-control poles of the linear system about each member at small eps."""
+    """Independent route: the eigenvalues of the linear system about each member at small eps."""
     rng = np.random.default_rng(11)
     for _ in range(4):
         case = mg.axis_cases(_triaxial(rng))[2]

@@ -33,9 +33,21 @@ def _at(inclination_deg: float, **run):
     return config_from_dict(raw)
 
 
-def test_the_mirror_symmetry_is_derived() -> None:
-    checks = mirror_symmetry()
+def test_the_mirror_symmetry_is_derived(tmp_path, monkeypatch) -> None:
+    from magstab.validation import domains
+
+    checks = domains._derive_mirror_symmetry()  # sympy, not a cached answer
     assert len(checks) >= 6 and all(checks.values()), checks
+    # mirror_symmetry() is that derivation, kept in the disk cache: a later process reads it back
+    monkeypatch.setenv("MAGSTAB_CACHE_DIR", str(tmp_path))
+    mirror_symmetry.cache_clear()
+    try:
+        assert mirror_symmetry() == checks
+        mirror_symmetry.cache_clear()
+        monkeypatch.setattr(domains, "_derive_mirror_symmetry", lambda: pytest.fail("derived again"))
+        assert mirror_symmetry() == checks
+    finally:
+        mirror_symmetry.cache_clear()
 
 
 def test_effective_inclination_only_for_a_mirror_symmetric_field() -> None:
