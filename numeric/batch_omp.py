@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ctypes
 import threading
+from typing import Any, Callable
 
 import casadi as ca
 import numpy as np
@@ -72,10 +73,14 @@ class OmpMap:
 
     Parameters
     ----------
-    fn : casadi.Function
+    fn : casadi.Function or callable
         Three inputs ``(z, p, h)`` (dense), one output; the uncompiled Function (its C is
-        generated here).
+        generated here), or a callable returning it (with ``description``: called only when
+        the cache has no library for that description).
     n_threads : int
+    description : JSON-able, optional
+        Everything ``fn`` depends on (:func:`magstab.numeric.codegen.compile_library_described`):
+        a warm cache then loads the library without building ``fn`` or generating its C.
 
     Raises
     ------
@@ -83,10 +88,19 @@ class OmpMap:
         No compiler, or the compiler has no OpenMP.
     """
 
-    def __init__(self, fn: ca.Function, n_threads: int):
-        name = fn.name()
-        so = codegen.compile_library(f"{name}_omp", codegen.generate_c(fn) + _WRAPPER % {"name": name},
-                                     extra_flags=("-fopenmp",))
+    def __init__(self, fn: ca.Function | Callable[[], ca.Function], n_threads: int,
+                 description: Any = None):
+        def source() -> tuple[str, str, dict]:
+            f = fn if isinstance(fn, ca.Function) else fn()
+            name = f.name()
+            return (f"{name}_omp", codegen.generate_c(f) + _WRAPPER % {"name": name},
+                    {"nz": f.nnz_in(0), "np": f.nnz_in(1), "nout": f.nnz_out(0)})
+
+        if description is None:
+            name, text, meta = source()
+            so = codegen.compile_library(name, text, extra_flags=("-fopenmp",))
+        else:  # a warm cache: neither the Function nor its C is built
+            so, meta = codegen.compile_library_described(description, source, extra_flags=("-fopenmp",))
         if so is None:
             raise RuntimeError("no C compiler")
         with _lock:
@@ -98,9 +112,9 @@ class OmpMap:
                                                 ctypes.c_void_p, ctypes.c_void_p, ctypes.c_longlong, ctypes.c_int]
                 _libs[str(so)] = lib
         self._f = lib.magstab_omp_map
-        self.nz = fn.nnz_in(0)
-        self.np = fn.nnz_in(1)
-        self.nout = fn.nnz_out(0)
+        self.nz = int(meta["nz"])
+        self.np = int(meta["np"])
+        self.nout = int(meta["nout"])
         self.n_threads = int(n_threads)
 
     def __call__(self, Z: np.ndarray, p: np.ndarray, h: float, out: np.ndarray) -> None:

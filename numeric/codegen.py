@@ -75,6 +75,7 @@ __all__ = [
     "CompileInfo",
     "last_compile_info",
     "compile_library",
+    "compile_library_described",
     "generate_c",
     "register_c_body",
 ]
@@ -570,3 +571,53 @@ def compile_library(name: str, source: str, *, extra_flags: Sequence[str] = (), 
             _build(source, so, sidecar, compiler, flags)
             _record_compile_time(folder, len(source), time.perf_counter() - t0)
     return so
+
+
+def compile_library_described(
+    description: Any,
+    build: Callable[[], tuple[str, str, dict]],
+    *,
+    extra_flags: Sequence[str] = (),
+    cache: Path | str | None = None,
+) -> tuple[Path | None, dict]:
+    """:func:`compile_library` of what ``build()`` returns, where a warm cache skips ``build``
+    (as :func:`compile_described` does for a Function).
+
+    Parameters
+    ----------
+    description : JSON-able
+        Everything the library's source depends on.
+    build : callable
+        Returns ``(name, source, meta)``: the entry's stem, the C translation unit, and JSON-able
+        facts about it the caller needs without building it again (sizes); called on a miss.
+    extra_flags : sequence of str
+        Flags after :data:`DEFAULT_FLAGS` (part of both keys).
+    cache : path, optional
+        Cache folder; default :func:`cache_dir`.
+
+    Returns
+    -------
+    (Path or None, dict)
+        The shared object (None without a compiler) and ``meta``.
+    """
+    compiler = find_compiler()
+    if compiler is None:
+        return None, build()[2]
+    flags = tuple(DEFAULT_FLAGS) + tuple(extra_flags)
+    folder = Path(cache).expanduser() if cache is not None else cache_dir()
+    alias = folder / "described" / f"{_described_key({'library': description}, compiler, flags)}.json"
+    with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+        entry = json.loads(alias.read_text())
+        key, meta = str(entry["key"]), dict(entry["meta"])
+        so = folder / f"{key}.so"
+        if _entry_valid(so, folder / f"{key}.so.sha256"):
+            return so, meta
+    name, source, meta = build()
+    so = compile_library(name, source, extra_flags=extra_flags, cache=cache)
+    if so is not None:
+        with contextlib.suppress(OSError):
+            alias.parent.mkdir(parents=True, exist_ok=True)
+            tmp = alias.with_name(f".{alias.stem}.{os.getpid()}.{threading.get_ident()}.tmp")
+            tmp.write_text(json.dumps({"key": so.name[: -len(".so")], "meta": meta}))
+            os.replace(tmp, alias)
+    return so, meta

@@ -161,6 +161,15 @@ def _cone_theta_B0(i, scale):
 
 @lru_cache(maxsize=None)
 def _cone_parameter_function() -> ca.Function:
+    """``(i, scale) -> (Theta, B0)`` from the sympy derivation, kept in the disk cache (keyed by
+    the numeric and symbolic source, :mod:`magstab.numeric.system_cache`): a report reads it back
+    instead of converting the sympy expressions every run."""
+    from magstab.numeric.system_cache import cached_function
+
+    return cached_function({"cone_parameters": 1}, _build_cone_parameter_function)
+
+
+def _build_cone_parameter_function() -> ca.Function:
     import sympy as sp
 
     from magstab.numeric.sympy_casadi import sympy_to_function

@@ -650,19 +650,21 @@ class _LaneMap:
     the interface of :class:`_BufferedMap`: member states ``(nb, nz)`` in, ``(nb, n_s, nz)`` out.
     The batch is padded to whole lanes with copies of its last member (their results dropped)."""
 
-    def __init__(self, fn: ca.Function, nb: int, lanes: int, nx: int, p: np.ndarray, n_threads: int,
-                 omp: bool = False):
+    def __init__(self, fn: ca.Function | Callable[[], ca.Function], nb: int, lanes: int, nx: int, p: np.ndarray,
+                 n_threads: int, omp: bool = False, description: object = None):
         self._nb, self._lanes, self._nx = nb, lanes, nx
         self._ng = -(-nb // lanes)
-        if omp:
+        if omp:  # fn may be a builder, called only when the cache has no library for description
             from magstab.numeric.batch_omp import OmpMap
 
-            kern = OmpMap(fn, n_threads)
+            kern = OmpMap(fn, n_threads, description)
             self._inner = lambda Z, h, out: kern(Z, p, h, out)
+            n_out = kern.nout
         else:
             mapped = fn.map(self._ng, "thread", n_threads) if self._ng > 1 else fn
             self._inner = _BufferedMap(mapped, self._ng, np.broadcast_to(p, (self._ng, p.size)))
-        self._n_s = fn.nnz_out(0) // (1 + lanes * nx)
+            n_out = fn.nnz_out(0)
+        self._n_s = n_out // (1 + lanes * nx)
         self._ZL = np.empty((self._ng, 1 + lanes * nx))
         self._CL = np.empty((self._ng, self._n_s, 1 + lanes * nx))
 
@@ -1271,8 +1273,11 @@ def simulate_batch(
     def runner(n_steps: int, n_samples: int) -> _BufferedMap | _LaneMap:
         if lanes > 1:
             if use_omp:
-                raw = _lane_block_function(system, lanes, n_steps, n_samples, False)
-                return _LaneMap(raw, nb, lanes, system.nx, np.asarray(P[0], dtype=float), int(n_threads), omp=True)
+                ck = content_key(system)
+                return _LaneMap(lambda: _lane_block_function(system, lanes, n_steps, n_samples, False), nb, lanes,
+                                system.nx, np.asarray(P[0], dtype=float), int(n_threads), omp=True,
+                                description=None if ck is None else
+                                {"system": ck, "block": ["lanes", lanes, n_steps, n_samples, False], "omp": True})
             fn = _lane_block_function(system, lanes, n_steps, n_samples, compiled)
             return _LaneMap(fn, nb, lanes, system.nx, np.asarray(P[0], dtype=float), int(n_threads))
         fn = (_rk4_block_function(system, n_steps, n_samples, compiled, segments) if n_samples > 1

@@ -159,3 +159,37 @@ def test_blocks_of_a_cached_system_load_without_building_their_graph(tmp_path, m
 
 def test_public_functions_are_documented(assert_module_documented) -> None:
     assert_module_documented("magstab.numeric.system_cache")
+
+
+def test_openmp_lanes_of_a_cached_system_load_without_building_their_graph(tmp_path, monkeypatch) -> None:
+    """The batch's OpenMP lane library is found by the system's content key and the block's sizes
+    too; the numbers are those of a cold build."""
+    import pytest
+
+    from magstab.numeric import batch_omp, integrators
+
+    if not integrators._omp_works():
+        pytest.skip("the C compiler has no OpenMP")
+    monkeypatch.setenv("MAGSTAB_CACHE_DIR", str(tmp_path))
+    orbit = CircularOrbit.from_altitude(750e3, 75.0, 0.0, 0.0)
+
+    def build():
+        return build_model("direct-dipole", [1.4, 1.6, 2.0], orbit, bdot_gain=5e5)
+
+    a = system_cache.cached_system({"case": "omp"}, build)
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    X0 = np.array([np.concatenate([q, w]) for w in ([1e-3, -2e-3, 3e-3], [2e-3, 1e-3, -1e-3], [0.0, 1e-3, 5e-3])])
+    kw = dict(t_end=600.0, dt=1.0, output_every=60, backend="omp")
+    graphs = []
+    real = integrators._lane_block_function
+    monkeypatch.setattr(integrators, "_lane_block_function", lambda *a_, **k: graphs.append(1) or real(*a_, **k))
+    ra = integrators.simulate_batch(a, X0, a.default_params, **kw)
+    assert graphs  # the cold run built the lanes' graph
+
+    integrators._fn_cache.clear()
+    batch_omp._libs.clear()
+    graphs.clear()
+    b = system_cache.cached_system({"case": "omp"}, build)
+    rb = integrators.simulate_batch(b, X0, b.default_params, **kw)
+    assert graphs == []
+    np.testing.assert_array_equal(ra.x, rb.x)
