@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 
 from magstab.symbolic import registry
 
@@ -40,9 +42,12 @@ def test_nu_cancellation_artifact_is_zero():
     assert all(x == 0 for x in m)
 
 
+@pytest.mark.slow
 def test_derive_check_passes_for_munin():
-    """Regenerating the group gives the committed bytes (runs the whole derivation, ~40 s; kept in
-    the fast set so that CI checks every committed artifact, the bdot group in test_derive_cli)."""
+    """Regenerating the group gives the committed bytes (runs the whole derivation: 69 s in the
+    fast suite on 2 workers). Slow set: CI runs it (``make test-slow``), as it runs
+    ``test_derive_check_all_groups_passes``, which checks this group too; the fast set checks
+    ``derive --check`` on the bdot group (test_derive_cli), and ``validate`` checks every group."""
     env = dict(os.environ, PYTHONHASHSEED="0")
     out = subprocess.run([sys.executable, "-m", "magstab.cli", "derive", "--check", "--group", "munin"],
                          capture_output=True, text=True, env=env)

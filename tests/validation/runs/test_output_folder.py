@@ -211,14 +211,20 @@ def test_bad_out_paths_fail_before_any_work(tmp_path: Path, where: str) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == (["f.txt"] if where == "file" else ["notes.txt"])
 
 
+#: The case of the report-folder test: the output folder's rules are the command's, not the case's,
+#: so it is the shipped example whose report is quickest (the passive munin-5.2-final took about
+#: 220 s a report, three reports in this test, under the test suite's load).
+REPORT_CASE = str(Path(__file__).resolve().parents[3] / "examples" / "cubesat-6u-sso.toml")
+
+
 def test_report_into_dot_works_and_keeps_a_foreign_file(tmp_path: Path) -> None:
-    run = _cli("report", "munin-5.2-final", "--out", ".", cwd=tmp_path)
+    run = _cli("report", REPORT_CASE, "--out", ".", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert {"report.html", "report.md", "margins.json", MANIFEST} <= {p.name for p in tmp_path.iterdir()}
     (tmp_path / "notes.txt").write_text("my notes")
-    again = _cli("report", "munin-5.2-final", "--out", ".", cwd=tmp_path)
+    again = _cli("report", REPORT_CASE, "--out", ".", cwd=tmp_path)
     assert again.returncode == 2 and "--force" in again.stderr
-    forced = _cli("report", "munin-5.2-final", "--out", ".", "--force", cwd=tmp_path)
+    forced = _cli("report", REPORT_CASE, "--out", ".", "--force", cwd=tmp_path)
     assert forced.returncode == 0, forced.stderr
     assert (tmp_path / "notes.txt").read_text() == "my notes"
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".magstab-staging")]
