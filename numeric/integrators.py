@@ -60,8 +60,9 @@ import casadi as ca
 import numpy as np
 
 from magstab.errors import DivergenceError, InputError, RunInterrupted
-from magstab.numeric.codegen import compile_function
+from magstab.numeric.codegen import compile_described, compile_function
 from magstab.numeric.system import OdeSystem
+from magstab.numeric.system_cache import content_key
 
 __all__ = [
     "Trajectory",
@@ -453,14 +454,30 @@ def rolled_steps(step: ca.Function, n_steps: int, *, max_fold: int = MAX_FOLD, u
     return ca.Function(f"{name}_{n_steps}", [z, p, h], [roll(step, s, name)(zm, p, h)], ["z", "p", "h"], ["z_next"])
 
 
-def _cached(system: OdeSystem, key: tuple, build) -> ca.Function:
+def _cached(system: OdeSystem, key: tuple, build: Callable[[], ca.Function], compiled: bool = False) -> ca.Function:
+    """``build()`` (the casadi graph of a block of ``system``), compiled when ``compiled``, once
+    per system and ``key`` in this process.
+
+    A system from the model cache has a content key (:func:`magstab.numeric.system_cache.content_key`):
+    its compiled blocks are looked up by that key and ``key`` (the block's kind and sizes), so a
+    warm process loads the shared object without building the graph or generating its C
+    (:func:`magstab.numeric.codegen.compile_described`).  Other systems are compiled by the
+    content of their generated C.
+    """
     full = (id(system),) + key
     with _fn_lock:
         hit = _fn_cache.get(full)
         if hit is not None and hit[0] is system:
             _fn_cache.move_to_end(full)
             return hit[1]
-    fn = build()
+    if not compiled:
+        fn = build()
+    else:
+        ck = content_key(system)
+        if ck is None:
+            fn = compile_function(build())
+        else:
+            fn = compile_described({"system": ck, "block": list(key)}, build)
     with _fn_lock:
         _fn_cache[full] = (system, fn)
         while len(_fn_cache) > _FN_CACHE_SIZE:
@@ -488,9 +505,9 @@ def rk4_chunk_function(system: OdeSystem, n_steps: int, *, compiled: bool = True
     def build() -> ca.Function:
         fn = ca.Function(f"{system.name}_rk4_chunk{n_steps}{_seg_tag(segments)}", *_chunk_graph(system, n_steps, 1, segments),
                          ["z", "p", "h"], ["z_next"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("chunk", n_steps, compiled, segments), build)
+    return _cached(system, ("chunk", n_steps, compiled, segments), build, compiled)
 
 
 def _segments_of(system: OdeSystem, segments: int) -> int:
@@ -552,9 +569,9 @@ def _rk4_block_function(system: OdeSystem, n_steps: int, n_samples: int, compile
     def build() -> ca.Function:
         fn = ca.Function(f"{system.name}_rk4_block{n_steps}x{n_samples}{_seg_tag(segments)}",
                          *_chunk_graph(system, n_steps, n_samples, segments), ["z", "p", "h"], ["Z"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("block", n_steps, n_samples, compiled, segments), build)
+    return _cached(system, ("block", n_steps, n_samples, compiled, segments), build, compiled)
 
 
 #: Members of a batch advanced together by one compiled step when they share the parameter
@@ -604,9 +621,9 @@ def _lane_block_function(system: OdeSystem, lanes: int, n_steps: int, n_samples:
         out = chunk(z, pd, h) if n_samples == 1 else chunk.mapaccum(n_samples)(z, pd, h)
         fn = ca.Function(f"{system.name}_rk4_lanes{lanes}_block{n_steps}x{n_samples}", [z, p, h], [out],
                          ["z", "p", "h"], ["Z"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("lanes", lanes, n_steps, n_samples, compiled), build)
+    return _cached(system, ("lanes", lanes, n_steps, n_samples, compiled), build, compiled)
 
 
 _omp_state: list[bool] = []
@@ -633,19 +650,21 @@ class _LaneMap:
     the interface of :class:`_BufferedMap`: member states ``(nb, nz)`` in, ``(nb, n_s, nz)`` out.
     The batch is padded to whole lanes with copies of its last member (their results dropped)."""
 
-    def __init__(self, fn: ca.Function, nb: int, lanes: int, nx: int, p: np.ndarray, n_threads: int,
-                 omp: bool = False):
+    def __init__(self, fn: ca.Function | Callable[[], ca.Function], nb: int, lanes: int, nx: int, p: np.ndarray,
+                 n_threads: int, omp: bool = False, description: object = None):
         self._nb, self._lanes, self._nx = nb, lanes, nx
         self._ng = -(-nb // lanes)
-        if omp:
+        if omp:  # fn may be a builder, called only when the cache has no library for description
             from magstab.numeric.batch_omp import OmpMap
 
-            kern = OmpMap(fn, n_threads)
+            kern = OmpMap(fn, n_threads, description)
             self._inner = lambda Z, h, out: kern(Z, p, h, out)
+            n_out = kern.nout
         else:
             mapped = fn.map(self._ng, "thread", n_threads) if self._ng > 1 else fn
             self._inner = _BufferedMap(mapped, self._ng, np.broadcast_to(p, (self._ng, p.size)))
-        self._n_s = fn.nnz_out(0) // (1 + lanes * nx)
+            n_out = fn.nnz_out(0)
+        self._n_s = n_out // (1 + lanes * nx)
         self._ZL = np.empty((self._ng, 1 + lanes * nx))
         self._CL = np.empty((self._ng, self._n_s, 1 + lanes * nx))
 
@@ -833,9 +852,9 @@ def _outputs_map(system: OdeSystem, n: int, compiled: bool) -> ca.Function:
             prepare, outputs = split
             Y = outputs.map(n)(T, X, ca.repmat(prepare(p), 1, n))
         fn = ca.Function(f"{system.name}_outputs_map{n}", [T, X, p], [Y], ["T", "X", "p"], ["Y"])
-        return compile_function(fn) if compiled else fn
+        return fn
 
-    return _cached(system, ("outputs", n, compiled), build)
+    return _cached(system, ("outputs", n, compiled), build, compiled)
 
 
 def _eval_outputs(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray,
@@ -1264,8 +1283,11 @@ def simulate_batch(
     def runner(n_steps: int, n_samples: int) -> _BufferedMap | _LaneMap:
         if lanes > 1:
             if use_omp:
-                raw = _lane_block_function(system, lanes, n_steps, n_samples, False)
-                return _LaneMap(raw, nb, lanes, system.nx, np.asarray(P[0], dtype=float), int(n_threads), omp=True)
+                ck = content_key(system)
+                return _LaneMap(lambda: _lane_block_function(system, lanes, n_steps, n_samples, False), nb, lanes,
+                                system.nx, np.asarray(P[0], dtype=float), int(n_threads), omp=True,
+                                description=None if ck is None else
+                                {"system": ck, "block": ["lanes", lanes, n_steps, n_samples, False], "omp": True})
             fn = _lane_block_function(system, lanes, n_steps, n_samples, compiled)
             return _LaneMap(fn, nb, lanes, system.nx, np.asarray(P[0], dtype=float), int(n_threads))
         fn = (_rk4_block_function(system, n_steps, n_samples, compiled, segments) if n_samples > 1
