@@ -19,7 +19,9 @@ The recommended range is stated with its criteria: the gains whose detumble time
 :data:`NEAR_BEST` of the shortest on the grid, whose final pointing is within
 :data:`POINTING_MARGIN_DEG` of the best final pointing of the detumbled gains, and (with saturating
 torquers) whose last orbit spends at most :data:`SATURATION_LIMIT` of its time at the limit; the
-contiguous block of such gains with the shortest detumble time.  A best gain or a range at an end
+contiguous block of such gains with the shortest detumble time.  A case that starts below the detumble
+criterion has no detumble time to compare (every gain's is zero): its gains are compared by the final
+pointing and saturation alone, and the criterion says so.  A best gain or a range at an end
 of the grid says so (the optimum or the range may continue beyond it).
 
 Any law with a gain (``CONTROL_LAWS[law].gain_name``: -Bdot, sampled or not, and B-cross).  For
@@ -134,11 +136,11 @@ def _recommend(rows: list[dict[str, Any]], thr: float, n_orb: float, saturating:
     if not ok:
         return None, f"no gain on the grid detumbles below {thr:g} deg/s within {n_orb:g} orbits"
     best = min(times[j] for j in ok)
-    if best == 0.0:
-        return None, (f"the case starts with |omega| already below {thr:g} deg/s: every gain 'detumbles' at t = 0, so "
-                      "the detumble time cannot choose a gain; start the case from a tumble (initial rates) to design it")
+    # a start already below the criterion: every gain "detumbles" at t = 0, so the time cannot tell gains
+    # apart and they are compared by the final pointing (and saturation) alone
+    by_time = best > 0.0
     best_point = min(rows[j]["final_spin_axis_to_orbit_normal_deg"] for j in ok)
-    fit = [j in ok and times[j] <= (1 + NEAR_BEST) * best
+    fit = [j in ok and (not by_time or times[j] <= (1 + NEAR_BEST) * best)
            and rows[j]["final_spin_axis_to_orbit_normal_deg"] <= best_point + POINTING_MARGIN_DEG
            and (not saturating or (rows[j]["final_saturated_fraction"] or 0.0) <= SATURATION_LIMIT)
            for j in range(len(rows))]
@@ -149,8 +151,10 @@ def _recommend(rows: list[dict[str, Any]], thr: float, n_orb: float, saturating:
         elif cur:
             blocks, cur = blocks + [cur], []
     blocks += [cur] if cur else []
-    criterion = (f"detumble time (|omega| stays below {thr:g} deg/s) within {NEAR_BEST * 100:.0f} % of the shortest on "
-                 f"the grid ({best:.3g} h), final spin-axis pointing within {POINTING_MARGIN_DEG:g} deg of the best "
+    criterion = ((f"detumble time (|omega| stays below {thr:g} deg/s) within {NEAR_BEST * 100:.0f} % of the shortest on "
+                  f"the grid ({best:.3g} h), " if by_time else
+                  f"the case starts below {thr:g} deg/s, so no detumble time to compare: ")
+                 + f"final spin-axis pointing within {POINTING_MARGIN_DEG:g} deg of the best "
                  f"({best_point:.3g} deg)" + (f", at most {SATURATION_LIMIT * 100:.0f} % of the last orbit at the torquer "
                                                "limit" if saturating else ""))
     if not blocks:
@@ -160,7 +164,8 @@ def _recommend(rows: list[dict[str, Any]], thr: float, n_orb: float, saturating:
                       f"axis {rb['final_spin_axis_to_orbit_normal_deg']:.3g} deg from the orbit normal"
                       + (f" with {100 * (rb['final_saturated_fraction'] or 0.0):.3g} % of the last orbit saturated"
                          if saturating else ""))
-    blk = min(blocks, key=lambda b: min(times[j] for j in b))
+    blk = min(blocks, key=lambda b: (min(times[j] for j in b),
+                                     min(rows[j]["final_spin_axis_to_orbit_normal_deg"] for j in b)))
     limit = (1 + NEAR_BEST) * best
 
     def edge(inside: int, outside: int) -> float:

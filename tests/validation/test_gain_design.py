@@ -111,13 +111,15 @@ def test_a_range_at_the_end_of_the_grid_is_flagged(tmp_path) -> None:
         assert g["recommended"] is None or g["recommended"]["at_grid_edge"] is True
 
 
-def test_a_case_that_starts_below_the_criterion_gets_no_gain_and_no_rule_verdict() -> None:
-    """Every gain 'detumbles' at t = 0 when the start is already below the threshold: the design says
-    so instead of dividing by a zero best time (it did: ZeroDivisionError in the rule's verdict)."""
+def test_a_case_that_starts_below_the_criterion_is_designed_by_pointing_and_gets_no_rule_verdict() -> None:
+    """Every gain 'detumbles' at t = 0 when the start is already below the threshold: the design compares the
+    gains by their final pointing and says so, and the rule's verdict does not apply (it divided by the zero
+    best time: ZeroDivisionError)."""
     import magstab
 
     case = magstab.load("cubesat-3u-bcross").with_values({"initial.rate_deg_s": [0.01, -0.01, 0.01]})
     g = gain_design(case.config, factors=np.array([1.0, 5.0]), orbits=1.0)
     assert all(r["detumble_time_h"] == 0.0 for r in g["rows"])
-    assert g["recommended"] is None and "already below" in g["reason"]
+    rec = g["recommended"]  # compared by the final pointing alone, and it says so
+    assert rec is not None and "starts below 0.5 deg/s, so no detumble time to compare" in rec["criterion"]
     assert g["published_rule"]["verdict"] == "does not apply" and g["best_at_grid_edge"] is None
