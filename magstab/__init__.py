@@ -7,6 +7,7 @@ The Python API (:mod:`magstab.api`, documented in docs/api.md)::
     run = magstab.simulate(case, orbits=10)
     run.answers, run.series_frame(), run.verdicts_frame()
     magstab.report(case, "out/report")
+    magstab.sweep(case, ["control.gain=±15%"], "out/mc", runs=100).frame()
 
 The distribution installs five import packages:
 
@@ -27,7 +28,7 @@ from typing import Any
 from magstab.version import __version__
 
 #: The API's names, loaded from :mod:`magstab.api` on first use.
-API = ("Case", "Run", "load", "build", "simulate", "derive", "report", "scenarios")
+API = ("Case", "Run", "Sweep", "load", "build", "simulate", "sweep", "derive", "report", "scenarios")
 
 __all__ = ["__version__", *API]
 

@@ -11,10 +11,12 @@ The small surface a notebook needs; ``import magstab`` exposes it::
     df = run.series_frame()                                # every logged series, a pandas DataFrame
     run.verdicts_frame()                                   # the predictions against the run
     magstab.report(case, "out/report")                     # the stability-margin report
+    mc = magstab.sweep(case, ["control.max_dipole_A_m2=±15%@3sigma"], "out/mc", runs=200, seed=1)
+    mc.frame()                                             # one row per member (pandas DataFrame)
 
-The ``magstab simulate``, ``report`` and ``derive`` commands are built on these functions (they
-parse their arguments, call :func:`load`, :func:`simulate`, :func:`report` or :func:`derive`, and
-print): a notebook and the command line take one path and give the same numbers.  Bad input raises :class:`magstab.errors.InputError` naming the key, the value and what
+The ``magstab simulate``, ``report``, ``sweep`` and ``derive`` commands are built on these functions
+(they parse their arguments, call :func:`load`, :func:`simulate`, :func:`report`, :func:`sweep` or
+:func:`derive`, and print): a notebook and the command line take one path and give the same numbers.  Bad input raises :class:`magstab.errors.InputError` naming the key, the value and what
 is allowed.
 """
 
@@ -31,7 +33,7 @@ import numpy as np
 
 from magstab.errors import InputError
 
-__all__ = ["Case", "Run", "load", "build", "simulate", "derive", "report", "scenarios"]
+__all__ = ["Case", "Run", "Sweep", "load", "build", "simulate", "sweep", "derive", "report", "scenarios"]
 
 
 @dataclass(frozen=True)
@@ -331,3 +333,110 @@ def report(case: Case | str | Path, out_dir: Any, *, force: bool = False,
 
     c = case if isinstance(case, Case) else load(case)
     return write_report(c.config, out_dir, force=force, should_stop=should_stop)
+
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A finished sweep or Monte Carlo (``magstab sweep``): its folder, its table and its counts.
+
+    Attributes
+    ----------
+    name : str
+        The swept case's name.
+    folder : Path
+        The sweep folder (``results.parquet``, ``results.csv``, ``sweep.html``/``sweep.md``, the manifest).
+    counts : dict
+        Status (``ok``, ``diverged``, ``failed``) -> number of members.
+    n_runs : int
+        Members in the plan.
+    report : Path or None
+        ``sweep.html`` (None when not written).
+    """
+
+    name: str
+    folder: Path
+    counts: dict[str, int]
+    n_runs: int
+    report: Path | None
+    _result: Any = field(default=None, repr=False, compare=False)
+
+    def frame(self):
+        """One row per member (inputs, answers, window statistics, status) as a pandas DataFrame.
+
+        Raises
+        ------
+        ImportError
+            When pandas is not installed (``pip install pandas``).
+        """
+        return self._result.table.to_pandas()
+
+
+def sweep(case: Case | str | Path, vary: list[str] | tuple[str, ...], out_dir: Any, *, runs: int | None = None,
+          seed: int = 0, sampler: str = "lhs", settle_deg: float = 10.0, batch_size: int | None = None,
+          workers: int | None = None, scheduler: str | None = None, resume: bool = False, force: bool = False,
+          report: bool = True, progress: bool = True, on_start: Callable[[Any], None] | None = None) -> Sweep:
+    """Run a parameter sweep or Monte Carlo over a case, batched through one compiled model per model.
+
+    Parameters
+    ----------
+    case : Case, or a case file / scenario name
+        A :class:`Case` changed in memory (:meth:`Case.with_values`) is swept as it is.
+    vary : list of str
+        ``KEY=SPEC`` items as ``magstab sweep --vary`` takes them: grids (``linspace:a:b:n``, ``[v1,v2]``),
+        distributions (``normal:mu:sigma``, ``uniform:a:b``, ``±P%``, ``±P%@3sigma``), ``uniform-so3``,
+        ``direction:MAG`` (docs/sweeps.md).
+    out_dir : str or Path
+        The sweep folder (new or empty; one holding this sweep with ``resume``; any with ``force``).
+    runs : int, optional
+        Draws of the distribution keys (per grid point; required with a distribution).
+    seed : int
+        Seed of the draws.
+    sampler : {"lhs", "random"}
+        Latin hypercube (default) or independent draws.
+    settle_deg : float
+        Deviation [deg] for the settling time.
+    batch_size : int, optional
+        Most members per batch.
+    workers : int, optional
+        Local processes (default: every core).
+    scheduler : str, optional
+        A Dask distributed scheduler's address instead of local processes.
+    resume : bool
+        Continue an interrupted sweep in ``out_dir``.
+    force : bool
+        Start a new sweep in a folder that holds something (only magstab's own files are replaced).
+    report : bool
+        Write ``sweep.html`` / ``sweep.md``.
+    progress : bool
+        A progress line on stderr after every batch.
+    on_start : callable, optional
+        Called with the plan once the folder has passed its checks, before the first batch.
+
+    Returns
+    -------
+    Sweep
+
+    Raises
+    ------
+    InputError
+        A bad spec, argument, varied case or folder (nothing is run or written).
+    """
+    from magstab.validation.sweeps.plan import plan_sweep
+    from magstab.validation.sweeps.run import print_progress, run_sweep
+
+    c = case if isinstance(case, Case) else load(case)
+    kw = dict(runs=runs, seed=seed, sampler=sampler, settle_deg=settle_deg, batch_size=batch_size, workers=workers)
+    path = getattr(c.config, "path", None)
+    if path is not None and Path(path).is_file() and tomllib.loads(Path(path).read_text(encoding="utf-8")) == c.raw:
+        plan = plan_sweep(path, list(vary), **kw)
+    else:
+        # a case changed in memory: the plan reads a file, so it gets the case's own TOML (named for the case)
+        with tempfile.TemporaryDirectory(prefix="magstab-sweep-") as tmp:
+            f = Path(tmp) / f"{c.name}.toml"
+            f.write_text(c.to_toml(), encoding="utf-8")
+            plan = plan_sweep(f, list(vary), **kw)
+    res = run_sweep(plan, out_dir, resume=resume, force=force, scheduler=scheduler, workers=workers, report=report,
+                    progress=print_progress if progress else None,
+                    on_start=(lambda: on_start(plan)) if on_start is not None else None)
+    return Sweep(plan.base_name, Path(res.out_dir), dict(res.counts), plan.n_runs, res.report, res)

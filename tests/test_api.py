@@ -71,3 +71,21 @@ def test_api_and_cli_give_the_same_run(tmp_path: Path) -> None:
 
 def test_every_parameter_of_the_api_is_documented(assert_module_documented) -> None:
     assert_module_documented("magstab.api")
+
+
+def test_sweep_of_a_case_changed_in_memory(tmp_path: Path) -> None:
+    """magstab.sweep sweeps the Case as changed (not the file it came from) and gives its table as a DataFrame."""
+    case = magstab.load("bdot-polar-75-direct").with_values({"run.orbits": 0.2, "analysis.window_orbits": [0.1, 0.2], "control.gain": 2.5e5})
+    mc = magstab.sweep(case, ["initial.rate_orbital[0]=uniform:1.0:1.2"], tmp_path / "mc", runs=4, seed=2,
+                       workers=1, report=False, progress=False)
+    df = mc.frame()
+    assert mc.n_runs == 4 and mc.counts["ok"] == 4 and len(df) == 4
+    assert (df["status"] == "ok").all()
+    assert df["initial.rate_orbital[0]"].between(1.0, 1.2).all()
+    assert (tmp_path / "mc" / "results.parquet").is_file()
+    # the in-memory gain is the one swept: the same draws at the file's gain give other answers
+    other = magstab.sweep(case.with_values({"control.gain": 5e5}), ["initial.rate_orbital[0]=uniform:1.0:1.2"],
+                          tmp_path / "mc5", runs=4, seed=2, workers=1, report=False, progress=False).frame()
+    assert np.array_equal(other["initial.rate_orbital[0]"], df["initial.rate_orbital[0]"])
+    num = [c for c in df.columns if c.startswith("spin_rate") and df[c].dtype.kind == "f"]
+    assert num and not np.allclose(other[num].to_numpy(), df[num].to_numpy(), equal_nan=True)

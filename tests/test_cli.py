@@ -115,3 +115,23 @@ def test_simulate_report_and_derive_are_built_on_the_api(tmp_path, monkeypatch) 
     assert cli.main(["derive", "--check", "--group", "bdot"]) == 0
     assert calls == [("simulate", "bdot-polar-75-direct"), ("report", "bdot-polar-75-direct"),
                      ("derive", {"check": True, "as_json": False, "groups": ["bdot"]})]
+
+
+def test_sweep_is_built_on_the_api(tmp_path, monkeypatch) -> None:
+    """magstab sweep calls magstab.api.sweep with the arguments it parsed (stopped at the API: the sweep's
+    own tests run it whole)."""
+    from magstab import api, cli
+
+    seen: list[tuple] = []
+
+    def spy(case, vary, out_dir, **kw):
+        seen.append((case, list(vary), str(out_dir), kw["runs"], kw["seed"]))
+        from pathlib import Path
+
+        return api.Sweep("x", Path(out_dir), {"ok": 3, "diverged": 0, "failed": 0}, 3, None)
+
+    monkeypatch.setattr(api, "sweep", spy)
+    rc = cli.main(["sweep", "bdot-polar-75-direct", "--vary", "control.gain=±5%", "--runs", "3", "--seed", "4",
+                   "--out", str(tmp_path / "sw")])
+    assert rc == 0
+    assert seen == [("bdot-polar-75-direct", ["control.gain=±5%"], str(tmp_path / "sw"), 3, 4)]

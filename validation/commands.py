@@ -590,29 +590,25 @@ def _add_validate(sub: argparse._SubParsersAction) -> None:
 
 
 def _sweep_cmd(args: argparse.Namespace) -> int:
-    from magstab.validation.sweeps.plan import plan_sweep
-    from magstab.validation.sweeps.run import run_sweep
+    from magstab import api
 
-    plan = plan_sweep(
-        args.case, args.vary or [], runs=args.runs, seed=args.seed, sampler=args.sampler,
-        settle_deg=args.settle_deg, batch_size=args.batch_size, workers=args.workers,
-    )
     where = args.scheduler or f"{args.workers or os.cpu_count()} local processes"
 
-    def announce() -> None:
+    def announce(plan) -> None:
         print(f"sweep {plan.base_name}: {plan.n_runs} runs in {len(plan.batches)} batches on {where}", file=sys.stderr)
 
     try:
-        res = run_sweep(plan, args.out, resume=args.resume, force=args.force, scheduler=args.scheduler,
-                        workers=args.workers, on_start=announce)
+        res = api.sweep(args.case, args.vary or [], args.out, runs=args.runs, seed=args.seed, sampler=args.sampler,
+                        settle_deg=args.settle_deg, batch_size=args.batch_size, workers=args.workers,
+                        scheduler=args.scheduler, resume=args.resume, force=args.force, on_start=announce)
     except KeyboardInterrupt:
         print(f"sweep: interrupted; the finished batches are kept in {args.out} (continue with the same "
               "command and --resume)", file=sys.stderr)
         raise
     c = res.counts
-    print(f"{plan.base_name}: {plan.n_runs} runs: {c['ok']} ok, {c['diverged']} diverged, {c['failed']} failed; "
-          f"{res.out_dir / 'results.parquet'}, {res.out_dir / 'results.csv'}" + (f", {res.report}" if res.report else ""))
-    return 0 if c["ok"] == plan.n_runs else 1
+    print(f"{res.name}: {res.n_runs} runs: {c['ok']} ok, {c['diverged']} diverged, {c['failed']} failed; "
+          f"{res.folder / 'results.parquet'}, {res.folder / 'results.csv'}" + (f", {res.report}" if res.report else ""))
+    return 0 if c["ok"] == res.n_runs else 1
 
 
 def _add_sweep(sub: argparse._SubParsersAction) -> None:
