@@ -320,7 +320,98 @@ def _magnet_results() -> list[Result]:
             "|dB/dt| in body axes on that relative equilibrium: zero. The field is fixed in the body, so the rods see a "
             "steady field and lose no hysteresis energy at this order (with a relative spin s_rel the field turns in "
             "the body at s_rel: field_line_trap.magnet_cone.spin_field_rate)."), assumptions=small),
-    ] + _top_results()
+    ] + _top_results() + _rod_results()
+
+
+def _rod_results() -> list[Result]:
+    """The rods on the magnet cone with a relative spin: amplitude, mean axial torque, power, what they drain."""
+    from magstab.symbolic.symbols import PAPER_SYMBOLS, rod_cone
+
+    I_x, I_t, m_mag, _w_c = magnet_cone
+    w_p, w_ax, s_rel, u = magnet_top[:4]
+    V, W = rod_cone
+    mu0 = PAPER_SYMBOLS["mu_0"]
+    w_body, b_body, a = _top_euler()
+    t, th, psi = a["t"], a["theta"], a["psi"]
+    al = sp.Symbol("alpha_rod", real=True)  # the rod's direction across the magnet axis
+    e = sp.Matrix([0, sp.cos(al), sp.sin(al)])
+    H_rod = B_mag * b_body.dot(e) / mu0
+    amp = sp.simplify(sp.trigsimp(H_rod / sp.sin(psi + al)))
+    if psi in amp.free_symbols or al in amp.free_symbols:
+        raise ArithmeticError(f"rod field is not a sinusoid in psi: {H_rod}")
+    amp = amp.subs(sp.sin(th), sp.sqrt(1 - u**2))
+    # the axial torque of a moment m along the rod is m d(B . e)/d psi: over one cycle of psi it is the loop integral
+    tx = (e.cross(B_mag * b_body))[0]
+    if sp.simplify(tx - sp.diff(B_mag * b_body.dot(e), psi)) != 0:
+        raise ArithmeticError("rod axial torque is not m d(B.e)/d psi")
+    # with psi = s_rel t: <tau_x> = (1/T) oint m mu0 dH / s_rel = -(V/(T s_rel)) mu0 oint H dM = -V W/(T s_rel), the
+    # loop taken in time order (W > 0 the rod's intake per volume per cycle), T = 2 pi/|s_rel|
+    T = 2 * sp.pi / sp.Abs(s_rel)
+    tau_mean = sp.simplify(-V * W / (T * s_rel))
+    # independent check on an elliptic (linear lagging) loop, M = chi h sin(psi - d), psi = s t with s > 0
+    chi, d, h, sp_ = sp.symbols("chi_l d_l h_l s_l", positive=True)
+    tt = sp.Symbol("t_l", positive=True)
+    Hl, Ml = h * sp.sin(sp_ * tt), chi * h * sp.sin(sp_ * tt - d)
+    Tl = 2 * sp.pi / sp_
+    Wl = sp.simplify(mu0 * sp.integrate(Hl * sp.diff(Ml, tt), (tt, 0, Tl)))
+    txl = sp.simplify(sp.integrate(V * Ml * mu0 * sp.diff(Hl, tt) / sp_, (tt, 0, Tl)) / Tl)
+    if sp.simplify(txl - tau_mean.subs({W: Wl, s_rel: sp_})) != 0:
+        raise ArithmeticError(f"rod torque on an elliptic loop: {txl} against {tau_mean.subs({W: Wl, s_rel: sp_})}")
+    # the rods' power on the body: w . (m e x B) = psi_dot (e x B)_x with theta constant (the torque is across B)
+    w_st = w_body.subs({sp.diff(th, t): 0})
+    if sp.simplify(w_st.dot(e.cross(b_body)) - sp.diff(psi, t) * e.cross(b_body)[0]) != 0:
+        raise ArithmeticError("rod power is not s_rel tau_x")
+    power = sp.simplify(-tau_mean * s_rel)
+    # the steady family at fixed momentum along B: energy-momentum relation dE/d omega_ax = I_x s_rel
+    wp_f, u_f = sp.Function("wp_f")(w_ax), sp.Function("u_f")(w_ax)
+    F1 = I_t * wp_f**2 * u_f - m_mag * B_mag - I_x * w_ax * wp_f  # field_line_trap.magnet_cone.precession
+    F2 = I_x * w_ax * u_f + I_t * wp_f * (1 - u_f**2)  # momentum along B, held
+    dwp, du = sp.symbols("dwp du")
+    sub = {sp.diff(wp_f, w_ax): dwp, sp.diff(u_f, w_ax): du}
+    sol = sp.solve([sp.diff(F1, w_ax).subs(sub), sp.diff(F2, w_ax).subs(sub)], [dwp, du], dict=True)[0]
+    back = {wp_f: w_p, u_f: u}
+    E = sp.Rational(1, 2) * I_x * w_ax**2 + sp.Rational(1, 2) * I_t * wp_f**2 * (1 - u_f**2) - m_mag * B_mag * u_f
+    dE = sp.diff(E, w_ax).subs(sub).subs(sol).subs(back)
+    mB = sp.solve(F1.subs(back), B_mag)[0]
+    if sp.simplify((dE - I_x * (w_ax - w_p * u)).subs(B_mag, mB)) != 0:
+        raise ArithmeticError("energy-momentum relation on the steady family fails")
+    kappa = sp.simplify((1 - u * sol[dwp] - w_p * sol[du]).subs(back).subs(B_mag, mB))
+    spin_rate = sp.simplify(tau_mean / I_x)
+    lock = sp.simplify(sp.Abs(s_rel) / (kappa * sp.Abs(spin_rate)))
+    prem = ("symmetric body (I_x about the magnet axis, I_t across), magnet on the axis; rods across the magnet axis",
+            "field frozen (fixed in direction and magnitude) over a relative-spin period 2 pi/|s_rel|; the rods' "
+            "torque small, so the state stays near the steady precession (adiabatic: many cycles per lock)",
+            "each rod settled on its cycle (the first cycle from the virgin state excluded); V_rod the group's total "
+            "volume, W_loop its loop work per cycle at the amplitude (numeric.loop_work, with the rod's "
+            "demagnetisation)")
+    return [
+        Result("field_line_trap.magnet_cone.rod_amplitude", amp, note=(
+            "Amplitude of the field along any rod across the magnet axis on the cone, H = (B . e)/mu0: the field's "
+            "transverse part |B| sin beta turns in the body at s_rel, so each such rod sees a sinusoid of this "
+            "amplitude (whatever its direction in the transverse plane), once per 2 pi/|s_rel|."), assumptions=prem),
+        Result("field_line_trap.magnet_cone.rod_axial_torque", tau_mean, note=(
+            "Mean torque about the magnet axis of one rod group across it: m d(B.e)/d psi over a cycle is the loop "
+            "integral, -V_rod W_loop / (2 pi) against the relative spin, whatever s_rel (a hysteresis motor: "
+            "independent of the speed). Checked in the derivation on an elliptic loop."), assumptions=prem),
+        Result("field_line_trap.magnet_cone.rod_power", power, note=(
+            "Mean power one rod group draws from the body on the cone: exactly w . tau = s_rel tau_x (the rods' "
+            "torque is across B, so the precession about B does no work), hence V_rod W_loop |s_rel| / (2 pi): the "
+            "loop work per cycle times the cycle rate. Zero on the s_rel = 0 member."), assumptions=prem),
+        Result("field_line_trap.magnet_cone.rod_axial_spin_rate", spin_rate, note=(
+            "d omega_ax/dt from one rod group (the magnet gives none, ...axial_spin_rate): constant, against s_rel. "
+            "The rods drain the axial spin; the momentum along B is kept (their torque is across B), and on the "
+            "steady family at that momentum dE/d omega_ax = I_x s_rel (checked in the derivation), so the energy "
+            "falls at ...rod_power."), assumptions=prem),
+        Result("field_line_trap.magnet_cone.rod_lock_factor", kappa, note=(
+            "d s_rel/d omega_ax along the steady precessions at fixed momentum along B (implicit differentiation of "
+            "...precession and the momentum): s_rel changes at this factor times ...rod_axial_spin_rate."),
+            assumptions=prem),
+        Result("field_line_trap.magnet_cone.rod_lock_time", lock, note=(
+            "Time for one rod group to bring s_rel to zero (the s_rel = 0 cone, where the rods stop), to first order: "
+            "the relative spin falls at a constant rate (not exponentially), so the cone with a relative spin ends in "
+            "this finite time; with several groups, V_rod W_loop is their sum. On the s_rel = 0 cone the rods see only "
+            "the nutation and the field's own turning (not derived here)."), assumptions=prem),
+    ]
 
 
 def _top_euler() -> tuple[sp.Matrix, sp.Matrix, dict[str, sp.Symbol]]:

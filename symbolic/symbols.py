@@ -100,3 +100,8 @@ register(Omega_f, h_small, *W_weights, *q_profile, B_mag, Omega_b, v_par, v_perp
 # information [s], the sliding variable's uncontrolled drift and the relay's authority (same units as the drift).
 relay = sp.symbols("tau_d a_drift K_relay", positive=True)
 register(*relay)
+# The rods on the magnet cone (field_line_trap.magnet_cone.rod_*): one rod group's total volume [m^3] and its loop
+# work per cycle at the cone's transverse amplitude [J/m^3] (numeric.loop_work for the group's model), mu0 the
+# vacuum permeability (the Munin group's symbol).
+rod_cone = sp.symbols("V_rod W_loop", positive=True)
+register(*rod_cone)

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["trap_check", "lag_study", "lag_table", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
-           "symmetric_moments", "nutation_mean_angle"]
+           "symmetric_moments", "nutation_mean_angle", "ROD_CONE_CASE", "rod_cone_run", "rod_cone_table"]
 
 
 def _registry(name: str, bind: dict[str, float]) -> float:
@@ -528,3 +528,184 @@ def _cone_rows(cfg: Any, system: Any, t: np.ndarray, x: np.ndarray, y: np.ndarra
                      "field_turning_over_precession": float(Omega_b[sel].mean() / w_p[sel].mean()),
                      "B_max_over_min": float(Bn[sel].max() / Bn[sel].min())})
     return rows
+
+
+#: The rods-on-the-cone check's case: MAGNET_CASE in an equatorial orbit of the direct dipole (the field along the
+#: Earth's axis, constant in direction and magnitude: the derivation's frozen field exactly), with the averaged-path
+#: 3U's rods (two HyMu-80 rods 95 x 1 mm per transverse axis) and no gravity gradient.
+ROD_CONE_CASE: dict[str, Any] = {
+    **MAGNET_CASE, "name": "rod-cone", "description": "prolate 3U, magnet on the long axis, rods across, equatorial",
+    "orbit": {"altitude_km": 420.0, "inclination_deg": 0.0},
+    "rods": [{"axis": ax, "count": 2, "length_m": 0.095, "diameter_m": 0.001, "material": "HyMu-80",
+              "hysteresis": "flatley-henretty", "demagnetization": "ellipsoid"} for ax in ([1.0, 0.0, 0.0],
+                                                                                          [0.0, 1.0, 0.0])],
+}
+
+
+def _start_on_precession(cfg: Any, system: Any, terms: Any, rate: float, s_rel: float, I_x: float, I_t: float,
+                         m_mag: float, axis: np.ndarray) -> tuple[np.ndarray, float]:
+    """Initial state on a steady precession with relative spin ``s_rel`` at the ``s_rel = 0`` cone's angle of ``rate``.
+
+    The precession rate solves ``field_line_trap.magnet_cone.precession`` at that angle with
+    ``omega_ax = omega_p cos beta + s_rel``; the body rate is ``omega_p b_hat + s_rel a`` (Euler angles with a
+    constant nutation angle).  Returns the state and ``omega_p``.
+    """
+    from magstab.numeric.models import initial_state
+
+    x_c = _start_on_cone(cfg, system, terms, rate, I_x, I_t, m_mag, axis)
+    w_c = x_c[4:7]
+    b_body = w_c / np.linalg.norm(w_c)  # the cone state turns about the field line
+    u = float(b_body @ axis)
+    B = _field_at_start(cfg, system, terms)
+    # (I_t - I_x) u w_p^2 - I_x s_rel w_p - m |B| = 0, the positive root; checked against the registry formula
+    a2, a1, a0 = (I_t - I_x) * u, -I_x * s_rel, -m_mag * B
+    w_p = (-a1 + math.sqrt(a1 * a1 - 4 * a2 * a0)) / (2 * a2)
+    cos_chk = _registry("field_line_trap.magnet_cone.precession", {"B_mag": B, "m_mag": m_mag, "I_t": I_t,
+                                                                     "I_x": I_x, "omega_p": w_p,
+                                                                     "omega_ax": w_p * u + s_rel})
+    if abs(cos_chk - u) > 1e-9:
+        raise ArithmeticError(f"start not on the steady precession: cos beta {cos_chk} against {u}")
+    q0 = x_c[0:4]
+    return initial_state(system, q0, w_p * b_body + s_rel * axis / np.linalg.norm(axis), torques=tuple(terms)), w_p
+
+
+def _field_at_start(cfg: Any, system: Any, terms: Any) -> float:
+    """``|B|`` [T] at ``t = 0``."""
+    from magstab.numeric.integrators import simulate
+    from magstab.numeric.models import initial_state
+
+    idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
+    x_id = initial_state(system, [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], torques=tuple(terms))
+    return float(np.linalg.norm(np.asarray(simulate(system, x_id, t_end=cfg.run.step_s,
+                                                     dt=cfg.run.step_s).outputs)[0, idx]))
+
+
+def _loop_work(rod: Any, H_amp: float) -> float:
+    """Loop work per cycle [J/m^3] of ``rod``'s model at external amplitude ``H_amp`` with its demagnetisation."""
+    from magstab.numeric.loop_work import _sine_cycle_work
+
+    return _sine_cycle_work(rod.material, float(H_amp), rod.N_d)
+
+
+def rod_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 1.4, s_rel_deg_s: float = 3.0,
+                 t_end_s: float = 4000.0, every: int = 8, case: dict[str, Any] | None = None) -> dict[str, float]:
+    """Full run started on the magnet cone with a relative spin, rods ``hysteresis``; measured against derived.
+
+    The body starts on the steady precession at the ``s_rel = 0`` cone's angle of ``rate_deg_s`` with relative spin
+    ``s_rel_deg_s`` (:data:`ROD_CONE_CASE`: frozen field). Measured, from the first full relative-spin cycle to the
+    time ``s_rel`` has fallen to half its start (the window): the rods' intake rate from the energy ledger
+    (``int B.dm = Delta(m.B) - W.rods - Wf.rods``), the rate of the axial spin, and the time ``s_rel`` first reaches 0.
+    Derived: ``field_line_trap.magnet_cone.rod_power`` and ``...rod_axial_spin_rate`` summed over the rod groups with
+    ``W_loop`` from :mod:`magstab.numeric.loop_work` at the window's mean ``...rod_amplitude``, and
+    ``...rod_lock_time`` at the start.
+
+    Parameters
+    ----------
+    hysteresis : str
+        Rod model of every group (a ``rods[].hysteresis`` value).
+    rate_deg_s : float
+        Rate of the ``s_rel = 0`` cone whose angle the start takes [deg/s].
+    s_rel_deg_s : float
+        Initial relative spin [deg/s] (> 0).
+    t_end_s : float
+        Run length [s].
+    every : int
+        Steps between samples.
+    case : dict, optional
+        Raw case (default :data:`ROD_CONE_CASE`); its rods' ``hysteresis`` is replaced.
+
+    Returns
+    -------
+    dict
+        ``power_measured_W``, ``power_derived_W``, ``axial_rate_measured``, ``axial_rate_derived`` [rad/s^2],
+        ``lock_time_measured_s`` (NaN: not reached), ``lock_time_derived_s``, ``window_s`` (start, end),
+        ``cycles_in_window``, ``beta_min_deg``, ``beta_max_deg``, ``H_amp_A_m``, ``W_loop_J_m3`` (per group, the
+        first), ``Wf_over_intake`` (the orbiting field's share, 0 in a frozen field).
+    """
+    from magstab.numeric.integrators import simulate
+    from magstab.symbolic.constants import MU0
+    from magstab.validation.cases.case_model import build_system, rods_for
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.passive_energy import _rods_intake, ledger_series
+
+    if not s_rel_deg_s > 0:
+        raise ValueError(f"s_rel_deg_s = {s_rel_deg_s!r}: allowed: > 0")
+    raw = dict(case or ROD_CONE_CASE)
+    raw["rods"] = [{**r, "hysteresis": hysteresis} for r in raw["rods"]]
+    cfg = config_from_dict(raw, where="rod cone check")
+    system, _orbit, terms = build_system(cfg, energy_ledger=True)
+    J = np.asarray(cfg.satellite.inertia, float)
+    m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
+    m_mag = float(np.linalg.norm(m_vec))
+    axis = m_vec / m_mag
+    I_x, I_t = symmetric_moments(J, axis)
+    s0 = math.radians(s_rel_deg_s)
+    x0, w_p0 = _start_on_precession(cfg, system, terms, math.radians(rate_deg_s), s0, I_x, I_t, m_mag, axis)
+    tr = simulate(system, x0, t_end=t_end_s, dt=cfg.run.step_s, output_every=every)
+    t, x, y = np.asarray(tr.t), np.asarray(tr.x), np.asarray(tr.outputs)
+    B_b = y[:, [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]]
+    Bn = np.linalg.norm(B_b, axis=1)
+    cosb = (B_b / Bn[:, None]) @ axis
+    w = x[:, 4:7]
+    w_ax = w @ axis
+    H_b = np.sum((w @ J) * (B_b / Bn[:, None]), axis=1)
+    w_p = (H_b - I_x * w_ax * cosb) / (I_t * (1.0 - cosb**2))
+    s = w_ax - w_p * cosb
+    series = ledger_series(system, x, y)
+    intake = _rods_intake(series)
+    t1 = 2 * math.pi / s0
+    half = np.nonzero(s < 0.5 * s0)[0]
+    t2 = float(t[half[0]]) if half.size else float(t[-1])
+    if t2 <= t1 + 2 * math.pi / s0:
+        raise ValueError(f"the relative spin halves at {t2:g} s, within two cycles: the drain is not slow against "
+                         "a cycle (premise), raise s_rel_deg_s")
+    win = (t >= t1) & (t <= t2)
+    i1, i2 = np.nonzero(win)[0][[0, -1]]
+    dt = t[i2] - t[i1]
+    p_meas = float((intake[i2] - intake[i1]) / dt)
+    wf = float((series["Wf.rods"][i2] - series["Wf.rods"][i1]) / dt)
+    rate_meas = float(np.polyfit(t[win], w_ax[win], 1)[0])
+    rods = rods_for(cfg)
+    u_w = float(np.mean(cosb[win]))
+    amp = _registry("field_line_trap.magnet_cone.rod_amplitude", {"B_mag": float(Bn[win].mean()), "u_cone": u_w,
+                                                                  "mu_0": MU0})
+    Ws = [_loop_work(r, amp) for r in rods]
+    s_mean = float(np.mean(s[win]))
+    p_der = sum(_registry("field_line_trap.magnet_cone.rod_power", {"V_rod": r.volume_m3, "W_loop": Wr,
+                                                                    "s_rel": s_mean}) for r, Wr in zip(rods, Ws))
+    rate_der = sum(_registry("field_line_trap.magnet_cone.rod_axial_spin_rate",
+                             {"V_rod": r.volume_m3, "W_loop": Wr, "s_rel": s_mean, "I_x": I_x}) for r, Wr in zip(rods, Ws))
+    amp0 = _registry("field_line_trap.magnet_cone.rod_amplitude", {"B_mag": float(Bn[0]), "u_cone": float(cosb[0]),
+                                                                   "mu_0": MU0})
+    VW0 = sum(r.volume_m3 * _loop_work(r, amp0) for r in rods)
+    lock_der = _registry("field_line_trap.magnet_cone.rod_lock_time", {
+        "V_rod": VW0, "W_loop": 1.0, "s_rel": s0, "I_x": I_x, "I_t": I_t, "omega_p": w_p0,
+        "omega_ax": float(w_ax[0]), "u_cone": float(cosb[0])})
+    zero = np.nonzero(s <= 0.0)[0]
+    beta = np.degrees(np.arccos(np.clip(cosb[win], -1, 1)))
+    return {"hysteresis": hysteresis, "s_rel_start_deg_s": s_rel_deg_s, "power_measured_W": p_meas,
+            "power_derived_W": float(p_der), "axial_rate_measured": rate_meas, "axial_rate_derived": float(rate_der),
+            "lock_time_measured_s": float(t[zero[0]]) if zero.size else float("nan"),
+            "lock_time_derived_s": float(lock_der), "window_s": (float(t[i1]), float(t[i2])),
+            "cycles_in_window": float(np.trapezoid(np.abs(s[win]), t[win]) / (2 * math.pi)),
+            "beta_min_deg": float(beta.min()), "beta_max_deg": float(beta.max()), "H_amp_A_m": float(amp),
+            "W_loop_J_m3": float(Ws[0]), "Wf_over_intake": abs(wf / p_meas) if p_meas else float("nan")}
+
+
+def rod_cone_table(rows: list[dict[str, float]]) -> str:
+    """Markdown table of :func:`rod_cone_run` results.
+
+    Parameters
+    ----------
+    rows : list of dict
+        From :func:`rod_cone_run`.
+    """
+    lines = ["| rods | s_rel start [deg/s] | H amplitude [A/m] | W per cycle [J/m³] | rods' intake measured [W] | "
+             "derived [W] | d omega_ax/dt measured [deg/s²] | derived [deg/s²] | s_rel = 0 at, measured [s] | "
+             "derived [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['hysteresis']} | {r['s_rel_start_deg_s']:g} | {r['H_amp_A_m']:.3g} | {r['W_loop_J_m3']:.3g} | "
+                     f"{r['power_measured_W']:.3g} | {r['power_derived_W']:.3g} | "
+                     f"{math.degrees(r['axial_rate_measured']):.3g} | {math.degrees(r['axial_rate_derived']):.3g} | "
+                     f"{r['lock_time_measured_s']:.4g} | {r['lock_time_derived_s']:.4g} |")
+    return "\n".join(lines)

@@ -369,3 +369,34 @@ def test_nutation_quadrature_is_the_numerical_top() -> None:
     want = float(np.mean(sol.sol(tt)[0]))
     got = nutation_mean_angle(_nutation_cubic()(B_mag=B, E_top=E, H_field=H_b, I_t=I_t, I_x=I_x, m_mag=m, omega_ax=w_ax))
     assert got == pytest.approx(want, abs=2e-3)  # the long-run mean over many (non-integer) nutation periods
+
+
+# Tolerances fixed before the first comparison was run (and not changed after): the rods' intake rate and the axial
+# spin's rate within 10 % of the derived values, the time to s_rel = 0 within 25 % (first order: W and the lock
+# factor frozen at the start). The effect compared is the whole drain (a derived zero would miss by 100 %).
+ROD_CONE_POWER_REL = 0.10
+ROD_CONE_LOCK_REL = 0.25
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("hysteresis", ["flatley-henretty", "limiting-loop"])
+def test_rods_drain_the_cone_relative_spin_at_the_derived_power(hysteresis, measurement) -> None:
+    """The prolate 3U with rods in a frozen field (equatorial orbit of the direct dipole), started on a steady
+    precession with a relative spin of 3 deg/s: the energy ledger's rod intake against
+    field_line_trap.magnet_cone.rod_power (loop work from numeric.loop_work at ...rod_amplitude), the axial spin's
+    rate against ...rod_axial_spin_rate, the time to s_rel = 0 against ...rod_lock_time."""
+    from magstab.validation.field_line_trap import rod_cone_run
+
+    r = rod_cone_run(hysteresis)
+    assert r["cycles_in_window"] > 3.0, r  # the premise: many cycles per drain
+    assert r["Wf_over_intake"] < 1e-6, r  # frozen field: the orbiting field does no work on the rods
+    assert r["power_measured_W"] == pytest.approx(r["power_derived_W"], rel=ROD_CONE_POWER_REL), r
+    assert r["axial_rate_measured"] == pytest.approx(r["axial_rate_derived"], rel=ROD_CONE_POWER_REL), r
+    assert r["lock_time_measured_s"] == pytest.approx(r["lock_time_derived_s"], rel=ROD_CONE_LOCK_REL), r
+    key = f"field_line_trap.rodcone.{hysteresis}"
+    measurement(f"{key}.power_ratio", r["power_measured_W"] / r["power_derived_W"],
+                f"rods on the cone ({hysteresis}): measured over derived rod intake rate")
+    measurement(f"{key}.axial_rate_ratio", r["axial_rate_measured"] / r["axial_rate_derived"],
+                f"rods on the cone ({hysteresis}): measured over derived d omega_ax/dt")
+    measurement(f"{key}.lock_time_ratio", r["lock_time_measured_s"] / r["lock_time_derived_s"],
+                f"rods on the cone ({hysteresis}): measured over derived time to s_rel = 0")
