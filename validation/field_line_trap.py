@@ -587,13 +587,15 @@ def _loop_work(rod: Any, H_amp: float) -> float:
     return _sine_cycle_work(rod.material, float(H_amp), rod.N_d)
 
 
-def rod_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 1.4, s_rel_deg_s: float = 3.0,
-                 t_end_s: float = 4000.0, every: int = 8, case: dict[str, Any] | None = None) -> dict[str, float]:
+def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_s: float = 1.4,
+                 s_rel_deg_s: float = 0.5, t_end_s: float = 12000.0, every: int = 8,
+                 case: dict[str, Any] | None = None) -> dict[str, float]:
     """Full run started on the magnet cone with a relative spin, rods ``hysteresis``; measured against derived.
 
     The body starts on the steady precession at the ``s_rel = 0`` cone's angle of ``rate_deg_s`` with relative spin
-    ``s_rel_deg_s`` (:data:`ROD_CONE_CASE`: frozen field). Measured, from the first full relative-spin cycle to the
-    time ``s_rel`` has fallen to half its start (the window): the rods' intake rate from the energy ledger
+    ``s_rel_deg_s`` (:data:`ROD_CONE_CASE`: frozen field). Measured over the window from the end of the first
+    relative-spin cycle (the rods leave their virgin state) to the end of the last whole cycle before ``s_rel`` falls
+    to 0.3 of its start (whole cycles, so that the rods' stored energy cancels): the rods' intake rate from the energy ledger
     (``int B.dm = Delta(m.B) - W.rods - Wf.rods``), the rate of the axial spin, and the time ``s_rel`` first reaches 0.
     Derived: ``field_line_trap.magnet_cone.rod_power`` and ``...rod_axial_spin_rate`` summed over the rod groups with
     ``W_loop`` from :mod:`magstab.numeric.loop_work` at the window's mean ``...rod_amplitude``, and
@@ -603,6 +605,8 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 1.4, 
     ----------
     hysteresis : str
         Rod model of every group (a ``rods[].hysteresis`` value).
+    count : int
+        Rods per group (sets the drain's speed: the lock must come within the run and after several cycles).
     rate_deg_s : float
         Rate of the ``s_rel = 0`` cone whose angle the start takes [deg/s].
     s_rel_deg_s : float
@@ -631,7 +635,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 1.4, 
     if not s_rel_deg_s > 0:
         raise ValueError(f"s_rel_deg_s = {s_rel_deg_s!r}: allowed: > 0")
     raw = dict(case or ROD_CONE_CASE)
-    raw["rods"] = [{**r, "hysteresis": hysteresis} for r in raw["rods"]]
+    raw["rods"] = [{**r, "hysteresis": hysteresis, "count": int(count)} for r in raw["rods"]]
     cfg = config_from_dict(raw, where="rod cone check")
     system, _orbit, terms = build_system(cfg, energy_ledger=True)
     J = np.asarray(cfg.satellite.inertia, float)
@@ -653,14 +657,17 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 1.4, 
     s = w_ax - w_p * cosb
     series = ledger_series(system, x, y)
     intake = _rods_intake(series)
-    t1 = 2 * math.pi / s0
-    half = np.nonzero(s < 0.5 * s0)[0]
-    t2 = float(t[half[0]]) if half.size else float(t[-1])
-    if t2 <= t1 + 2 * math.pi / s0:
-        raise ValueError(f"the relative spin halves at {t2:g} s, within two cycles: the drain is not slow against "
-                         "a cycle (premise), raise s_rel_deg_s")
-    win = (t >= t1) & (t <= t2)
-    i1, i2 = np.nonzero(win)[0][[0, -1]]
+    phase = np.concatenate([[0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(t))]) / (2 * math.pi)  # cycles
+    low = np.nonzero(s < 0.3 * s0)[0]
+    end = low[0] if low.size else len(t) - 1
+    k2 = int(math.floor(phase[end]))
+    if k2 < 3:
+        raise ValueError(f"s_rel falls to 0.3 of its start after {phase[end]:.3g} cycles: the drain is not slow "
+                         "against a cycle (premise); raise s_rel_deg_s or lower count")
+    i1 = int(np.nonzero(phase >= 1.0)[0][0])
+    i2 = int(np.nonzero(phase >= k2)[0][0])
+    win = np.zeros(len(t), bool)
+    win[i1:i2 + 1] = True
     dt = t[i2] - t[i1]
     p_meas = float((intake[i2] - intake[i1]) / dt)
     wf = float((series["Wf.rods"][i2] - series["Wf.rods"][i1]) / dt)
@@ -687,7 +694,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 1.4, 
             "power_derived_W": float(p_der), "axial_rate_measured": rate_meas, "axial_rate_derived": float(rate_der),
             "lock_time_measured_s": float(t[zero[0]]) if zero.size else float("nan"),
             "lock_time_derived_s": float(lock_der), "window_s": (float(t[i1]), float(t[i2])),
-            "cycles_in_window": float(np.trapezoid(np.abs(s[win]), t[win]) / (2 * math.pi)),
+            "cycles_in_window": float(phase[i2] - phase[i1]), "count": int(count),
             "beta_min_deg": float(beta.min()), "beta_max_deg": float(beta.max()), "H_amp_A_m": float(amp),
             "W_loop_J_m3": float(Ws[0]), "Wf_over_intake": abs(wf / p_meas) if p_meas else float("nan")}
 
@@ -700,11 +707,11 @@ def rod_cone_table(rows: list[dict[str, float]]) -> str:
     rows : list of dict
         From :func:`rod_cone_run`.
     """
-    lines = ["| rods | s_rel start [deg/s] | H amplitude [A/m] | W per cycle [J/m³] | rods' intake measured [W] | "
+    lines = ["| rods | rods per group | s_rel start [deg/s] | H amplitude [A/m] | W per cycle [J/m³] | rods' intake measured [W] | "
              "derived [W] | d omega_ax/dt measured [deg/s²] | derived [deg/s²] | s_rel = 0 at, measured [s] | "
-             "derived [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "derived [s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['hysteresis']} | {r['s_rel_start_deg_s']:g} | {r['H_amp_A_m']:.3g} | {r['W_loop_J_m3']:.3g} | "
+        lines.append(f"| {r['hysteresis']} | {r['count']} | {r['s_rel_start_deg_s']:g} | {r['H_amp_A_m']:.3g} | {r['W_loop_J_m3']:.3g} | "
                      f"{r['power_measured_W']:.3g} | {r['power_derived_W']:.3g} | "
                      f"{math.degrees(r['axial_rate_measured']):.3g} | {math.degrees(r['axial_rate_derived']):.3g} | "
                      f"{r['lock_time_measured_s']:.4g} | {r['lock_time_derived_s']:.4g} |")

@@ -379,15 +379,16 @@ ROD_CONE_LOCK_REL = 0.25
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("hysteresis", ["flatley-henretty", "limiting-loop"])
-def test_rods_drain_the_cone_relative_spin_at_the_derived_power(hysteresis, measurement) -> None:
+@pytest.mark.parametrize(("hysteresis", "count"), [("flatley-henretty", 40), ("limiting-loop", 2)])
+def test_rods_drain_the_cone_relative_spin_at_the_derived_power(hysteresis, count, measurement) -> None:
     """The prolate 3U with rods in a frozen field (equatorial orbit of the direct dipole), started on a steady
-    precession with a relative spin of 3 deg/s: the energy ledger's rod intake against
+    precession with a relative spin of 0.5 deg/s (rods per group chosen so that s_rel reaches 0 within the run, after
+    several cycles: the minor-loop law does some 20 times less work per cycle here than the limiting loop): the energy ledger's rod intake against
     field_line_trap.magnet_cone.rod_power (loop work from numeric.loop_work at ...rod_amplitude), the axial spin's
     rate against ...rod_axial_spin_rate, the time to s_rel = 0 against ...rod_lock_time."""
     from magstab.validation.field_line_trap import rod_cone_run
 
-    r = rod_cone_run(hysteresis)
+    r = rod_cone_run(hysteresis, count=count)
     assert r["cycles_in_window"] > 3.0, r  # the premise: many cycles per drain
     assert r["Wf_over_intake"] < 1e-6, r  # frozen field: the orbiting field does no work on the rods
     assert r["power_measured_W"] == pytest.approx(r["power_derived_W"], rel=ROD_CONE_POWER_REL), r
