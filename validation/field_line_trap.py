@@ -669,7 +669,11 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     win = np.zeros(len(t), bool)
     win[i1:i2 + 1] = True
     dt = t[i2] - t[i1]
-    p_meas = float((intake[i2] - intake[i1]) / dt)
+    # the rods' stored energy swings with the nutation (a soft minor-loop rod stores far more than it dissipates per
+    # cycle), so the intake's end-point difference carries that swing over dt; the least-squares slope over the window
+    # averages the oscillation out (the end-point rate is kept for the record)
+    p_end = float((intake[i2] - intake[i1]) / dt)
+    p_meas = float(np.polyfit(t[win], intake[win], 1)[0])
     wf = float((series["Wf.rods"][i2] - series["Wf.rods"][i1]) / dt)
     rate_meas = float(np.polyfit(t[win], w_ax[win], 1)[0])
     rods = rods_for(cfg)
@@ -691,6 +695,8 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     zero = np.nonzero(s <= 0.0)[0]
     beta = np.degrees(np.arccos(np.clip(cosb[win], -1, 1)))
     return {"hysteresis": hysteresis, "s_rel_start_deg_s": s_rel_deg_s, "power_measured_W": p_meas,
+            "power_endpoints_W": p_end, "stored_swing_over_window_loss": float(np.ptp(series["energy.mB.rods"][win])
+                                                                             / (p_meas * dt)),
             "power_derived_W": float(p_der), "axial_rate_measured": rate_meas, "axial_rate_derived": float(rate_der),
             "lock_time_measured_s": float(t[zero[0]]) if zero.size else float("nan"),
             "lock_time_derived_s": float(lock_der), "window_s": (float(t[i1]), float(t[i2])),

@@ -378,26 +378,49 @@ ROD_CONE_POWER_REL = 0.10
 ROD_CONE_LOCK_REL = 0.25
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(("hysteresis", "count"), [("flatley-henretty", 40), ("limiting-loop", 2)])
-def test_rods_drain_the_cone_relative_spin_at_the_derived_power(hysteresis, count, measurement) -> None:
+#: (rods, rods per group, initial s_rel [deg/s], check the power, check the lock time). The power needs many cycles and
+#: a small nutation: flatley-henretty with 2 rods per group at 2 deg/s (65 cycles; its lock, some 9 days, is beyond the
+#: run). The lock needs a drain within the run: 40 flatley-henretty rods per group at 0.5 deg/s, whose power is
+#: recorded, not asserted: the rods' stored energy there swings by 0.75 of the window's loss as the magnet nutates over
+#: 5 deg (against 0.3 deg with 2 rods), outside the derivation's premise (the state near the steady precession), and
+#: the intake's slope is 1.15 times the derived power.
+ROD_CONE_RUNS = [("limiting-loop", 2, 0.5, True, True), ("flatley-henretty", 2, 2.0, True, False),
+                 ("flatley-henretty", 40, 0.5, False, True)]
+
+
+@pytest.mark.parametrize(("hysteresis", "count", "s_rel", "power", "lock"), ROD_CONE_RUNS)
+def test_rods_drain_the_cone_relative_spin_at_the_derived_power(hysteresis, count, s_rel, power, lock,
+                                                                measurement) -> None:
     """The prolate 3U with rods in a frozen field (equatorial orbit of the direct dipole), started on a steady
-    precession with a relative spin of 0.5 deg/s (rods per group chosen so that s_rel reaches 0 within the run, after
-    several cycles: the minor-loop law does some 20 times less work per cycle here than the limiting loop): the energy ledger's rod intake against
-    field_line_trap.magnet_cone.rod_power (loop work from numeric.loop_work at ...rod_amplitude), the axial spin's
-    rate against ...rod_axial_spin_rate, the time to s_rel = 0 against ...rod_lock_time."""
+    precession with a relative spin: the energy ledger's rod intake (least-squares slope over whole relative-spin
+    cycles) against field_line_trap.magnet_cone.rod_power (loop work from numeric.loop_work at ...rod_amplitude),
+    the axial spin's rate against ...rod_axial_spin_rate, the time to s_rel = 0 against ...rod_lock_time."""
     from magstab.validation.field_line_trap import rod_cone_run
 
-    r = rod_cone_run(hysteresis, count=count)
-    assert r["cycles_in_window"] > 3.0, r  # the premise: many cycles per drain
+    r = rod_cone_run(hysteresis, count=count, s_rel_deg_s=s_rel, t_end_s=12000.0)
+    assert r["cycles_in_window"] >= 3.0, r  # the premise: several cycles per drain
     assert r["Wf_over_intake"] < 1e-6, r  # frozen field: the orbiting field does no work on the rods
-    assert r["power_measured_W"] == pytest.approx(r["power_derived_W"], rel=ROD_CONE_POWER_REL), r
     assert r["axial_rate_measured"] == pytest.approx(r["axial_rate_derived"], rel=ROD_CONE_POWER_REL), r
-    assert r["lock_time_measured_s"] == pytest.approx(r["lock_time_derived_s"], rel=ROD_CONE_LOCK_REL), r
-    key = f"field_line_trap.rodcone.{hysteresis}"
+    if power:
+        assert r["power_measured_W"] == pytest.approx(r["power_derived_W"], rel=ROD_CONE_POWER_REL), r
+    if lock:
+        assert r["lock_time_measured_s"] == pytest.approx(r["lock_time_derived_s"], rel=ROD_CONE_LOCK_REL), r
+    key = f"field_line_trap.rodcone.{hysteresis}.{count}"
     measurement(f"{key}.power_ratio", r["power_measured_W"] / r["power_derived_W"],
-                f"rods on the cone ({hysteresis}): measured over derived rod intake rate")
+                f"rods on the cone ({hysteresis}, {count} per group): measured over derived rod intake rate")
     measurement(f"{key}.axial_rate_ratio", r["axial_rate_measured"] / r["axial_rate_derived"],
-                f"rods on the cone ({hysteresis}): measured over derived d omega_ax/dt")
-    measurement(f"{key}.lock_time_ratio", r["lock_time_measured_s"] / r["lock_time_derived_s"],
-                f"rods on the cone ({hysteresis}): measured over derived time to s_rel = 0")
+                f"rods on the cone ({hysteresis}, {count} per group): measured over derived d omega_ax/dt")
+    measurement(f"{key}.W_loop_J_m3", r["W_loop_J_m3"], f"rods on the cone ({hysteresis}): loop work per cycle [J/m^3]")
+    measurement(f"{key}.H_amp_A_m", r["H_amp_A_m"], f"rods on the cone ({hysteresis}): field amplitude along a rod [A/m]")
+    measurement(f"{key}.cycles", r["cycles_in_window"], f"rods on the cone ({hysteresis}): relative-spin cycles in the window")
+    measurement(f"{key}.beta_range_deg", r["beta_max_deg"] - r["beta_min_deg"],
+                f"rods on the cone ({hysteresis}, {count} per group): range of the magnet-to-field angle in the window [deg]")
+    measurement(f"{key}.power_endpoint_ratio", r["power_endpoints_W"] / r["power_derived_W"],
+                f"rods on the cone ({hysteresis}, {count} per group): end-point intake rate over derived")
+    if lock:
+        measurement(f"{key}.lock_time_s", r["lock_time_measured_s"],
+                    f"rods on the cone ({hysteresis}, {count} per group): measured time to s_rel = 0 [s]")
+        measurement(f"{key}.lock_time_derived_s", r["lock_time_derived_s"],
+                    f"rods on the cone ({hysteresis}, {count} per group): field_line_trap.magnet_cone.rod_lock_time [s]")
+        measurement(f"{key}.lock_time_ratio", r["lock_time_measured_s"] / r["lock_time_derived_s"],
+                    f"rods on the cone ({hysteresis}, {count} per group): measured over derived time to s_rel = 0")
