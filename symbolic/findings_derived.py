@@ -117,6 +117,7 @@ measurements agree with the derived term within its neglected order (`omega0 T_s
 def _trap() -> str:
     k = "field_line_trap.3u."
     k2 = "field_line_trap.magnet3u."
+    rc = "field_line_trap.rodcone."
     k2l = "field_line_trap.lag."
     return f"""## The sign law's field-line trap
 
@@ -214,6 +215,45 @@ it, and they change what the magnet cannot, the axial spin, which rises by
 no spin relative to the field line and no nutation; whether the slow members of a tumbling ensemble end there is not
 tested here. Tests: `tests/validation/test_field_line_trap.py` (the quadrature is also checked against scipy's integration of
 the top).
+
+**The rods' drain of a relative spin, and its lifetime.** With a relative spin `s_rel` every rod across the magnet axis
+sees a sinusoid of amplitude `{_expr('field_line_trap.magnet_cone.rod_amplitude')}` (`...magnet_cone.rod_amplitude`), once
+per `2π/|s_rel|`; per cycle a rod group of volume `V_rod` takes in `V_rod W_loop`, `W_loop` its model's loop work at that
+amplitude (`numeric/loop_work.py`, with the rod's demagnetisation: about cubic in the amplitude for the minor-loop laws,
+linear for the limiting loop). So its mean torque about the magnet axis is
+`{_expr('field_line_trap.magnet_cone.rod_axial_torque')}` (`...rod_axial_torque`: a hysteresis motor, independent of the
+speed) and its power `{_expr('field_line_trap.magnet_cone.rod_power')}` (`...rod_power`; exactly `ω·τ = s_rel τ_x`, since
+the rods' torque is across B and the precession about B does no work). The rods drain the axial spin, at the constant
+rate `{_expr('field_line_trap.magnet_cone.rod_axial_spin_rate')}` per group (`...rod_axial_spin_rate`), and keep the
+momentum along B; along the steady precessions at that momentum `dE/dω_ax = I_x s_rel` (checked in the derivation), and
+`s_rel` changes at `...rod_lock_factor` times the axial rate. The relative spin therefore falls linearly, not
+exponentially, and reaches 0 in the finite time `...rod_lock_time` (to first order: `W_loop` and the lock factor taken at
+the start): the lifetime of a relative spin on the cone. The `s_rel = 0` cone it ends on is where the rods stop; what
+drains it further (the nutation, the field's own turning) is not derived. Premises, outside which nothing is claimed: a
+body symmetric about its magnet axis, rods across that axis, the field frozen over a relative-spin period, the state
+near a steady precession (a slow drain).
+
+Check (`test_rods_drain_the_cone_relative_spin_at_the_derived_power`; its tolerances, 10% on the power and the axial
+rate and 25% on the time to `s_rel = 0`, were fixed before the first comparison): the prolate 3U above with the
+averaged-path 3U's rods (95 x 1 mm HyMu-80) in an equatorial orbit of the direct dipole (a field fixed in direction and
+magnitude), started on a steady precession with a relative spin, no gravity gradient. The energy ledger's rod intake
+(least-squares slope over whole relative-spin cycles) is {_m(rc + 'limiting-loop.2.power_ratio', '.4g')} times the
+derived power for limiting-loop rods (2 per group, `W_loop` = {_m(rc + 'limiting-loop.2.W_loop_J_m3', '.3g')} J/m³ at
+{_m(rc + 'limiting-loop.2.H_amp_A_m', '.3g')} A/m, {_m(rc + 'limiting-loop.2.cycles', '.2g')} cycles from 0.5 deg/s) and
+{_m(rc + 'flatley-henretty.2.power_ratio', '.4g')} times for flatley-henretty rods (2 per group,
+{_m(rc + 'flatley-henretty.2.W_loop_J_m3', '.3g')} J/m³, {_m(rc + 'flatley-henretty.2.cycles', '.2g')} cycles from
+2 deg/s); the axial spin's rate {_m(rc + 'limiting-loop.2.axial_rate_ratio', '.4g')} and
+{_m(rc + 'flatley-henretty.2.axial_rate_ratio', '.4g')} times the derived. The relative spin reaches 0 at
+{_m(rc + 'limiting-loop.2.lock_time_s', '.4g')} s against {_m(rc + 'limiting-loop.2.lock_time_derived_s', '.4g')} s
+derived (limiting loop) and, with 40 flatley-henretty rods per group (so that the lock comes within the run), at
+{_m(rc + 'flatley-henretty.40.lock_time_s', '.4g')} s against {_m(rc + 'flatley-henretty.40.lock_time_derived_s', '.4g')} s.
+With those 40 rods the intake is {_m(rc + 'flatley-henretty.40.power_ratio', '.3g')} times the derived power (end
+points: {_m(rc + 'flatley-henretty.40.power_endpoint_ratio', '.3g')}), outside the tolerance and not asserted: the magnet
+nutates over {_m(rc + 'flatley-henretty.40.beta_range_deg', '.2g')}° there (against
+{_m(rc + 'flatley-henretty.2.beta_range_deg', '.2g')}° with 2 rods) and the rods' stored energy swings with it, outside
+the premise of a state near the steady precession; its axial rate still agrees
+({_m(rc + 'flatley-henretty.40.axial_rate_ratio', '.4g')}). Not done: the lifetime of the 100-day 2U's stalled members
+(docs/passive.md) from these formulas, and the drain of the `s_rel = 0` cone by the nutation and the field's turning.
 """
 
 
