@@ -618,10 +618,17 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     case : dict, optional
         Raw case (default :data:`ROD_CONE_CASE`); its rods' ``hysteresis`` is replaced.
 
+    Raises
+    ------
+    ValueError
+        Outside the derivation's premises: a body not symmetric about its magnet axis, a rod not across it, or a
+        drain that brings ``s_rel`` to 0.3 of its start within three cycles.
+
     Returns
     -------
     dict
-        ``power_measured_W``, ``power_derived_W``, ``axial_rate_measured``, ``axial_rate_derived`` [rad/s^2],
+        ``power_measured_W`` (``power_endpoints_W`` the end-point rate, ``stored_swing_over_window_loss`` the rods'
+        ``m.B`` range over the window's intake), ``power_derived_W``, ``axial_rate_measured``, ``axial_rate_derived`` [rad/s^2],
         ``lock_time_measured_s`` (NaN: not reached), ``lock_time_derived_s``, ``window_s`` (start, end),
         ``cycles_in_window``, ``beta_min_deg``, ``beta_max_deg``, ``H_amp_A_m``, ``W_loop_J_m3`` (per group, the
         first), ``Wf_over_intake`` (the orbiting field's share, 0 in a frozen field).
@@ -643,6 +650,11 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     m_mag = float(np.linalg.norm(m_vec))
     axis = m_vec / m_mag
     I_x, I_t = symmetric_moments(J, axis)
+    rods = rods_for(cfg)
+    for j, r in enumerate(rods):
+        if abs(float(np.asarray(r.axis) @ axis)) > 1e-9:
+            raise ValueError(f"rods[{j}].axis = {list(r.axis)} is not across the magnet axis {axis.tolist()}: the "
+                             "cone's rod power is derived for rods perpendicular to it (allowed: axis . magnet = 0)")
     s0 = math.radians(s_rel_deg_s)
     x0, w_p0 = _start_on_precession(cfg, system, terms, math.radians(rate_deg_s), s0, I_x, I_t, m_mag, axis)
     tr = simulate(system, x0, t_end=t_end_s, dt=cfg.run.step_s, output_every=every)
@@ -676,7 +688,6 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     p_meas = float(np.polyfit(t[win], intake[win], 1)[0])
     wf = float((series["Wf.rods"][i2] - series["Wf.rods"][i1]) / dt)
     rate_meas = float(np.polyfit(t[win], w_ax[win], 1)[0])
-    rods = rods_for(cfg)
     u_w = float(np.mean(cosb[win]))
     amp = _registry("field_line_trap.magnet_cone.rod_amplitude", {"B_mag": float(Bn[win].mean()), "u_cone": u_w,
                                                                   "mu_0": MU0})

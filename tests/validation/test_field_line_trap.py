@@ -424,3 +424,16 @@ def test_rods_drain_the_cone_relative_spin_at_the_derived_power(hysteresis, coun
                     f"rods on the cone ({hysteresis}, {count} per group): field_line_trap.magnet_cone.rod_lock_time [s]")
         measurement(f"{key}.lock_time_ratio", r["lock_time_measured_s"] / r["lock_time_derived_s"],
                     f"rods on the cone ({hysteresis}, {count} per group): measured over derived time to s_rel = 0")
+
+
+def test_rod_cone_run_refuses_outside_its_premises() -> None:
+    """A rod along the magnet axis, a relative spin that is not positive, a drain faster than three cycles."""
+    from magstab.validation.field_line_trap import ROD_CONE_CASE, rod_cone_run
+
+    tilted = {**ROD_CONE_CASE, "rods": [{**ROD_CONE_CASE["rods"][0], "axis": [0.0, 0.6, 0.8]}]}
+    with pytest.raises(ValueError, match="not across the magnet axis"):
+        rod_cone_run(case=tilted)
+    with pytest.raises(ValueError, match="s_rel_deg_s"):
+        rod_cone_run(s_rel_deg_s=0.0)
+    with pytest.raises(ValueError, match="not slow"):
+        rod_cone_run("limiting-loop", count=40, s_rel_deg_s=0.5, t_end_s=3000.0)
