@@ -40,6 +40,12 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
   ``...nutation``: ``u_dot^2`` (``u = cos beta``) is a cubic from the energy and the momentum along ``B``, whose
   quadrature gives the nutation's mean angle; ``...spin_field_rate``: a relative spin turns the field in the
   body across the rods.
+- ``field_line_trap.magnet_cone.rod_*``: rods across the magnet axis with a relative spin see a sinusoid of amplitude
+  ``|B| sin beta / mu0`` (``...rod_amplitude``); a group of volume ``V_rod`` with loop work ``W_loop`` per cycle gives
+  the mean axial torque ``-V_rod W_loop sign(s_rel) / (2 pi)`` (``...rod_axial_torque``, checked on an elliptic loop)
+  and the power ``V_rod W_loop |s_rel| / (2 pi)`` (``...rod_power``; exactly ``s_rel tau_x``); the axial spin falls at
+  a constant rate (``...rod_axial_spin_rate``), the momentum along B is kept, ``s_rel`` moves at ``...rod_lock_factor``
+  times that rate along the steady precessions, and reaches 0 in the finite ``...rod_lock_time``.
 
 Small parameters: ``Omega/omega`` (the cone angle) and ``m_max |B| / (J omega^2)`` (the change of the spin
 over one turn).

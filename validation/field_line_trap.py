@@ -11,7 +11,9 @@ spin axis' moment ``J = h . J h``).  The trapped spin's first-order braking is z
 the run measures.  :func:`lag_study` asks what sets that lag: the continuous law at two or three RK4 steps
 (the integrator's share) and the sampled law at two periods, against ``field_line_trap.delay_lag``
 (``delta = 2 Omega_b tau_d``, ``tau_d`` the loop delay ``field_line_trap.sampled_delay``; zero for the continuous law)
-and ``field_line_trap.delay_decay_rate``.
+and ``field_line_trap.delay_decay_rate``.  :func:`rod_cone_run` starts the prolate 3U with rods on a steady precession
+with a relative spin in a frozen field and compares the energy ledger's rod intake, the axial spin's rate and the time
+to ``s_rel = 0`` with ``field_line_trap.magnet_cone.rod_power``, ``...rod_axial_spin_rate`` and ``...rod_lock_time``.
 """
 
 from __future__ import annotations
