@@ -77,6 +77,12 @@ def validate_row(log=print) -> dict:
     """``magstab validate --quick`` on two workers and on one."""
     row: dict = {"load_average_at_start": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
+        # a first, untimed-for-the-target run: it compiles whatever the code cache lacks (a fresh clone's
+        # cost, recorded as such), so that the two timed runs compare the job and not gcc
+        first = _timed(MAGSTAB + ["validate", "--quick", "--workers", "2", "-o", str(Path(tmp) / "first")])
+        row["first_run"] = {k: first[k] for k in ("wall_s", "cpu_s", "returncode")}
+        log(f"validate --quick, first run (compiles what the cache lacks): {first['wall_s']:.1f} s wall, "
+            f"{first['cpu_s']:.1f} s CPU")
         for workers in (2, 1):
             out = Path(tmp) / f"v{workers}"
             r = _timed(MAGSTAB + ["validate", "--quick", "--workers", str(workers), "-o", str(out)])

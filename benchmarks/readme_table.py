@@ -152,7 +152,10 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
         lines += ["", f"`validate --quick` (load average {la} at the start): {w2['wall_s']:.0f} s wall, {w2['cpu_s']:.0f} s CPU on "
                   f"2 workers; {w1['wall_s']:.0f} s wall, {w1['cpu_s']:.0f} s CPU on 1 (the serial job); verdicts "
                   f"{'the same, claim by claim' if v['same_verdicts'] else 'DIFFERENT'}: "
-                  + ", ".join(f"{k} {n}" for k, n in w2["counts"].items() if n) + "."]
+                  + ", ".join(f"{k} {n}" for k, n in w2["counts"].items() if n) + "."
+                  + (f" Before them, a first run compiled what the code cache lacked (a fresh clone's cost): "
+                     f"{v['first_run']['wall_s']:.0f} s wall, {v['first_run']['cpu_s']:.0f} s CPU."
+                     if "first_run" in v else "")]
         if not v["target"]["met"]:
             la_end = ", ".join(f"{x:.1f}" for x in v["load_average_at_end"])
             lines += ["", f"*validate (not met in this run)*: the serial job's {w1['wall_s']:.0f} s became {w2['wall_s']:.0f} s on "
