@@ -26,7 +26,7 @@ import numpy as np
 from magstab.numeric.hysteresis import HysteresisModel, Material, material
 from magstab.symbolic.constants import MU0
 
-__all__ = ["drive", "cycle_work", "LoopWorkRow", "loop_work_table", "loop_work_markdown", "TABLE_AMPLITUDES_A_M"]
+__all__ = ["sine_cycle_work", "drive", "cycle_work", "LoopWorkRow", "loop_work_table", "loop_work_markdown", "TABLE_AMPLITUDES_A_M"]
 
 #: Field amplitudes [A/m] of the docs' material table.
 TABLE_AMPLITUDES_A_M: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 32.0)
@@ -98,8 +98,27 @@ def cycle_work(H: np.ndarray, M: np.ndarray) -> float:
     return float(MU0 * np.sum(0.5 * (H[1:] + H[:-1]) * np.diff(M)))
 
 
-def _sine_cycle_work(model: HysteresisModel, H_amp: float, N: float = 0.0, cycles: int = 4, n_per: int = 2000) -> float:
-    """Work [J/m^3] of the last of ``cycles`` sine cycles of amplitude ``H_amp`` (the first settle)."""
+def sine_cycle_work(model: HysteresisModel, H_amp: float, N: float = 0.0, cycles: int = 4, n_per: int = 2000) -> float:
+    """Work [J/m^3] of the last of ``cycles`` sine cycles of amplitude ``H_amp`` (the first settle).
+
+    Parameters
+    ----------
+    model : HysteresisModel
+        The rod material's model.
+    H_amp : float
+        Amplitude of the external field along the rod [A/m].
+    N : float
+        Demagnetising factor (0: the material's own loop).
+    cycles : int
+        Sine cycles driven; the last one's work is returned.
+    n_per : int
+        Samples per cycle.
+
+    Returns
+    -------
+    float
+        ``oint H dB`` of the last cycle [J/m^3].
+    """
     w = 2.0 * math.pi
     t, H, M = drive(model, lambda t: H_amp * np.sin(w * t), lambda t: H_amp * w * np.cos(w * t),
                     float(cycles), cycles * n_per, N=N)
@@ -151,7 +170,7 @@ def loop_work_table(mat: Material | str = "HyMu-80", amplitudes=TABLE_AMPLITUDES
     return [
         LoopWorkRow(
             H_amp_A_m=float(a),
-            work_J_m3={k: _sine_cycle_work(m, float(a), N) for k, m in models.items()},
+            work_J_m3={k: sine_cycle_work(m, float(a), N) for k, m in models.items()},
             cube_J_m3=MU0 * ray.loop_area_external(float(a), N),
         )
         for a in amplitudes

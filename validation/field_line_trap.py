@@ -584,9 +584,9 @@ def _field_at_start(cfg: Any, system: Any, terms: Any) -> float:
 
 def _loop_work(rod: Any, H_amp: float) -> float:
     """Loop work per cycle [J/m^3] of ``rod``'s model at external amplitude ``H_amp`` with its demagnetisation."""
-    from magstab.numeric.loop_work import _sine_cycle_work
+    from magstab.numeric.loop_work import sine_cycle_work
 
-    return _sine_cycle_work(rod.material, float(H_amp), rod.N_d)
+    return sine_cycle_work(rod.material, float(H_amp), rod.N_d)
 
 
 def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_s: float = 1.4,
@@ -639,7 +639,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     from magstab.symbolic.constants import MU0
     from magstab.validation.cases.case_model import build_system, rods_for
     from magstab.validation.cases.config import config_from_dict
-    from magstab.validation.passive_energy import _rods_intake, ledger_series
+    from magstab.validation.passive_energy import ledger_series, rods_intake
 
     if not s_rel_deg_s > 0:
         raise ValueError(f"s_rel_deg_s = {s_rel_deg_s!r}: allowed: > 0")
@@ -670,7 +670,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     w_p = (H_b - I_x * w_ax * cosb) / (I_t * (1.0 - cosb**2))
     s = w_ax - w_p * cosb
     series = ledger_series(system, x, y)
-    intake = _rods_intake(series)
+    intake = rods_intake(series)
     phase = np.concatenate([[0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(t))]) / (2 * math.pi)  # cycles
     low = np.nonzero(s < 0.3 * s0)[0]
     end = low[0] if low.size else len(t) - 1

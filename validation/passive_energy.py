@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CLOSURE_FRACTION", "DRIFT_FRACTION", "axial_energy_flow", "energy_budget", "energy_closure",
+__all__ = ["rods_intake", "CLOSURE_FRACTION", "DRIFT_FRACTION", "axial_energy_flow", "energy_budget", "energy_closure",
            "ledger_series"]
 
 #: The integrator's drift counts as not small above this fraction of the rods' loss.
@@ -187,7 +187,7 @@ def energy_closure(cfg, t: np.ndarray, series: dict[str, np.ndarray], signs: dic
     conservative term's potential and ``W_k`` every term's booked work; along an exact solution
     it is zero, so what is left is the integrator's (and the per-step bookkeeping's) error.
     It closes when ``|residual per day|`` is within :data:`CLOSURE_FRACTION` of the rods'
-    dissipation per day: what their material takes in, ``int B . dm`` (:func:`_rods_intake`; the
+    dissipation per day: what their material takes in, ``int B . dm`` (:func:`rods_intake`; the
     stored part is bounded, so over days it is the dissipation), which is not the rods' torque work
     on the satellite ``W.rods``: the orbiting field also works on the rods directly.
 
@@ -215,7 +215,7 @@ def energy_closure(cfg, t: np.ndarray, series: dict[str, np.ndarray], signs: dic
     works = {n: v for n, v in series.items() if n.startswith(("W.", "Wt.")) and not n.endswith(".axial")}  # on the satellite
     W = sum((signs.get(n, 1.0) * v for n, v in works.items()), np.zeros_like(t))
     residual = E - E[0] - W
-    intake = _rods_intake(series)
+    intake = rods_intake(series)
     dissipation = None if intake is None or days <= 0 else float((intake[-1] - intake[0]) / days)
     per_day = float(residual[-1] / days) if days > 0 else None
     ratio = None
@@ -263,11 +263,21 @@ def _last_day(t: np.ndarray, residual: np.ndarray, intake: np.ndarray | None) ->
             "residual_over_dissipation": None if not d else abs(r) / abs(d)}
 
 
-def _rods_intake(series: dict[str, np.ndarray]) -> np.ndarray | None:
+def rods_intake(series: dict[str, np.ndarray]) -> np.ndarray | None:
     """What the rods' material has taken in since the start, ``int B . dm`` [J] (dissipated or stored).
 
     ``w.(m x B) = m.dB_body/dt - m.A dB_Y/dt`` gives ``int B.dm = Delta(m.B) - W.rods - Wf.rods``
-    (:mod:`magstab.numeric.energy_ledger`); None without the rods' columns.
+    (:mod:`magstab.numeric.energy_ledger`).
+
+    Parameters
+    ----------
+    series : dict of str -> ndarray
+        A run's ledger series (``W.rods``, ``Wf.rods``, ``energy.mB.rods``).
+
+    Returns
+    -------
+    ndarray or None
+        The intake at every sample [J]; None without the rods' columns.
     """
     need = ("W.rods", "Wf.rods", "energy.mB.rods")
     if not all(n in series for n in need):
@@ -360,7 +370,7 @@ def energy_flows(cfg, days: float, *, sample_s: float = 60.0, bin_days: float | 
     Ka = s["energy.kinetic_axial"]
     Wnc = sum((v for n, v in s.items() if n.startswith("W.") and not n.endswith(".axial")), np.zeros_like(t))
     Wt = sum((v for n, v in s.items() if n.startswith("Wt.")), np.zeros_like(t))
-    intake = _rods_intake(s)
+    intake = rods_intake(s)
     T = cfg.orbit.period_s
     if isinstance(bin_days, (int, float)):
         edges = [k * float(bin_days) for k in range(int(math.ceil(days / bin_days - 1e-9)) + 1)]
