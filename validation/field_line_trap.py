@@ -425,12 +425,9 @@ def _start_on_cone(cfg: Any, system: Any, terms: Any, rate: float, I_x: float, I
                    axis: np.ndarray) -> np.ndarray:
     """Initial state on the ``s_rel = 0`` cone (``field_line_trap.magnet_cone``) in the field of ``t = 0``."""
     from magstab.numeric.attitude import quaternion_from_dcm
-    from magstab.numeric.integrators import simulate
     from magstab.numeric.models import initial_state
 
-    idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
-    x_id = initial_state(system, [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], torques=tuple(terms))
-    B_Y = np.asarray(simulate(system, x_id, t_end=cfg.run.step_s, dt=cfg.run.step_s).outputs)[0, idx]  # body = Y
+    B_Y = _field_at_start_Y(cfg, system, terms)
     b_hat = B_Y / np.linalg.norm(B_Y)
     cos_b = _registry("field_line_trap.magnet_cone", {"B_mag": float(np.linalg.norm(B_Y)), "m_mag": m_mag,
                                                       "I_t": I_t, "I_x": I_x, "omega_c": rate})
@@ -571,15 +568,19 @@ def _start_on_precession(cfg: Any, system: Any, terms: Any, rate: float, s_rel: 
     return initial_state(system, q0, w_p * b_body + s_rel * axis / np.linalg.norm(axis), torques=tuple(terms)), w_p
 
 
-def _field_at_start(cfg: Any, system: Any, terms: Any) -> float:
-    """``|B|`` [T] at ``t = 0``."""
+def _field_at_start_Y(cfg: Any, system: Any, terms: Any) -> np.ndarray:
+    """The field [T] at ``t = 0`` in inertial axes: the body output of a body at rest aligned with Y."""
     from magstab.numeric.integrators import simulate
     from magstab.numeric.models import initial_state
 
     idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
     x_id = initial_state(system, [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0], torques=tuple(terms))
-    return float(np.linalg.norm(np.asarray(simulate(system, x_id, t_end=cfg.run.step_s,
-                                                     dt=cfg.run.step_s).outputs)[0, idx]))
+    return np.asarray(simulate(system, x_id, t_end=cfg.run.step_s, dt=cfg.run.step_s).outputs)[0, idx]
+
+
+def _field_at_start(cfg: Any, system: Any, terms: Any) -> float:
+    """``|B|`` [T] at ``t = 0``."""
+    return float(np.linalg.norm(_field_at_start_Y(cfg, system, terms)))
 
 
 def _loop_work(rod: Any, H_amp: float) -> float:
