@@ -41,13 +41,40 @@ import numpy as np
 __all__ = ["NEAR_BEST", "POINTING_MARGIN_DEG", "SATURATION_LIMIT", "GRID_EPS", "reference_gain", "gain_design"]
 
 
-def _judge_rule(rule_rows: list[dict[str, Any]], best_h: float | None) -> dict[str, Any]:
-    """Verdict on a published gain rule from the batch: its detumble time(s) against the grid's best."""
+def _shortest_time(times: list[float | None]) -> tuple[float | None, bool]:
+    """The shortest detumble time among ``times`` (None: not within the run) and whether it ranks gains.
+
+    A case that starts below the detumble criterion "detumbles" at t = 0 at every gain: the
+    shortest time is then 0 and cannot tell gains apart (they are compared by pointing alone).
+
+    Parameters
+    ----------
+    times : list of float or None
+        Detumble time of each gain [h], None where it does not detumble within the run.
+
+    Returns
+    -------
+    best : float or None
+        The shortest time [h], None when no gain detumbles.
+    ranks : bool
+        True when ``best > 0``: the times can order the gains.
+    """
+    done = [v for v in times if v is not None]
+    best = min(done, default=None)
+    return best, best is not None and best > 0.0
+
+
+def _judge_rule(rule_rows: list[dict[str, Any]], times: list[float | None]) -> dict[str, Any]:
+    """Verdict on a published gain rule from the batch: its detumble time(s) against the best of ``times``.
+
+    ``times`` holds every gain's detumble time, the grid's and the rule's own (the rule may beat
+    every grid point).
+    """
     worst = [r["detumble_time_h"] for r in rule_rows]
+    best_h, ranks = _shortest_time(times)
     if best_h is None:
         return {"verdict": "inconclusive", "reason": "no gain on the grid detumbles within the run"}
-    if best_h == 0.0:
-        # a start already below the criterion: every gain "detumbles" at t = 0, no time to compare
+    if not ranks:
         return {"verdict": "does not apply", "reason": "the case starts below the detumble criterion: there is no "
                                                        "detumble time to compare gains by"}
     if any(w is None for w in worst):
@@ -135,10 +162,8 @@ def _recommend(rows: list[dict[str, Any]], thr: float, n_orb: float, saturating:
     ok = [j for j, v in enumerate(times) if v is not None]
     if not ok:
         return None, f"no gain on the grid detumbles below {thr:g} deg/s within {n_orb:g} orbits"
-    best = min(times[j] for j in ok)
-    # a start already below the criterion: every gain "detumbles" at t = 0, so the time cannot tell gains
-    # apart and they are compared by the final pointing (and saturation) alone
-    by_time = best > 0.0
+    # a start below the criterion: the times cannot tell gains apart, so pointing (and saturation) alone
+    best, by_time = _shortest_time(times)
     best_point = min(rows[j]["final_spin_axis_to_orbit_normal_deg"] for j in ok)
     fit = [j in ok and (not by_time or times[j] <= (1 + NEAR_BEST) * best)
            and rows[j]["final_spin_axis_to_orbit_normal_deg"] <= best_point + POINTING_MARGIN_DEG
@@ -252,14 +277,12 @@ def gain_design(cfg: Any, *, factors: np.ndarray | None = None, orbits: float | 
     rec, reason = _recommend(rows, thr, n_orb, cfg.control.max_dipole_A_m2 is not None)
     times = [r["detumble_time_h"] for r in rows]
     ok = [j for j, v in enumerate(times) if v is not None]
-    j_best = min(ok, key=lambda j: times[j]) if ok else None
-    if j_best is not None and times[j_best] == 0.0:
-        j_best = None  # a start below the criterion: no shortest time, so no edge to flag
+    # no edge to flag when the times cannot rank the gains (a start below the criterion)
+    j_best = min(ok, key=lambda j: times[j]) if _shortest_time(times)[1] else None
     published = None
     if rule is not None:
         # the best over the grid and the rule's own gains (the rule may beat every grid point)
-        every = [times[j] for j in ok] + [r["detumble_time_h"] for r in rule_rows if r["detumble_time_h"] is not None]
-        published = {**rule, "rows": rule_rows, **_judge_rule(rule_rows, min(every, default=None))}
+        published = {**rule, "rows": rule_rows, **_judge_rule(rule_rows, times + [r["detumble_time_h"] for r in rule_rows])}
     return {
         "law": cfg.control.law, "gain_name": law.gain_name, "gain_unit": law.gain_unit(), "published_rule": published,
         "threshold_deg_s": thr, "orbits": n_orb, "rows": rows, "recommended": rec, "reason": reason,
