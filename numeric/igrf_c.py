@@ -87,7 +87,7 @@ def _recursion_constants(nmax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return A, B, D
 
 
-def rate_c_body(coeffs: GaussCoefficients, knots: tuple[int, int] | None, radius: float) -> str:
+def rate_c_body(coeffs: GaussCoefficients, knots: tuple[int, int] | None, radius: float, *, memo: bool = True) -> str:
     """C body (casadi's calling convention) of ``(r_ecef, v_ecef, t_abs) -> (B_ecef, dB_ecef)``.
 
     The same function as :func:`magstab.numeric.igrf.field_rate_function`: coefficients linear in
@@ -100,6 +100,14 @@ def rate_c_body(coeffs: GaussCoefficients, knots: tuple[int, int] | None, radius
     knots : (first, last) or None
     radius : float
         The reference radius ``a`` [m].
+    memo : bool
+        Remember the last :data:`MEMO_N` evaluations per thread (``static _Thread_local``) and
+        return the stored outputs when all seven inputs are bitwise those of one of them.  RK4's
+        last stage of a step is the next step's first (the same ``t``, hence the same orbit
+        position): within the steps casadi inlines together its common-subexpression elimination
+        already merges those calls, and the memo merges the one left at each boundary between
+        inlined blocks.  Results are bitwise the same with and without it; a batch whose members
+        interleave on one thread, or sit on different orbits, only misses more often.
 
     Returns
     -------
@@ -125,16 +133,41 @@ def rate_c_body(coeffs: GaussCoefficients, knots: tuple[int, int] | None, radius
         _array("QA", A), _array("QB", B), _array("QD", D),
         f"  enum {{N1 = {n1}, NK = {k}}};\n",
         f"  const casadi_real a = {float(radius)!r};\n",
-        _C_BODY.replace("@LO_CHECK@", lo_check).replace("@HI_CHECK@", hi_check),
+        _C_BODY.replace("@LO_CHECK@", lo_check).replace("@HI_CHECK@", hi_check)
+        .replace("@MEMO_LOOKUP@", _MEMO_LOOKUP if memo else "").replace("@MEMO_STORE@", _MEMO_STORE if memo else ""),
     ]
     return "".join(src)
 
+
+#: The exact memo: the last :data:`MEMO_N` evaluations of this thread, keyed on the bytes of all
+#: seven inputs (a hit returns the stored outputs of the same computation: bitwise the same).
+MEMO_N = 4
+
+_MEMO_LOOKUP = r"""  /* exact memo: the last MEMO_N evaluations of this thread, keyed on the bytes of all 7 inputs */
+  enum {MEMO_N = @MEMO_N@};
+  static _Thread_local casadi_real memo_key[MEMO_N][7], memo_val[MEMO_N][6];
+  static _Thread_local int memo_used = 0, memo_last = 0;
+  const casadi_real key[7] = {x, y, z, dx, dy, dz, t};
+  for (int e = 0, q = memo_last; e < memo_used; ++e, q = q == 0 ? MEMO_N - 1 : q - 1) {  /* newest first */
+    if (__builtin_memcmp(memo_key[q], key, sizeof key) == 0) {
+      for (int o = 0; o < 2; ++o) if (res[o]) for (int u = 0; u < 3; ++u) res[o][u] = memo_val[q][3 * o + u];
+      return 0;
+    }
+  }
+""".replace("@MEMO_N@", str(MEMO_N))
+
+_MEMO_STORE = r"""  memo_last = memo_used == 0 ? 0 : (memo_last + 1) % MEMO_N;  /* overwrite the oldest */
+  if (memo_used < MEMO_N) ++memo_used;
+  __builtin_memcpy(memo_key[memo_last], key, sizeof key);
+  __builtin_memcpy(memo_val[memo_last], out, sizeof out);
+"""
 
 _C_BODY = r"""
   casadi_real x = arg[0] ? arg[0][0] : 0, y = arg[0] ? arg[0][1] : 0, z = arg[0] ? arg[0][2] : 0;
   casadi_real dx = arg[1] ? arg[1][0] : 0, dy = arg[1] ? arg[1][1] : 0, dz = arg[1] ? arg[1][2] : 0;
   casadi_real t = arg[2] ? arg[2][0] : 0;
-  casadi_real g[N1 * N1], dg[N1 * N1], h[N1 * N1], dh[N1 * N1], ramp[NK], dramp[NK];
+  casadi_real out[6];
+@MEMO_LOOKUP@  casadi_real g[N1 * N1], dg[N1 * N1], h[N1 * N1], dh[N1 * N1], ramp[NK], dramp[NK];
   casadi_real Q[N1 * N1], dQ[N1 * N1], P[N1 * N1], dP[N1 * N1];
   casadi_real C[N1], dC[N1], S[N1], dS[N1];
   int i, j, kk, n, m;
@@ -224,8 +257,9 @@ _C_BODY = r"""
   casadi_real gd[3] = {dvx - ds * xi - s * dxi, dvy - ds * eta - s * deta, dvc - ds * c - s * dc};
   casadi_real k0 = -1e-9 * a;
   for (i = 0; i < 3; ++i) {
-    if (res[0]) res[0][i] = k0 * (gv[i] * ir);
-    if (res[1]) res[1][i] = k0 * (gd[i] * ir + gv[i] * dir);
+    out[i] = k0 * (gv[i] * ir);
+    out[3 + i] = k0 * (gd[i] * ir + gv[i] * dir);
   }
+@MEMO_STORE@  for (j = 0; j < 2; ++j) if (res[j]) for (i = 0; i < 3; ++i) res[j][i] = out[3 * j + i];
   return 0;
 """
