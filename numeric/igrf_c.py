@@ -69,7 +69,14 @@ def body_for_function_name(name: str) -> str | None:
 
 def _array(name: str, values) -> str:
     vals = ", ".join(repr(float(v)) for v in np.ravel(values))
-    return f"  static const casadi_real {name}[{np.size(values)}] = {{{vals}}};\n"
+    return f"  static const casadi_real {name}[{np.size(values)}] __attribute__((aligned(32))) = {{{vals}}};\n"
+
+
+def _pad(values: np.ndarray, lanes: int) -> np.ndarray:
+    """``values[..., m]`` with the last axis (the order m) padded with zeros to ``lanes``."""
+    out = np.zeros(values.shape[:-1] + (lanes,))
+    out[..., : values.shape[-1]] = values
+    return out
 
 
 def _recursion_constants(nmax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -120,6 +127,7 @@ def rate_c_body(coeffs: GaussCoefficients, knots: tuple[int, int] | None, radius
     ep = coeffs.epochs_s[first : last + 1]
     k = ep.size - 1
     n1 = coeffs.nmax + 1
+    lanes = 4 * ((n1 + 3) // 4)  # the orders m, padded with zeros to whole groups of 4 (SIMD lanes)
     gs, hs = coeffs.g[..., first : last + 1], coeffs.h[..., first : last + 1]
     rates_g = np.moveaxis(np.diff(gs, axis=2) / np.diff(ep), 2, 0)  # [k, n, m]
     rates_h = np.moveaxis(np.diff(hs, axis=2) / np.diff(ep), 2, 0)
@@ -127,11 +135,11 @@ def rate_c_body(coeffs: GaussCoefficients, knots: tuple[int, int] | None, radius
     lo_check = "t < EP[0]" if first > 0 else "0"
     hi_check = f"t > EP[{k}]" if last < n_ep - 1 else "0"
     src = [
-        "  /* IGRF B and dB along (v, 1): hand-written loops, magstab.numeric.igrf_c (dual numbers: X, dX) */\n",
-        _array("G0", gs[..., 0]), _array("H0", hs[..., 0]),
-        _array("RG", rates_g), _array("RH", rates_h), _array("EP", ep),
-        _array("QA", A), _array("QB", B), _array("QD", D),
-        f"  enum {{N1 = {n1}, NK = {k}}};\n",
+        "  /* IGRF B and dB along (v, 1): hand-written loops, magstab.numeric.igrf_c (lanes m; dual numbers: X, dX) */\n",
+        _array("G0", _pad(gs[..., 0], lanes)), _array("H0", _pad(hs[..., 0], lanes)),
+        _array("RG", _pad(rates_g, lanes)), _array("RH", _pad(rates_h, lanes)), _array("EP", ep),
+        _array("QA", _pad(A, lanes)), _array("QB", _pad(B, lanes)), _array("QE", _pad(np.diag(D), lanes)),
+        f"  enum {{N1 = {n1}, NK = {k}, L = {lanes}}};\n",
         f"  const casadi_real a = {float(radius)!r};\n",
         _C_BODY.replace("@LO_CHECK@", lo_check).replace("@HI_CHECK@", hi_check)
         .replace("@MEMO_LOOKUP@", _MEMO_LOOKUP if memo else "").replace("@MEMO_STORE@", _MEMO_STORE if memo else ""),
@@ -167,89 +175,113 @@ _C_BODY = r"""
   casadi_real dx = arg[1] ? arg[1][0] : 0, dy = arg[1] ? arg[1][1] : 0, dz = arg[1] ? arg[1][2] : 0;
   casadi_real t = arg[2] ? arg[2][0] : 0;
   casadi_real out[6];
-@MEMO_LOOKUP@  casadi_real g[N1 * N1], dg[N1 * N1], h[N1 * N1], dh[N1 * N1], ramp[NK], dramp[NK];
-  casadi_real Q[N1 * N1], dQ[N1 * N1], P[N1 * N1], dP[N1 * N1];
-  casadi_real C[N1], dC[N1], S[N1], dS[N1];
+@MEMO_LOOKUP@  casadi_real ramp[NK], dramp[NK];
   int i, j, kk, n, m;
   if (@LO_CHECK@ || @HI_CHECK@) {  /* outside the epochs this model was built for: NaN */
     for (j = 0; j < 2; ++j) if (res[j]) for (i = 0; i < 3; ++i) res[j][i] = NAN;
     return 0;
   }
-  /* coefficients [nT] and their rates: c = c0 + sum_k rate_k ramp_k(t) */
+  /* coefficients [nT] and their rates: c = c0 + sum_k rate_k ramp_k(t), formed where used */
   for (kk = 0; kk < NK; ++kk) {
     casadi_real d = t - EP[kk], span = EP[kk + 1] - EP[kk], lo = d, dlo = 1;
     if (kk > 0 && !(d > 0)) { lo = 0; dlo = 0; }            /* fmax(d, 0) */
     if (kk < NK - 1 && !(lo < span)) { lo = span; dlo = 0; } /* fmin(lo, span) */
     ramp[kk] = lo; dramp[kk] = dlo;
   }
-  for (i = 0; i < N1 * N1; ++i) {
-    if (i % N1 > i / N1) continue;  /* m > n: no such coefficient */
-    casadi_real gv = G0[i], gd = 0, hv = H0[i], hd = 0;
-    for (kk = 0; kk < NK; ++kk) {
-      gv += RG[kk * N1 * N1 + i] * ramp[kk]; gd += RG[kk * N1 * N1 + i] * dramp[kk];
-      hv += RH[kk * N1 * N1 + i] * ramp[kk]; hd += RH[kk * N1 * N1 + i] * dramp[kk];
-    }
-    g[i] = gv; dg[i] = gd; h[i] = hv; dh[i] = hd;
-  }
-  /* r, 1/r, unit vector (xi, eta, c), rho = a/r: values and d/dtau */
+  /* r, 1/r, unit vector (xi, eta, c), rho = a/r: values and d/dtau; lt = (d rho/dtau) / rho */
   casadi_real r2 = x * x + y * y + z * z, dr2 = 2 * (x * dx + y * dy + z * dz);
   casadi_real r = sqrt(r2), dr = dr2 / (2 * r);
   casadi_real ir = 1 / r, dir = -dr * ir * ir;
   casadi_real xi = x * ir, dxi = dx * ir + x * dir;
   casadi_real eta = y * ir, deta = dy * ir + y * dir;
   casadi_real c = z * ir, dc = dz * ir + z * dir;
-  casadi_real rho = a * ir, drho = a * dir;
-  /* C_m + i S_m = (xi + i eta)^m */
-  C[0] = 1; dC[0] = 0; S[0] = 0; dS[0] = 0;
-  for (m = 1; m < N1; ++m) {
-    C[m] = xi * C[m - 1] - eta * S[m - 1];
-    dC[m] = dxi * C[m - 1] + xi * dC[m - 1] - deta * S[m - 1] - eta * dS[m - 1];
-    S[m] = xi * S[m - 1] + eta * C[m - 1];
-    dS[m] = dxi * S[m - 1] + xi * dS[m - 1] + deta * C[m - 1] + eta * dC[m - 1];
-  }
-  /* Q_n^m(c) (Schmidt, sin^m taken out) and P = dQ/dc, by the recursion in n */
-  for (m = 0; m < N1; ++m) {
-    i = m * N1 + m;
-    Q[i] = QD[m]; dQ[i] = 0; P[i] = 0; dP[i] = 0;
-    for (n = m + 1; n < N1; ++n) {
-      casadi_real qa = QA[n * N1 + m], qb = QB[n * N1 + m];
-      int i1 = (n - 1) * N1 + m, i2 = (n - 2) * N1 + m;
-      casadi_real q2 = n - 2 >= m ? Q[i2] : 0, dq2 = n - 2 >= m ? dQ[i2] : 0;
-      casadi_real p2 = n - 2 >= m ? P[i2] : 0, dp2 = n - 2 >= m ? dP[i2] : 0;
-      i = n * N1 + m;
-      Q[i] = qa * (c * Q[i1]) - qb * q2;
-      dQ[i] = qa * (dc * Q[i1] + c * dQ[i1]) - qb * dq2;
-      P[i] = qa * (Q[i1] + c * P[i1]) - qb * p2;
-      dP[i] = qa * (dQ[i1] + dc * P[i1] + c * dP[i1]) - qb * dp2;
-    }
-  }
-  /* V_rho (times rho), V_c, V_xi, V_eta of V/a, degree by degree */
-  casadi_real vr = 0, dvr = 0, vc = 0, dvc = 0, vx = 0, dvx = 0, vy = 0, dvy = 0;
-  casadi_real rn = rho * rho, drn = 2 * rho * drho;  /* rho^(n+1) */
-  for (n = 1; n < N1; ++n) {
-    casadi_real sq = 0, dsq = 0, sp = 0, dsp = 0, sx = 0, dsx = 0, sy = 0, dsy = 0;
-    for (m = 0; m <= n; ++m) {
-      i = n * N1 + m;
-      casadi_real w = g[i] * C[m] + h[i] * S[m];
-      casadi_real dw = dg[i] * C[m] + g[i] * dC[m] + dh[i] * S[m] + h[i] * dS[m];
-      sq += Q[i] * w; dsq += dQ[i] * w + Q[i] * dw;
-      sp += P[i] * w; dsp += dP[i] * w + P[i] * dw;
-      if (m > 0) {
-        casadi_real wx = m * (g[i] * C[m - 1] + h[i] * S[m - 1]);
-        casadi_real dwx = m * (dg[i] * C[m - 1] + g[i] * dC[m - 1] + dh[i] * S[m - 1] + h[i] * dS[m - 1]);
-        casadi_real wy = m * (h[i] * C[m - 1] - g[i] * S[m - 1]);
-        casadi_real dwy = m * (dh[i] * C[m - 1] + h[i] * dC[m - 1] - dg[i] * S[m - 1] - g[i] * dS[m - 1]);
-        sx += Q[i] * wx; dsx += dQ[i] * wx + Q[i] * dwx;
-        sy += Q[i] * wy; dsy += dQ[i] * wy + Q[i] * dwy;
+  casadi_real rho = a * ir, lt = -dr * ir;
+  typedef casadi_real v4 __attribute__((vector_size(32)));  /* 4 lanes m (gcc/clang vector extension) */
+  enum {LB = L / 4};
+  const v4 *qa = (const v4 *)QA, *qb = (const v4 *)QB, *qe = (const v4 *)QE;
+  const v4 *g0 = (const v4 *)G0, *h0 = (const v4 *)H0, *rg = (const v4 *)RG, *rh = (const v4 *)RH;
+  /* Lane m accumulates over n (so no sum is reordered across lanes):
+       G0 = sum a_n Q g, G1 = sum (n+1) a_n Q g, G2 = sum (n+1)^2 a_n Q g,      a_n = rho^(n+1),
+       Gc0 = sum a_n P g, Gc1 = sum (n+1) a_n P g, Gcc = sum a_n R g,           P = Q', R = Q'',
+       Gt0 = sum a_n Q gt, Gt1 = sum (n+1) a_n Q gt, Gct = sum a_n P gt         (gt = dg/dt),
+     and the same with h (H...): all the (rho, c, t) dependence of order m, with the second
+     derivatives that d/dtau needs (d a_n = (n+1) a_n lt, dQ = P dc, dP = R dc, dg = gt). */
+  casadi_real wa[N1], wb[N1], wc[N1];
+  wa[0] = rho; wb[0] = wc[0] = 0;
+  for (n = 1; n < N1; ++n) { wa[n] = wa[n - 1] * rho; wb[n] = (n + 1) * wa[n]; wc[n] = (n + 1) * wb[n]; }
+  v4 acc[18 * LB];
+  for (j = 0; j < LB; ++j) {  /* orders 4j .. 4j + 3: degrees from n = 4j (lower ones are zero) */
+    v4 q1 = {0}, q2 = {0}, p1 = {0}, p2 = {0}, r1 = {0}, r2 = {0};
+    v4 G0 = {0}, G1 = {0}, G2 = {0}, Gc0 = {0}, Gc1 = {0}, Gcc = {0}, Gt0 = {0}, Gt1 = {0}, Gct = {0};
+    v4 H0 = {0}, H1 = {0}, H2 = {0}, Hc0 = {0}, Hc1 = {0}, Hcc = {0}, Ht0 = {0}, Ht1 = {0}, Hct = {0};
+    int n0 = 4 * j;
+    if (n0 == 0) { q1 = qe[0]; n0 = 1; }  /* row 0: Q_0^0 = 1, P = R = 0 (no degree-0 term) */
+    for (n = n0; n < N1; ++n) {
+      /* Q_n^m (Schmidt, sin^m taken out), P = dQ/dc, R = d2Q/dc2 by the recursion in n;
+         qa = qb = 0 for m >= n, qe holds the diagonal Q_n^n */
+      v4 A = qa[n * LB + j], Bq = qb[n * LB + j];
+      v4 q = A * (c * q1) - Bq * q2 + qe[n * LB + j];
+      v4 pp = A * (q1 + c * p1) - Bq * p2;
+      v4 rr = A * (2 * p1 + c * r1) - Bq * r2;
+      q2 = q1; q1 = q; p2 = p1; p1 = pp; r2 = r1; r1 = rr;
+      v4 w = g0[n * LB + j], wt = {0}, u = h0[n * LB + j], ut = {0};
+      for (kk = 0; kk < NK; ++kk) {  /* the coefficients and their rates */
+        v4 rate_g = rg[(kk * N1 + n) * LB + j], rate_h = rh[(kk * N1 + n) * LB + j];
+        w += rate_g * ramp[kk]; wt += rate_g * dramp[kk]; u += rate_h * ramp[kk]; ut += rate_h * dramp[kk];
       }
+      v4 qa_ = wa[n] * q, qb_ = wb[n] * q, qc_ = wc[n] * q, pa_ = wa[n] * pp, pb_ = wb[n] * pp, ra_ = wa[n] * rr;
+      G0 += qa_ * w; G1 += qb_ * w; G2 += qc_ * w; Gc0 += pa_ * w; Gc1 += pb_ * w; Gcc += ra_ * w;
+      Gt0 += qa_ * wt; Gt1 += qb_ * wt; Gct += pa_ * wt;
+      H0 += qa_ * u; H1 += qb_ * u; H2 += qc_ * u; Hc0 += pa_ * u; Hc1 += pb_ * u; Hcc += ra_ * u;
+      Ht0 += qa_ * ut; Ht1 += qb_ * ut; Hct += pa_ * ut;
     }
-    vr += (n + 1) * (rn * sq); dvr += (n + 1) * (drn * sq + rn * dsq);
-    vc += rn * sp; dvc += drn * sp + rn * dsp;
-    vx += rn * sx; dvx += drn * sx + rn * dsx;
-    vy += rn * sy; dvy += drn * sy + rn * dsy;
-    casadi_real rn1 = rn * rho;
-    drn = drn * rho + rn * drho; rn = rn1;
+    v4 *o = acc + j;
+    o[0] = G0; o[LB] = G1; o[2 * LB] = G2; o[3 * LB] = Gc0; o[4 * LB] = Gc1; o[5 * LB] = Gcc;
+    o[6 * LB] = Gt0; o[7 * LB] = Gt1; o[8 * LB] = Gct; o[9 * LB] = H0; o[10 * LB] = H1; o[11 * LB] = H2;
+    o[12 * LB] = Hc0; o[13 * LB] = Hc1; o[14 * LB] = Hcc; o[15 * LB] = Ht0; o[16 * LB] = Ht1; o[17 * LB] = Hct;
   }
+  /* C_m + i S_m = (xi + i eta)^m and d/dtau (lanes m), and the m-derivatives' factors
+     mC_m = m C_{m-1}, mS_m = m S_{m-1}: dC_m/dxi = mC_m, dS_m/dxi = mS_m, dC_m/deta = -mS_m,
+     dS_m/deta = mC_m */
+  casadi_real Cm[L], dCm[L], Sm[L], dSm[L], mC[L], dmC[L], mS[L], dmS[L];
+  Cm[0] = 1; dCm[0] = 0; Sm[0] = 0; dSm[0] = 0; mC[0] = dmC[0] = mS[0] = dmS[0] = 0;
+  for (m = 1; m < L; ++m) {
+    if (m < N1) {
+      Cm[m] = xi * Cm[m - 1] - eta * Sm[m - 1];
+      dCm[m] = dxi * Cm[m - 1] + xi * dCm[m - 1] - deta * Sm[m - 1] - eta * dSm[m - 1];
+      Sm[m] = xi * Sm[m - 1] + eta * Cm[m - 1];
+      dSm[m] = dxi * Sm[m - 1] + xi * dSm[m - 1] + deta * Cm[m - 1] + eta * dCm[m - 1];
+      mC[m] = m * Cm[m - 1]; dmC[m] = m * dCm[m - 1]; mS[m] = m * Sm[m - 1]; dmS[m] = m * dSm[m - 1];
+    } else {
+      Cm[m] = dCm[m] = Sm[m] = dSm[m] = mC[m] = dmC[m] = mS[m] = dmS[m] = 0;
+    }
+  }
+  /* V_rho (times rho), V_c, V_xi, V_eta of V/a and d/dtau, lane by lane, then summed over m;
+     d G0 = lt G1 + dc Gc0 + Gt0, d G1 = lt G2 + dc Gc1 + Gt1, d Gc0 = lt Gc1 + dc Gcc + Gct */
+  v4 svr = {0}, sdvr = {0}, svc = {0}, sdvc = {0}, svx = {0}, sdvx = {0}, svy = {0}, sdvy = {0};
+  const v4 *A4 = acc;
+  for (j = 0; j < LB; ++j) {
+    v4 G0 = A4[j], G1 = A4[LB + j], G2 = A4[2 * LB + j], Gc0 = A4[3 * LB + j], Gc1 = A4[4 * LB + j];
+    v4 Gcc = A4[5 * LB + j], Gt0 = A4[6 * LB + j], Gt1 = A4[7 * LB + j], Gct = A4[8 * LB + j];
+    v4 H0 = A4[9 * LB + j], H1 = A4[10 * LB + j], H2 = A4[11 * LB + j], Hc0 = A4[12 * LB + j];
+    v4 Hc1 = A4[13 * LB + j], Hcc = A4[14 * LB + j], Ht0 = A4[15 * LB + j], Ht1 = A4[16 * LB + j];
+    v4 Hct = A4[17 * LB + j], C4, dC4, S4, dS4, mC4, dmC4, mS4, dmS4;
+    __builtin_memcpy(&C4, Cm + 4 * j, sizeof C4); __builtin_memcpy(&dC4, dCm + 4 * j, sizeof C4);
+    __builtin_memcpy(&S4, Sm + 4 * j, sizeof C4); __builtin_memcpy(&dS4, dSm + 4 * j, sizeof C4);
+    __builtin_memcpy(&mC4, mC + 4 * j, sizeof C4); __builtin_memcpy(&dmC4, dmC + 4 * j, sizeof C4);
+    __builtin_memcpy(&mS4, mS + 4 * j, sizeof C4); __builtin_memcpy(&dmS4, dmS + 4 * j, sizeof C4);
+    v4 dG0 = lt * G1 + dc * Gc0 + Gt0, dH0 = lt * H1 + dc * Hc0 + Ht0;
+    v4 dG1 = lt * G2 + dc * Gc1 + Gt1, dH1 = lt * H2 + dc * Hc1 + Ht1;
+    v4 dGc = lt * Gc1 + dc * Gcc + Gct, dHc = lt * Hc1 + dc * Hcc + Hct;
+    svr += G1 * C4 + H1 * S4; sdvr += dG1 * C4 + G1 * dC4 + dH1 * S4 + H1 * dS4;
+    svc += Gc0 * C4 + Hc0 * S4; sdvc += dGc * C4 + Gc0 * dC4 + dHc * S4 + Hc0 * dS4;
+    svx += G0 * mC4 + H0 * mS4; sdvx += dG0 * mC4 + G0 * dmC4 + dH0 * mS4 + H0 * dmS4;
+    svy += H0 * mC4 - G0 * mS4; sdvy += dH0 * mC4 + H0 * dmC4 - dG0 * mS4 - G0 * dmS4;
+  }
+  casadi_real vr = (svr[0] + svr[1]) + (svr[2] + svr[3]), dvr = (sdvr[0] + sdvr[1]) + (sdvr[2] + sdvr[3]);
+  casadi_real vc = (svc[0] + svc[1]) + (svc[2] + svc[3]), dvc = (sdvc[0] + sdvc[1]) + (sdvc[2] + sdvc[3]);
+  casadi_real vx = (svx[0] + svx[1]) + (svx[2] + svx[3]), dvx = (sdvx[0] + sdvx[1]) + (sdvx[2] + sdvx[3]);
+  casadi_real vy = (svy[0] + svy[1]) + (svy[2] + svy[3]), dvy = (sdvy[0] + sdvy[1]) + (sdvy[2] + sdvy[3]);
   /* grad(V/a) = ((V_xi, V_eta, V_c) - s u) / r;  B = -1e-9 a grad(V/a) [T] */
   casadi_real s = vr + xi * vx + eta * vy + c * vc;
   casadi_real ds = dvr + dxi * vx + xi * dvx + deta * vy + eta * dvy + dc * vc + c * dvc;
