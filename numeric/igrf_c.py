@@ -188,6 +188,10 @@ _C_BODY = r"""
     if (kk < NK - 1 && !(lo < span)) { lo = span; dlo = 0; } /* fmin(lo, span) */
     ramp[kk] = lo; dramp[kk] = dlo;
   }
+  /* d ramp_k/dt is 1 in the interval t lies in and 0 in the others (in none exactly at an inner
+     epoch, as casadi's derivative of fmin/fmax there): the rates dc/dt are that interval's */
+  int act = -1;
+  for (kk = 0; kk < NK; ++kk) if (dramp[kk] != 0) act = kk;
   /* r, 1/r, unit vector (xi, eta, c), rho = a/r: values and d/dtau; lt = (d rho/dtau) / rho */
   casadi_real r2 = x * x + y * y + z * z, dr2 = 2 * (x * dx + y * dy + z * dz);
   casadi_real r = sqrt(r2), dr = dr2 / (2 * r);
@@ -224,11 +228,11 @@ _C_BODY = r"""
       v4 pp = A * (q1 + c * p1) - Bq * p2;
       v4 rr = A * (2 * p1 + c * r1) - Bq * r2;
       q2 = q1; q1 = q; p2 = p1; p1 = pp; r2 = r1; r1 = rr;
-      v4 w = g0[n * LB + j], wt = {0}, u = h0[n * LB + j], ut = {0};
-      for (kk = 0; kk < NK; ++kk) {  /* the coefficients and their rates */
-        v4 rate_g = rg[(kk * N1 + n) * LB + j], rate_h = rh[(kk * N1 + n) * LB + j];
-        w += rate_g * ramp[kk]; wt += rate_g * dramp[kk]; u += rate_h * ramp[kk]; ut += rate_h * dramp[kk];
+      v4 w = g0[n * LB + j], u = h0[n * LB + j], wt = {0}, ut = {0};
+      for (kk = 0; kk < NK; ++kk) {  /* the coefficients: c0 + sum_k rate_k ramp_k */
+        w += rg[(kk * N1 + n) * LB + j] * ramp[kk]; u += rh[(kk * N1 + n) * LB + j] * ramp[kk];
       }
+      if (act >= 0) { wt = rg[(act * N1 + n) * LB + j]; ut = rh[(act * N1 + n) * LB + j]; }  /* their rates */
       v4 qa_ = wa[n] * q, qb_ = wb[n] * q, qc_ = wc[n] * q, pa_ = wa[n] * pp, pb_ = wb[n] * pp, ra_ = wa[n] * rr;
       G0 += qa_ * w; G1 += qb_ * w; G2 += qc_ * w; Gc0 += pa_ * w; Gc1 += pb_ * w; Gcc += ra_ * w;
       Gt0 += qa_ * wt; Gt1 += qb_ * wt; Gct += pa_ * wt;
@@ -240,21 +244,15 @@ _C_BODY = r"""
     o[6 * LB] = Gt0; o[7 * LB] = Gt1; o[8 * LB] = Gct; o[9 * LB] = H0; o[10 * LB] = H1; o[11 * LB] = H2;
     o[12 * LB] = Hc0; o[13 * LB] = Hc1; o[14 * LB] = Hcc; o[15 * LB] = Ht0; o[16 * LB] = Ht1; o[17 * LB] = Hct;
   }
-  /* C_m + i S_m = (xi + i eta)^m and d/dtau (lanes m), and the m-derivatives' factors
-     mC_m = m C_{m-1}, mS_m = m S_{m-1}: dC_m/dxi = mC_m, dS_m/dxi = mS_m, dC_m/deta = -mS_m,
-     dS_m/deta = mC_m */
-  casadi_real Cm[L], dCm[L], Sm[L], dSm[L], mC[L], dmC[L], mS[L], dmS[L];
-  Cm[0] = 1; dCm[0] = 0; Sm[0] = 0; dSm[0] = 0; mC[0] = dmC[0] = mS[0] = dmS[0] = 0;
+  /* C_m + i S_m = (xi + i eta)^m (CS[m + 2]; zero for m = -1, -2), and lane by lane their
+     derivatives d(C_m + i S_m) = m (C_{m-1} + i S_{m-1}) (dxi + i deta) and the m-derivative
+     factors mC = m C_{m-1}, mS = m S_{m-1}: dC_m/dxi = mC, dS_m/dxi = mS, dC_m/deta = -mS,
+     dS_m/deta = mC */
+  casadi_real Cx[L + 2], Sx[L + 2];
+  Cx[0] = Cx[1] = Sx[0] = Sx[1] = Sx[2] = 0; Cx[2] = 1;
   for (m = 1; m < L; ++m) {
-    if (m < N1) {
-      Cm[m] = xi * Cm[m - 1] - eta * Sm[m - 1];
-      dCm[m] = dxi * Cm[m - 1] + xi * dCm[m - 1] - deta * Sm[m - 1] - eta * dSm[m - 1];
-      Sm[m] = xi * Sm[m - 1] + eta * Cm[m - 1];
-      dSm[m] = dxi * Sm[m - 1] + xi * dSm[m - 1] + deta * Cm[m - 1] + eta * dCm[m - 1];
-      mC[m] = m * Cm[m - 1]; dmC[m] = m * dCm[m - 1]; mS[m] = m * Sm[m - 1]; dmS[m] = m * dSm[m - 1];
-    } else {
-      Cm[m] = dCm[m] = Sm[m] = dSm[m] = mC[m] = dmC[m] = mS[m] = dmS[m] = 0;
-    }
+    Cx[m + 2] = xi * Cx[m + 1] - eta * Sx[m + 1];
+    Sx[m + 2] = xi * Sx[m + 1] + eta * Cx[m + 1];
   }
   /* V_rho (times rho), V_c, V_xi, V_eta of V/a and d/dtau, lane by lane, then summed over m;
      d G0 = lt G1 + dc Gc0 + Gt0, d G1 = lt G2 + dc Gc1 + Gt1, d Gc0 = lt Gc1 + dc Gcc + Gct */
@@ -265,11 +263,14 @@ _C_BODY = r"""
     v4 Gcc = A4[5 * LB + j], Gt0 = A4[6 * LB + j], Gt1 = A4[7 * LB + j], Gct = A4[8 * LB + j];
     v4 H0 = A4[9 * LB + j], H1 = A4[10 * LB + j], H2 = A4[11 * LB + j], Hc0 = A4[12 * LB + j];
     v4 Hc1 = A4[13 * LB + j], Hcc = A4[14 * LB + j], Ht0 = A4[15 * LB + j], Ht1 = A4[16 * LB + j];
-    v4 Hct = A4[17 * LB + j], C4, dC4, S4, dS4, mC4, dmC4, mS4, dmS4;
-    __builtin_memcpy(&C4, Cm + 4 * j, sizeof C4); __builtin_memcpy(&dC4, dCm + 4 * j, sizeof C4);
-    __builtin_memcpy(&S4, Sm + 4 * j, sizeof C4); __builtin_memcpy(&dS4, dSm + 4 * j, sizeof C4);
-    __builtin_memcpy(&mC4, mC + 4 * j, sizeof C4); __builtin_memcpy(&dmC4, dmC + 4 * j, sizeof C4);
-    __builtin_memcpy(&mS4, mS + 4 * j, sizeof C4); __builtin_memcpy(&dmS4, dmS + 4 * j, sizeof C4);
+    v4 Hct = A4[17 * LB + j], C4, S4, Cp, Sp, Cpp, Spp;
+    __builtin_memcpy(&C4, Cx + 2 + 4 * j, sizeof C4); __builtin_memcpy(&S4, Sx + 2 + 4 * j, sizeof C4);
+    __builtin_memcpy(&Cp, Cx + 1 + 4 * j, sizeof C4); __builtin_memcpy(&Sp, Sx + 1 + 4 * j, sizeof C4);
+    __builtin_memcpy(&Cpp, Cx + 4 * j, sizeof C4); __builtin_memcpy(&Spp, Sx + 4 * j, sizeof C4);
+    v4 M4 = (v4){0, 1, 2, 3} + (casadi_real)(4 * j), M1 = M4 - 1;
+    v4 dC4 = M4 * (Cp * dxi - Sp * deta), dS4 = M4 * (Sp * dxi + Cp * deta);
+    v4 mC4 = M4 * Cp, mS4 = M4 * Sp;
+    v4 dmC4 = M4 * (M1 * (Cpp * dxi - Spp * deta)), dmS4 = M4 * (M1 * (Spp * dxi + Cpp * deta));
     v4 dG0 = lt * G1 + dc * Gc0 + Gt0, dH0 = lt * H1 + dc * Hc0 + Ht0;
     v4 dG1 = lt * G2 + dc * Gc1 + Gt1, dH1 = lt * H2 + dc * Hc1 + Ht1;
     v4 dGc = lt * Gc1 + dc * Gcc + Gct, dHc = lt * Hc1 + dc * Hcc + Hct;
