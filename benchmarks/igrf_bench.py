@@ -146,6 +146,86 @@ def _series_size() -> dict[str, Any]:
     return {"casadi_instructions": g.n_instructions(), "casadi_c_bytes": casadi_c, "loop_c_bytes": len(generate_c(g))}
 
 
+def _arithmetic(f) -> tuple[int, int]:
+    """Arithmetic operations of an SX Function (its instructions less inputs, outputs, constants
+    and calls) and the number of Function calls in it."""
+    import casadi as ca
+
+    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_CALL}
+    ids = [f.instruction_id(k) for k in range(f.n_instructions())]
+    return sum(i not in skip for i in ids), sum(i == ca.OP_CALL for i in ids)
+
+
+def loop_operations(nmax: int = 13, n_intervals: int = 1) -> dict[str, int]:
+    """Floating-point operations of one evaluation of :mod:`magstab.numeric.igrf_c`'s loops (B and
+    dB), counted lane by lane over the loops' trip counts (padding lanes included: the SIMD
+    work done).  The operations per statement are counted from the C (its comments name them):
+    per degree n and group of four orders, the recursion of Q, P, R 16, the coefficients
+    4 per epoch interval, the weights 6, the 18 accumulations 36; per group of orders at the end
+    94; the (xi + i eta)^m chain 6 per order; geometry, ramps and outputs about 80."""
+    lanes = 4 * ((nmax + 1 + 3) // 4)
+    rows = sum(nmax + 1 - max(4 * j, 1) for j in range(lanes // 4))  # (degree, group of 4) pairs
+    main = rows * 4 * (16 + 4 * n_intervals + 6 + 36)
+    per_order = (lanes // 4) * 94 * 4 + 24 + 6 * lanes  # the lanes' sums over m, their totals, the chain
+    return {"lane_rows": rows * 4, "main_loop": main, "per_order": per_order, "total": main + per_order + 80}
+
+
+def _field_evaluation(n: int, rounds: int) -> dict[str, Any]:
+    """CPU ns of one compiled evaluation of the benchmark model's field Function (B and dB at
+    ``n`` distinct points along its orbit, a compiled map, best of ``rounds``), and the operation
+    counts of the dipole and IGRF RK4 steps (casadi's graphs) beside the loops' (:func:`loop_operations`)."""
+    import datetime as dt
+
+    import casadi as ca
+    import numpy as np
+
+    from magstab.numeric import field as F
+    from magstab.numeric import igrf
+    from magstab.numeric import models as M
+    from magstab.numeric.codegen import compile_function
+    from magstab.numeric.integrators import UNROLL, _unrolled, rk4_step_function
+    from magstab.numeric.orbit import CircularOrbit
+
+    knots = F.Igrf(epoch=dt.datetime(2025, 6, 1)).knots
+    f = igrf.field_rate_function(13, knots)
+    r, v, t = ca.MX.sym("r", 3), ca.MX.sym("v", 3), ca.MX.sym("t")
+    mapped = compile_function(ca.Function(f"igrf_bench_eval_{n}", [r, v, t], f(r, v, t)).map(n))
+    th = np.linspace(0.0, 2 * np.pi, n)
+    rad, w = 7.1212e6, 1.06e-3
+    pos = rad * np.vstack([np.cos(th), 0.26 * np.sin(th), 0.96 * np.sin(th)])
+    vel = rad * w * np.vstack([-np.sin(th), 0.26 * np.cos(th), 0.96 * np.cos(th)])
+    t_abs = (igrf.igrf14(13).epochs_s[knots[0]] + 1.5e8 + np.arange(n)).reshape(1, -1)
+    # bound numpy memory (casadi's column-major 3 x n is numpy's n x 3): no conversion in the timing
+    ins = [np.ascontiguousarray(a.T) for a in (pos, vel, t_abs)]
+    outs = [np.zeros((n, 3)), np.zeros((n, 3))]
+    buf, evaluate = mapped.buffer()
+    for i, a in enumerate(ins):
+        buf.set_arg(i, memoryview(a))
+    for i, a in enumerate(outs):
+        buf.set_res(i, memoryview(a))
+    best = float("inf")
+    for _ in range(rounds):
+        c0 = time.process_time()
+        evaluate()
+        best = min(best, time.process_time() - c0)
+    if not np.all(np.isfinite(outs[0])) or np.abs(outs[0]).max() < 1e-6:
+        raise RuntimeError("field evaluation benchmark: the compiled map returned no field")
+    orbit = CircularOrbit.from_altitude(750e3, 75.0, raan_deg=20.0, u0_deg=10.0)
+    ops = {}
+    for k, s in (("dipole", M.build_model("direct-dipole", [1.4, 1.6, 2.0], orbit, bdot_gain=5e5)),
+                 ("igrf", M.igrf_model([1.4, 1.6, 2.0], orbit, epoch=dt.datetime(2025, 6, 1), bdot_gain=5e5))):
+        step = rk4_step_function(s, prepared=s.has_prepared)
+        arith, calls = _arithmetic(step)
+        # the steps the compiled loop inlines together (casadi's CSE merges calls with equal
+        # arguments); the first call of a block is the last of the one before: the memo's hit
+        _, block_calls = _arithmetic(_unrolled(step, UNROLL))
+        ops[k] = {"arithmetic": arith, "field_calls": calls, "field_calls_per_inlined_block": block_calls}
+    calls = ops["igrf"]["field_calls_per_inlined_block"]
+    return {"points": n, "rounds": rounds, "cpu_ns_per_evaluation": best / n * 1e9,
+            "loop_operations": loop_operations(13, knots[1] - knots[0]), "step_operations": ops,
+            "steps_per_inlined_block": UNROLL, "evaluations_per_step": (calls - 1) / UNROLL}
+
+
 def _igrf_case(folder: Path) -> Path:
     """``bdot-polar-75-direct`` with ``field.model = "igrf"`` (the same satellite, orbit, law, step)."""
     src = (REPO / "validation" / "scenarios" / "bdot-polar-75-direct.toml").read_text()
@@ -204,6 +284,12 @@ def run(*, quick: bool = False, log: Callable[[str], None] = print) -> dict[str,
         log(f"igrf: first compile ({k}): model build {v['build_s']:.2f} s, first simulate {v['first_simulate_s']:.2f} s "
             f"({v['compiles']} compiles, gcc {v['gcc_s']:.2f} s for {v['c_bytes'] / 1e3:.0f} kB of C)")
     steps = _step_costs(4000 if quick else 40000, 1 if quick else 3)
+    ev = _field_evaluation(4000 if quick else 40000, 1 if quick else 3)
+    steps["field_evaluation"] = ev
+    log(f"igrf: one field evaluation (B and dB, degree 13, compiled loops): {ev['cpu_ns_per_evaluation']:.0f} CPU ns, "
+        f"{ev['loop_operations']['total']:,} floating-point operations; RK4 step graphs: dipole "
+        f"{ev['step_operations']['dipole']['arithmetic']} operations, IGRF {ev['step_operations']['igrf']['arithmetic']} "
+        f"besides its field calls")
     for v in ("end_state", "every_step_outputs"):
         s = steps[v]
         log(f"igrf: step ({v}): dipole {s['cpu_ns_per_step']['dipole']:.0f} ns, IGRF {s['cpu_ns_per_step']['igrf']:.0f} ns "

@@ -113,11 +113,26 @@ def _igrf_lines(g: dict | None) -> list[str]:
               f"{wc['wall_s']['igrf']:.3g} s ({wc['cpu_s']['igrf']:.3g} s CPU); IGRF into an empty cache "
               f"{wc['igrf_first_run_empty_cache']['wall_s']:.3g} s."]
     if not g["targets"]["IGRF step within 3x a dipole step (integration alone)"]["met"]:
-        lines += ["", f"*IGRF step against the dipole's integration alone (not met)*: the IGRF step costs "
-                  f"{e['igrf'] - e['dipole']:.0f} CPU ns more than the dipole's whole {e['dipole']:.0f} ns step: the "
-                  "degree-13 series and its derivative (the operations above, evaluated about twice a step) against "
-                  "the dipole's closed form; 3x would need the series in under "
-                  f"{max(0.0, 3 * e['dipole'] - e['dipole']):.0f} ns a step."]
+        ev = st.get("field_evaluation")
+        if ev:  # the measured reason: one evaluation's operations and time against the dipole's step
+            ns, n_ev, so = ev["cpu_ns_per_evaluation"], ev["evaluations_per_step"], ev["step_operations"]
+            rest = e["igrf"] - n_ev * ns
+            lines += ["", f"*IGRF step against the dipole's integration alone (not met)*: one field evaluation (B and dB, "
+                      f"degree 13) is {ev['loop_operations']['total']:,} floating-point operations in the compiled loops "
+                      f"(lane by lane, four lanes a SIMD operation), measured at {ns:.0f} CPU ns; a step makes "
+                      f"{n_ev:g} ({so['igrf']['field_calls_per_inlined_block']} calls for {ev['steps_per_inlined_block']} "
+                      f"inlined steps, the first of each block answered by the memo), {n_ev * ns:.0f} ns, and its other "
+                      f"{so['igrf']['arithmetic']} operations about {rest:.0f} ns, against the dipole's whole step of "
+                      f"{so['dipole']['arithmetic']} operations in {e['dipole']:.0f} ns; 3x would need an evaluation in "
+                      f"under {max(0.0, 3 * e['dipole'] - rest) / n_ev:.0f} ns, {ns / max(1.0, (3 * e['dipole'] - rest) / n_ev):.1f}x "
+                      "less than the series with its exact derivative takes (fewer than 2 evaluations a step would need a "
+                      "series fitted in time along the orbit; not built)."]
+        else:
+            lines += ["", f"*IGRF step against the dipole's integration alone (not met)*: the IGRF step costs "
+                      f"{e['igrf'] - e['dipole']:.0f} CPU ns more than the dipole's whole {e['dipole']:.0f} ns step: the "
+                      "degree-13 series and its derivative (the operations above, evaluated about twice a step) against "
+                      "the dipole's closed form; 3x would need the series in under "
+                      f"{max(0.0, 3 * e['dipole'] - e['dipole']):.0f} ns a step."]
     return lines
 
 

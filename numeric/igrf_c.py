@@ -3,7 +3,7 @@
 :func:`magstab.numeric.igrf.field_rate_function` builds ``(r_ecef, v_ecef, t_abs) -> (B, dB)`` as a
 casadi graph (the potential's recursion, its gradient and a directional derivative by casadi's
 AD): about 7300 scalar operations, which casadi writes out as ~190 kB of straight-line C that
-gcc -O3 needs 10-20 s to compile.  :func:`rate_c_body` writes the *same mathematics* as ~100
+gcc -O3 needs 10-20 s to compile.  :func:`rate_c_body` writes the *same mathematics* as ~150
 lines of C with loops over ``n, m`` and the Gauss coefficients as static arrays (data, not code);
 :mod:`magstab.numeric.codegen` puts it in place of casadi's body of that Function whenever it
 generates C (:func:`body_for_function_name`: found by the Function's name, which carries the
@@ -25,10 +25,28 @@ so with ``V_rho = d(V/a)/d rho`` etc. taken at fixed other arguments (``dC_m/d x
 
     grad(V / a) = ( (V_xi, V_eta, V_c) - s u ) / r,     s = rho V_rho + xi V_xi + eta V_eta + c V_c,
 
-and ``B = -1e-9 a grad(V/a)`` [T].  The derivative along ``(r + tau v, t + tau)`` is carried by
-dual numbers: every quantity is a pair (value, d/dtau), seeded with ``dr/dtau = v`` and
-``dt/dtau = 1`` (the coefficients' secular variation); a product's derivative is the product
-rule, exactly as forward-mode AD.  So ``dB`` is the exact directional derivative, not a difference.
+and ``B = -1e-9 a grad(V/a)`` [T].
+
+How the loops are arranged
+--------------------------
+The sum is taken order by order: ``V / a = sum_m (G_m C_m + H_m S_m)`` with
+``G_m = sum_n rho^(n+1) Q_n^m(c) g_nm(t)`` (and ``H_m`` with ``h``), functions of ``(rho, c, t)``
+alone.  Four orders ``m`` go through the loop over ``n`` side by side (a SIMD lane each, gcc's
+vector extension; each lane sums its own ``n``, so no sum is reordered across lanes), each lane
+accumulating ``G``, ``rho dG/drho``, ``dG/dc`` and the second derivatives the path derivative
+needs.  The derivative along ``(r + tau v, t + tau)`` (``dr/dtau = v``, ``dt/dtau = 1``: the
+coefficients' secular variation) is then the exact chain rule, with no dual numbers in the
+recursion: ``dQ = P dc``, ``dP = R dc`` with ``P = dQ/dc``, ``R = d2Q/dc2`` by differentiating the
+recursion, ``d rho^(n+1) = (n+1) rho^(n+1) (d rho / rho)``, ``dg = (rate of t's interval)``, and
+``d(C_m + i S_m) = m (C_{m-1} + i S_{m-1}) (dxi + i deta)``.  So ``dB`` is the exact directional
+derivative, not a difference; the results equal casadi's AD of the graph to ~1e-15 relative
+(rounding only: the sums are taken in another order).
+
+Per evaluation at degree 13: 124 (degree, order) lane-rows of ~62 operations (31 groups of four:
+the padding of the triangle ``m <= n`` to whole groups), ~9400 floating-point operations in all,
+about 2350 SIMD instructions.  RK4 evaluates the field at ``t``, ``t + h/2`` (two stages,
+merged by casadi's common-subexpression elimination) and ``t + h``, which is the next step's
+``t``: the memo (:func:`rate_c_body`) returns that one, so a step costs two evaluations.
 """
 
 from __future__ import annotations
@@ -182,16 +200,17 @@ _C_BODY = r"""
     return 0;
   }
   /* coefficients [nT] and their rates: c = c0 + sum_k rate_k ramp_k(t), formed where used */
-  for (kk = 0; kk < NK; ++kk) {
+  for (kk = 0; kk < NK; ++kk) {  /* derivatives at a tie as casadi's: d fmax(x, y)/dx = 1/2 at x == y */
     casadi_real d = t - EP[kk], span = EP[kk + 1] - EP[kk], lo = d, dlo = 1;
-    if (kk > 0 && !(d > 0)) { lo = 0; dlo = 0; }            /* fmax(d, 0) */
-    if (kk < NK - 1 && !(lo < span)) { lo = span; dlo = 0; } /* fmin(lo, span) */
+    if (kk > 0 && !(d > 0)) { lo = 0; dlo = d == 0 ? 0.5 : 0; }                /* fmax(d, 0) */
+    if (kk < NK - 1 && !(lo < span)) { dlo = lo == span ? 0.5 * dlo : 0; lo = span; } /* fmin(lo, span) */
     ramp[kk] = lo; dramp[kk] = dlo;
   }
-  /* d ramp_k/dt is 1 in the interval t lies in and 0 in the others (in none exactly at an inner
-     epoch, as casadi's derivative of fmin/fmax there): the rates dc/dt are that interval's */
-  int act = -1;
-  for (kk = 0; kk < NK; ++kk) if (dramp[kk] != 0) act = kk;
+  /* d ramp_k/dt is 1 in the interval t lies in and 0 in the others (1/2 in the two that meet
+     exactly at an inner epoch): the rates dc/dt are that interval's (the general sum otherwise) */
+  int act = -1, n_act = 0;
+  for (kk = 0; kk < NK; ++kk) if (dramp[kk] != 0) { act = kk; ++n_act; }
+  if (!(n_act == 1 && dramp[act] == 1)) act = -1;
   /* r, 1/r, unit vector (xi, eta, c), rho = a/r: values and d/dtau; lt = (d rho/dtau) / rho */
   casadi_real r2 = x * x + y * y + z * z, dr2 = 2 * (x * dx + y * dy + z * dz);
   casadi_real r = sqrt(r2), dr = dr2 / (2 * r);
@@ -232,7 +251,13 @@ _C_BODY = r"""
       for (kk = 0; kk < NK; ++kk) {  /* the coefficients: c0 + sum_k rate_k ramp_k */
         w += rg[(kk * N1 + n) * LB + j] * ramp[kk]; u += rh[(kk * N1 + n) * LB + j] * ramp[kk];
       }
-      if (act >= 0) { wt = rg[(act * N1 + n) * LB + j]; ut = rh[(act * N1 + n) * LB + j]; }  /* their rates */
+      if (act >= 0) {  /* their rates */
+        wt = rg[(act * N1 + n) * LB + j]; ut = rh[(act * N1 + n) * LB + j];
+      } else {
+        for (kk = 0; kk < NK; ++kk) {
+          wt += rg[(kk * N1 + n) * LB + j] * dramp[kk]; ut += rh[(kk * N1 + n) * LB + j] * dramp[kk];
+        }
+      }
       v4 qa_ = wa[n] * q, qb_ = wb[n] * q, qc_ = wc[n] * q, pa_ = wa[n] * pp, pb_ = wb[n] * pp, ra_ = wa[n] * rr;
       G0 += qa_ * w; G1 += qb_ * w; G2 += qc_ * w; Gc0 += pa_ * w; Gc1 += pb_ * w; Gcc += ra_ * w;
       Gt0 += qa_ * wt; Gt1 += qb_ * wt; Gct += pa_ * wt;

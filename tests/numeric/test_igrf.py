@@ -204,7 +204,8 @@ def test_compiled_c_equals_the_casadi_graph(nmax: int, knots) -> None:
     pos, vel = _path_points(400, seed=nmax)
     ep = igrf.igrf14(nmax).epochs_s
     lo, hi = (ep[0] - 3e8, ep[-1] + 3e8) if knots is None else (ep[knots[0]], ep[knots[1]])
-    for t in np.linspace(lo, hi, 6)[1:-1].tolist() + ([lo, hi] if knots else []):
+    inner = ep[knots[0] + 1 : knots[1]].tolist() if knots else []  # exactly on an inner epoch: no interval's rate
+    for t in np.linspace(lo, hi, 6)[1:-1].tolist() + ([lo, hi] if knots else []) + inner:
         for a, b in zip(c(pos, vel, t), vm(pos, vel, t)):
             a, b = np.asarray(a), np.asarray(b)
             err = np.linalg.norm(a - b, axis=0) / np.linalg.norm(b, axis=0)
