@@ -162,7 +162,15 @@ def loop_operations(nmax: int = 13, n_intervals: int = 1) -> dict[str, int]:
     work done).  The operations per statement are counted from the C (its comments name them):
     per degree n and group of four orders, the recursion of Q, P, R 16, the coefficients
     4 per epoch interval, the weights 6, the 18 accumulations 36; per group of orders at the end
-    94; the (xi + i eta)^m chain 6 per order; geometry, ramps and outputs about 80."""
+    94; the (xi + i eta)^m chain 6 per order; geometry, ramps and outputs about 80.
+
+    Parameters
+    ----------
+    nmax : int
+        Degree of the series.
+    n_intervals : int
+        Epoch intervals of the model's window (the benchmark model's: 1).
+    """
     lanes = 4 * ((nmax + 1 + 3) // 4)
     rows = sum(nmax + 1 - max(4 * j, 1) for j in range(lanes // 4))  # (degree, group of 4) pairs
     main = rows * 4 * (16 + 4 * n_intervals + 6 + 36)
@@ -283,7 +291,9 @@ def run(*, quick: bool = False, log: Callable[[str], None] = print) -> dict[str,
             continue
         log(f"igrf: first compile ({k}): model build {v['build_s']:.2f} s, first simulate {v['first_simulate_s']:.2f} s "
             f"({v['compiles']} compiles, gcc {v['gcc_s']:.2f} s for {v['c_bytes'] / 1e3:.0f} kB of C)")
+    load_before = os.getloadavg()
     steps = _step_costs(4000 if quick else 40000, 1 if quick else 3)
+    steps["load_average_at_start"] = list(load_before)
     ev = _field_evaluation(4000 if quick else 40000, 1 if quick else 3)
     steps["field_evaluation"] = ev
     log(f"igrf: one field evaluation (B and dB, degree 13, compiled loops): {ev['cpu_ns_per_evaluation']:.0f} CPU ns, "

@@ -106,7 +106,9 @@ def _igrf_lines(g: dict | None) -> list[str]:
                  f"gradient) into an empty cache: {g['first_compile']['munin_cli']['wall_s']:.3g} s wall, of which gcc "
                  f"{g['first_compile']['munin_cli']['gcc_s']:.2f} s ({g['first_compile']['munin_cli']['compiles']} compiles)."
                  if "munin_cli" in g["first_compile"] else "")
-              + f" CPU per RK4 step (1 s, {st['n_steps']:,} steps, best of {st['rounds']}): "
+              + f" CPU per RK4 step (1 s, {st['n_steps']:,} steps, best of {st['rounds']}, interleaved"
+              + (f"; load average {', '.join(f'{x:.1f}' for x in st['load_average_at_start'])} at the start"
+                 if "load_average_at_start" in st else "") + "): "
               f"integration alone dipole {e['dipole']:.0f} ns, IGRF {e['igrf']:.0f} ns; with every step's outputs "
               f"dipole {o['dipole']:.0f} ns, IGRF {o['igrf']:.0f} ns. Whole `magstab simulate`, {wc['orbits']:g} orbits, "
               f"warm: dipole {wc['wall_s']['dipole']:.3g} s ({wc['cpu_s']['dipole']:.3g} s CPU), IGRF "
