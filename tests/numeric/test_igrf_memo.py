@@ -72,7 +72,8 @@ def test_repeated_and_interleaved_inputs_bitwise_equal(monkeypatch) -> None:
 @pytest.mark.slow
 def test_simulations_bitwise_equal_with_and_without_the_memo(monkeypatch) -> None:
     """A single RK4 run, and a batch on two threads whose members fly different orbits (so the
-    memo of a thread sees members interleave), compiled with and without the memo."""
+    memo of a thread sees members interleave), and a batch of members sharing the orbit in lanes,
+    compiled with and without the memo."""
     from magstab.numeric import models as M
     from magstab.numeric.field import Igrf
     from magstab.numeric.integrators import simulate, simulate_batch
@@ -81,7 +82,7 @@ def test_simulations_bitwise_equal_with_and_without_the_memo(monkeypatch) -> Non
     orbit = CircularOrbit.from_altitude(750e3, 75.0, raan_deg=20.0, u0_deg=10.0)
     epoch = dt.datetime(2025, 6, 1)
 
-    def run() -> tuple[np.ndarray, np.ndarray]:
+    def run() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         # a new system object each time: the compiled blocks are remembered per system
         system = M.igrf_model([1.4, 1.6, 2.0], orbit, epoch=epoch, bdot_gain=5e5)
         x0 = M.initial_state(system, [1, 0, 0, 0], [0.02, -0.02, 0.02])
@@ -91,16 +92,22 @@ def test_simulations_bitwise_equal_with_and_without_the_memo(monkeypatch) -> Non
         P[:, names.index("r_orbit")] += np.array([0.0, 2.0e5, -1.0e5, 6.0e5])
         one = simulate(system, x0, t_end=3000.0, dt=1.0, output_every=7)
         batch = simulate_batch(system, np.tile(x0, (4, 1)), P, t_end=3000.0, dt=1.0, output_every=7, n_threads=2)
-        return one.x, batch.x
+        # members sharing the orbit, in lanes on two threads (OpenMP where the compiler has it)
+        X0 = np.array([M.initial_state(system, q, [0.02, -0.02, 0.02]) for q in ([1, 0, 0, 0], [0, 1, 0, 0], [0.5, 0.5, 0.5, 0.5])])
+        lanes = simulate_batch(system, X0, t_end=3000.0, dt=1.0, output_every=7, n_threads=2)
+        return one.x, batch.x, lanes.x
 
     rate = igrf.field_rate_function(13, Igrf(epoch=epoch).knots)
     assert "_Thread_local" in codegen.generate_c(rate)
-    one_memo, batch_memo = run()
+    one_memo, batch_memo, lanes_memo = run()
     _without_memo(monkeypatch, 13, Igrf(epoch=epoch).knots)
     assert "_Thread_local" not in codegen.generate_c(rate)
-    one_plain, batch_plain = run()
-    assert np.all(np.isfinite(one_memo)) and np.all(np.isfinite(batch_memo))
+    one_plain, batch_plain, lanes_plain = run()
+    for a in (one_memo, batch_memo, lanes_memo):
+        assert np.all(np.isfinite(a))
     assert np.array_equal(_bits(one_memo), _bits(one_plain))
     assert np.array_equal(_bits(batch_memo), _bits(batch_plain))
-    # the members did fly different fields
+    assert np.array_equal(_bits(lanes_memo), _bits(lanes_plain))
+    # the members did fly different fields / attitudes
     assert not np.array_equal(batch_memo[0], batch_memo[1])
+    assert not np.array_equal(lanes_memo[0], lanes_memo[1])
