@@ -42,9 +42,9 @@ recursion, ``d rho^(n+1) = (n+1) rho^(n+1) (d rho / rho)``, ``dg = (rate of t's 
 derivative, not a difference; the results equal casadi's AD of the graph to ~1e-15 relative
 (rounding only: the sums are taken in another order).
 
-Per evaluation at degree 13: 124 (degree, order) lane-rows of ~62 operations (31 groups of four:
-the padding of the triangle ``m <= n`` to whole groups), ~9400 floating-point operations in all,
-about 2350 SIMD instructions.  RK4 evaluates the field at ``t``, ``t + h/2`` (two stages,
+Per evaluation at degree 13: 31 (degree, group of four orders) rows of ~62 SIMD operations (the
+triangle ``m <= n`` padded to whole groups), about 9400 floating-point operations in all
+(``benchmarks/igrf_bench.py`` counts them and times one evaluation).  RK4 evaluates the field at ``t``, ``t + h/2`` (two stages,
 merged by casadi's common-subexpression elimination) and ``t + h``, which is the next step's
 ``t``: the memo (:func:`rate_c_body`) returns that one, so a step costs two evaluations.
 """
