@@ -1,10 +1,13 @@
 """Issue 25, the whole jobs: ``magstab validate --quick`` and a 10^4-member ``magstab sweep``.
 
 ``validate``
-    ``magstab validate --quick`` as a user runs it (a fresh process, warm code cache, the
-    derivation check reused by its content hash), on ``--workers 2`` and on ``--workers 1``
-    (the serial job), wall and CPU time of the process and its children (``getrusage``), and the
-    verdict counts of both (they must be equal).  Target: <= 120 s on 2 cores, same verdicts.
+    ``magstab validate --quick`` as a user runs it, in a private code cache: first from an empty
+    one (every model compiled, ``derive --check`` run: a fresh clone, CI's wheel stage; with the
+    compile trace, :func:`compile_timeline`), then warm (the derivation check reused by its content
+    hash) on ``--workers 2`` and on ``--workers 1`` (the serial job), then warm again without the
+    derivation check's record (after an edit of ``symbolic/`` or the README); wall and CPU time of
+    the process and its children (``getrusage``), and the verdicts of all four, claim by claim
+    (they must be equal).  Targets: <= 120 s on 2 cores, same verdicts, warm and from empty.
 ``sweep``
     ``magstab sweep`` of ``--members`` members (default 10,000) of the preprint's -Bdot case
     (``bdot-polar-75-direct``) cut to 10 orbits (59,806 RK4 steps of 1 s each: 6e8 trajectory-
@@ -74,33 +77,91 @@ def ten_orbit_case(folder: Path) -> Path:
 
 
 def validate_row(log=print) -> dict:
-    """``magstab validate --quick`` on two workers and on one."""
+    """``magstab validate --quick`` from an empty code cache, then warm on two workers and on one,
+    then once more warm without the derivation check's record (what an edit of ``symbolic/`` or the
+    README costs): wall and CPU of each, the cold run's compile timeline, the verdicts of all four."""
     row: dict = {"load_average_at_start": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
-        # a first, untimed-for-the-target run: it compiles whatever the code cache lacks (a fresh clone's
-        # cost, recorded as such), so that the two timed runs compare the job and not gcc
-        first = _timed(MAGSTAB + ["validate", "--quick", "--workers", "2", "-o", str(Path(tmp) / "first")])
-        row["first_run"] = {k: first[k] for k in ("wall_s", "cpu_s", "returncode")}
-        log(f"validate --quick, first run (compiles what the cache lacks): {first['wall_s']:.1f} s wall, "
-            f"{first['cpu_s']:.1f} s CPU")
-        for workers in (2, 1):
-            out = Path(tmp) / f"v{workers}"
-            r = _timed(MAGSTAB + ["validate", "--quick", "--workers", str(workers), "-o", str(out)])
+        cache, trace = Path(tmp) / "cache", Path(tmp) / "trace.jsonl"
+        cache.mkdir()
+        # a private cache: the first run compiles every model and runs derive --check (a fresh clone's
+        # cost, CI's wheel stage); the runs after it find both in that cache
+        env = dict(os.environ, MAGSTAB_CACHE_DIR=str(cache))
+        runs = [("cold", 2, dict(env, MAGSTAB_COMPILE_TRACE=str(trace))), ("workers_2", 2, env), ("workers_1", 1, env),
+                ("derive_not_reused", 2, env)]
+        verdicts = {}
+        for name, workers, run_env in runs:
+            if name == "derive_not_reused":
+                for marker in cache.glob("derive-check-*.ok"):
+                    marker.unlink()
+            out = Path(tmp) / name
+            r = _timed(MAGSTAB + ["validate", "--quick", "--workers", str(workers), "-o", str(out)], env=run_env)
             s = json.loads((out / "summary.json").read_text())
             r["counts"] = s["counts"]
-            r["verdicts"] = [[c["name"], c["case"], c["verdict"]] for c in s["claims"]]
+            verdicts[name] = [[c["name"], c["case"], c["verdict"]] for c in s["claims"]]
             r["scenario_s"] = {k: v.get("time_s") for k, v in s["runs"].items() if v.get("time_s") is not None}
-            row[f"workers_{workers}"] = r
-            log(f"validate --quick --workers {workers}: {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU, {r['counts']}")
-    same = row["workers_2"]["verdicts"] == row["workers_1"]["verdicts"]
-    for r in (row["workers_2"], row["workers_1"]):
-        r.pop("verdicts")
-    row["same_verdicts"] = same
+            r["derive_check"] = {k: s["derive_check"].get(k) for k in ("ok", "reused", "pieces", "time_s")}
+            r["load_average_at_end"] = os.getloadavg()
+            row[name] = r
+            log(f"validate --quick --workers {workers} ({name}): {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} s CPU, "
+                f"{r['counts']}")
+        row["cold"]["timeline"] = compile_timeline(trace)
+    row["same_verdicts"] = all(v == verdicts["workers_2"] for v in verdicts.values())
     row["load_average_at_end"] = os.getloadavg()
-    w = row["workers_2"]["wall_s"]
-    row["target"] = {"value": w, "target": f"<= {TARGET_S:g} s on 2 cores, same verdicts",
-                     "met": w <= TARGET_S and same}
+    w, c = row["workers_2"]["wall_s"], row["cold"]["wall_s"]
+    same = row["same_verdicts"]
+    row["target"] = {"value": w, "target": f"<= {TARGET_S:g} s on 2 cores, same verdicts", "met": w <= TARGET_S and same}
+    row["target_cold"] = {"value": c, "target": f"<= {TARGET_S:g} s on 2 cores from an empty code cache, same verdicts",
+                          "met": c <= TARGET_S and same}
     return row
+
+
+def compile_timeline(trace: Path) -> dict:
+    """The cold run's compile timeline from its trace (:data:`magstab.numeric.codegen.TRACE_ENV`):
+    every step (process, start, seconds), every compiled block (the step that asked for it, its
+    process, when, seconds of graph building, C generation and gcc) and the totals; blocks of one
+    name compiled under several content keys (different C) are listed as ``same_name``."""
+    events = [json.loads(line) for line in trace.read_text().splitlines() if line.strip()]
+    if not events:
+        return {}
+    t0 = min(e["t"] for e in events)
+    steps: dict[str, dict] = {}
+    for e in events:
+        if e["event"] == "step":
+            st = steps.setdefault(e["name"], {"pid": e["pid"]})
+            st["start_s" if e["phase"] == "start" else "end_s"] = round(e["t"] - t0, 2)
+
+    def step_at(pid: int, t: float) -> str:
+        for name, st in steps.items():
+            if st["pid"] == pid and st.get("start_s", 1e9) <= t - t0 <= st.get("end_s", 1e9):
+                return name
+        return "-"
+
+    built = {}  # the last graph build of each block name in each process, for its gcc event
+    blocks = []
+    for e in events:
+        if e["event"] == "build":
+            built[(e["pid"], e["name"])] = e["build_s"]
+        elif e["event"] == "gcc":
+            blocks.append({"name": e["name"], "key": e["key"][-32:], "step": step_at(e["pid"], e["t"]), "pid": e["pid"],
+                           "end_s": round(e["t"] - t0, 2), "build_s": round(built.pop((e["pid"], e["name"]), 0.0), 3),
+                           "generate_s": round(e["generate_s"], 3), "gcc_s": round(e["gcc_s"], 3), "bytes": e["bytes"]})
+    by_name: dict[str, list] = {}
+    for b in blocks:
+        by_name.setdefault(b["name"], []).append(b)
+    systems = [e for e in events if e["event"] == "system"]
+    return {
+        "steps": {k: {"pid": v["pid"], "start_s": v.get("start_s"), "s": round(v.get("end_s", 0) - v.get("start_s", 0), 2)}
+                  for k, v in sorted(steps.items(), key=lambda kv: kv[1].get("start_s", 0))},
+        "blocks": blocks,
+        "totals": {"compiles": len(blocks), "distinct_keys": len({b["key"] for b in blocks}),
+                   "gcc_s": sum(b["gcc_s"] for b in blocks), "generate_s": sum(b["generate_s"] for b in blocks),
+                   "graph_build_s": sum(e["build_s"] for e in events if e["event"] == "build"),
+                   "model_build_s": sum(e["build_s"] for e in systems), "models_built": len(systems),
+                   "derive_s": sum(v.get("end_s", 0) - v.get("start_s", 0) for k, v in steps.items() if k.startswith("derive:"))},
+        "same_name": {n: {"keys": len(bs), "gcc_s": sum(b["gcc_s"] for b in bs), "steps": sorted({b["step"] for b in bs})}
+                      for n, bs in by_name.items() if len({b["key"] for b in bs}) > 1},
+    }
 
 
 def sweep_row(members: int, log=print) -> dict:

@@ -121,6 +121,33 @@ def _igrf_lines(g: dict | None) -> list[str]:
     return lines
 
 
+def _cold_validate_lines(v: dict) -> list[str]:
+    """What ``validate --quick`` costs from an empty code cache (job_bench's first run, its compile
+    timeline) and after an edit that only invalidates the derivation check's record."""
+    c, tl = v["cold"], v["cold"].get("timeline", {})
+    tot = tl.get("totals", {})
+    la = ", ".join(f"{x:.1f}" for x in c.get("load_average_at_end", v["load_average_at_start"]))
+    out = ["", f"From an empty code cache (a private one; load average {la} at its end): {c['wall_s']:.0f} s wall, "
+               f"{c['cpu_s']:.0f} s CPU on 2 workers ({c['cpu_s'] / c['wall_s']:.2f} cores), "
+               f"{'the same verdicts' if v['same_verdicts'] else 'DIFFERENT verdicts'}. In it: "
+               f"{tot.get('compiles', 0)} blocks compiled ({tot.get('distinct_keys', 0)} distinct content keys, "
+               f"gcc {tot.get('gcc_s', 0):.0f} s CPU, C generation {tot.get('generate_s', 0):.1f} s, casadi graphs "
+               f"{tot.get('graph_build_s', 0):.1f} s, {tot.get('models_built', 0)} models built from sympy in "
+               f"{tot.get('model_build_s', 0):.1f} s) and `derive --check` in {c['derive_check'].get('pieces')} pieces "
+               f"beside the runs ({tot.get('derive_s', 0):.0f} s of the pieces' wall time)."]
+    if tl.get("same_name"):
+        out[-1] += " Blocks of one name compiled under several keys (constants in their C differ): " + "; ".join(
+            f"`{n}` {d['keys']} keys, gcc {d['gcc_s']:.1f} s" for n, d in tl["same_name"].items()) + "."
+    if "derive_not_reused" in v:
+        d = v["derive_not_reused"]
+        out[-1] += (f" Warm models without the derivation check's record (after an edit of `symbolic/` or the README): "
+                    f"{d['wall_s']:.0f} s wall, {d['cpu_s']:.0f} s CPU.")
+    if "target_cold" in v and not v["target_cold"]["met"]:
+        out += ["", f"*validate from an empty cache (not met in this run)*: {c['cpu_s']:.0f} s of CPU need at least "
+                    f"{c['cpu_s'] / 2:.0f} s on two free cores; the job had {c['cpu_s'] / c['wall_s']:.2f} of them."]
+    return out
+
+
 def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
     """The whole-job rows (``jobs`` of results.json, :mod:`job_bench`): validate --quick and the
     10^4-member sweep, each target met or the measured reason it is not; ``batch`` (the batch rows)
@@ -137,6 +164,9 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
         w2, w1 = v["workers_2"], v["workers_1"]
         lines.append(f"| `magstab validate --quick` <= 120 s on 2 cores, same verdicts: wall, 2 workers | "
                      f"{w2['wall_s']:.0f} s | {'yes' if v['target']['met'] else 'no'} |")
+        if "target_cold" in v:
+            lines.append(f"| the same from an empty code cache (every model compiled, `derive --check` run): wall, 2 workers | "
+                         f"{v['cold']['wall_s']:.0f} s | {'yes' if v['target_cold']['met'] else 'no'} |")
     if sw:
         loc, dk = sw["local"], sw["dask"]
         full = sw["members"] >= 10_000
@@ -156,6 +186,8 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
                   + (f" Before them, a first run compiled what the code cache lacked (a fresh clone's cost): "
                      f"{v['first_run']['wall_s']:.0f} s wall, {v['first_run']['cpu_s']:.0f} s CPU."
                      if "first_run" in v else "")]
+        if "cold" in v:
+            lines += _cold_validate_lines(v)
         if not v["target"]["met"]:
             la_end = ", ".join(f"{x:.1f}" for x in v["load_average_at_end"])
             lines += ["", f"*validate (not met in this run)*: the serial job's {w1['wall_s']:.0f} s became {w2['wall_s']:.0f} s on "

@@ -121,6 +121,32 @@ def cache_dir() -> Path:
     return path
 
 
+#: Environment variable naming a file that receives one JSON line per compile-cache event of
+#: every process (model built, graph built, C generated, gcc run, step started or ended): the
+#: timeline of a cold job (``benchmarks/job_bench.py`` reads it).  Unset: nothing is written.
+TRACE_ENV = "MAGSTAB_COMPILE_TRACE"
+
+
+def trace(event: str, **fields: Any) -> None:
+    """Append one event to the compile trace (:data:`TRACE_ENV`), best effort.
+
+    Parameters
+    ----------
+    event : str
+        What happened (``"gcc"``, ``"generate"``, ``"build"``, ``"system"``, ``"step"``).
+    **fields
+        JSON-able facts about it (name, seconds, bytes, ...); the time and process are added.
+    """
+    path = os.environ.get(TRACE_ENV)
+    if not path:
+        return
+    rec = {"event": event, "t": time.time(), "pid": os.getpid(), **fields}
+    with contextlib.suppress(OSError, TypeError, ValueError):
+        line = json.dumps(rec, default=repr) + "\n"
+        with open(path, "a", encoding="utf-8") as fh:  # one write of one line: lines do not interleave
+            fh.write(line)
+
+
 def find_compiler() -> str | None:
     """Path of the C compiler to use, or None.
 
@@ -396,7 +422,9 @@ def _compile(func: ca.Function, flags: Sequence[str] | None, cache: Path | str |
         raise InputError(f"func: name {name!r} is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
     flags = tuple(DEFAULT_FLAGS if flags is None else flags)
     compiler = find_compiler()
+    t_gen = time.perf_counter()
     source = generate_c(func)
+    gen_s = time.perf_counter() - t_gen
     key = _key(name, source, compiler, flags)
 
     if compiler is None:
@@ -434,6 +462,7 @@ def _compile(func: ca.Function, flags: Sequence[str] | None, cache: Path | str |
             with contextlib.suppress(RuntimeError):
                 fn = _load(name, so)
         if fn is None:
+            trace("generate", name=name, key=key, bytes=len(source), generate_s=gen_s, hit=False)
             with _file_lock(folder / f"{key}.lock"):
                 # Another process may have built it while we waited for the lock.
                 if _entry_valid(so, sidecar):
@@ -444,6 +473,8 @@ def _compile(func: ca.Function, flags: Sequence[str] | None, cache: Path | str |
                     t0 = time.perf_counter()
                     _build(source, so, sidecar, compiler, flags)
                     _record_compile_time(folder, len(source), time.perf_counter() - t0)
+                    trace("gcc", name=name, key=key, bytes=len(source), generate_s=gen_s,
+                          gcc_s=time.perf_counter() - t0)
                     compiled = True
                     fn = _load(name, so)
         _loaded[key] = fn
@@ -521,7 +552,10 @@ def compile_described(
                 if fn is not None:
                     _last_info = CompileInfo(key, so, False, "external")
                     return fn
-    fn, info = _compile(build(), flags, cache)
+    t_build = time.perf_counter()
+    graph = build()
+    trace("build", name=graph.name(), description=description, build_s=time.perf_counter() - t_build)
+    fn, info = _compile(graph, flags, cache)
     _last_info = info
     if info.path is not None:
         with contextlib.suppress(OSError):
@@ -570,6 +604,7 @@ def compile_library(name: str, source: str, *, extra_flags: Sequence[str] = (), 
             t0 = time.perf_counter()
             _build(source, so, sidecar, compiler, flags)
             _record_compile_time(folder, len(source), time.perf_counter() - t0)
+            trace("gcc", name=name, key=key, bytes=len(source), generate_s=0.0, gcc_s=time.perf_counter() - t0)
     return so
 
 
@@ -612,7 +647,9 @@ def compile_library_described(
         so = folder / f"{key}.so"
         if _entry_valid(so, folder / f"{key}.so.sha256"):
             return so, meta
+    t_build = time.perf_counter()
     name, source, meta = build()
+    trace("build", name=name, description={"library": description}, build_s=time.perf_counter() - t_build)
     so = compile_library(name, source, extra_flags=extra_flags, cache=cache)
     if so is not None:
         with contextlib.suppress(OSError):

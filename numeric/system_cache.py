@@ -15,13 +15,14 @@ import dataclasses
 import hashlib
 import json
 import os
+import time
 from pathlib import Path
 from typing import Any, Callable
 
 import casadi as ca
 import numpy as np
 
-from magstab.numeric.codegen import cache_dir
+from magstab.numeric.codegen import cache_dir, trace
 from magstab.numeric.system import OdeSystem
 
 __all__ = ["cached_arrays", "cached_function", "cached_json", "cached_system", "content_key", "source_digest",
@@ -95,7 +96,10 @@ def _cached(folder_name: str, suffix: str, description: Any, build: Callable[[],
             return load(path.read_text())
         except (OSError, ValueError, KeyError, RuntimeError, TypeError):
             pass  # unreadable or from another casadi: rebuild below
+    t0 = time.perf_counter()
     obj = build()
+    trace("system", kind=folder_name, key=key, build_s=time.perf_counter() - t0,
+          description=description if folder_name == "systems" else None)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         tmp = folder / f".{key}.{os.getpid()}.tmp"

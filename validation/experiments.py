@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Callable, ClassVar
 
@@ -26,7 +26,7 @@ from magstab.numeric.parts import Registry
 from magstab.validation.claims import Claim, judge
 from magstab.validation.predictions import Prediction
 
-__all__ = ["EPS_SCAN_ORBITS", "EXPERIMENTS", "SCAN_ORBITS", "Experiment", "ExperimentContext", "ExperimentResult"]
+__all__ = ["EPS_SCAN_ORBITS", "EXPERIMENTS", "SCAN_ORBITS", "Experiment", "ExperimentContext", "ExperimentResult", "JobSpec"]
 
 #: Inclination-scan length [orbits]: quick / full.  The spin relaxes at a rate O(eps i^2) near
 #: the equator (time constant ~50 orbits at i = 10 deg, ~190 at 5 deg for eps = 0.11); the
@@ -37,16 +37,16 @@ SCAN_ORBITS = {"quick": 300.0, "full": 1500.0}
 EPS_SCAN_ORBITS = {"quick": 160.0, "full": 320.0}
 
 
-@dataclass
-class ExperimentContext:
-    """What an experiment may read of the validate job.
+@dataclass(frozen=True)
+class JobSpec:
+    """What the validate job is (plain data: it travels to the pool's workers).
 
     Attributes
     ----------
     out : Path
         The staging folder (runs go under ``out / "runs"``).
-    final : callable
-        Where a file written into ``out`` will be after the move.
+    shown : Path
+        Where the reader will find it (the staging folder is moved there at the end).
     quick : bool
     scenarios : list of str or None
         The scenario subset asked for (None: all).
@@ -56,14 +56,12 @@ class ExperimentContext:
         Shortened runs (tests), or None.
     inclinations_deg, eps_values : tuple of float or None
         The scans' points (None: the defaults).
-    progress : callable
-    should_stop : callable
-    runs : dict
-        The job's run records (an experiment adds the runs it writes).
+    pictures : bool
+        Draw the rerun viewer's pictures of the runs.
     """
 
     out: Path
-    final: Callable[[Path | str], Path]
+    shown: Path
     quick: bool
     scenarios: list[str] | None
     names: list[str]
@@ -71,14 +69,50 @@ class ExperimentContext:
     scan_orbits: float | None
     inclinations_deg: tuple[float, ...] | None
     eps_values: tuple[float, ...] | None
-    progress: Callable[[str], None]
-    should_stop: Callable[[], bool]
-    runs: dict[str, dict[str, Any]] = field(default_factory=dict)
+    pictures: bool
 
     @property
     def mode(self) -> str:
         """``"quick"`` or ``"full"``."""
         return "quick" if self.quick else "full"
+
+    def final(self, path: Path | str) -> Path:
+        """Where a file written into the staging folder will be after the move.
+
+        Parameters
+        ----------
+        path : Path or str
+            A path inside :attr:`out`.
+        """
+        return self.shown / Path(path).relative_to(self.out)
+
+    def context(self, progress: Callable[[str], None], should_stop: Callable[[], bool]) -> "ExperimentContext":
+        """The experiments' view of the job, with its progress and stop callbacks.
+
+        Parameters
+        ----------
+        progress : callable
+        should_stop : callable
+        """
+        return ExperimentContext(**{f.name: getattr(self, f.name) for f in fields(JobSpec)},
+                                 progress=progress, should_stop=should_stop)
+
+
+@dataclass(frozen=True)
+class ExperimentContext(JobSpec):
+    """What an experiment may read of the validate job: the :class:`JobSpec` and the callbacks.
+
+    Attributes
+    ----------
+    progress : callable
+    should_stop : callable
+    runs : dict
+        The job's run records (an experiment adds the runs it writes).
+    """
+
+    progress: Callable[[str], None]
+    should_stop: Callable[[], bool]
+    runs: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 @dataclass

@@ -81,19 +81,24 @@ def _worker_should_stop() -> bool:
     return _WORKER_STOP is not None and _WORKER_STOP.is_set()
 
 
-def _call(fn: Callable[..., Any], args: tuple, progress: Callable[[str], None] | None,
+def _call(key: str, fn: Callable[..., Any], args: tuple, progress: Callable[[str], None] | None,
           should_stop: Callable[[], bool]) -> tuple[Any, list[str]]:
     """Run one step; its value (or a :class:`StepCrash`) and the progress lines it buffered."""
+    from magstab.numeric.codegen import trace
+
     lines: list[str] = []
+    trace("step", name=key, phase="start")
     try:
         value = fn(*args, progress=progress if progress is not None else lines.append, should_stop=should_stop)
     except Exception as exc:  # noqa: BLE001 -- a crash of one step is the caller's to record
         value = StepCrash(repr(exc), traceback.format_exc())
+    trace("step", name=key, phase="end")
     return value, lines
 
 
-def _in_worker(fn: Callable[..., Any], args: tuple, progress: Callable[[str], None] | None) -> tuple[Any, list[str]]:
-    return _call(fn, args, progress, _worker_should_stop)
+def _in_worker(key: str, fn: Callable[..., Any], args: tuple,
+               progress: Callable[[str], None] | None) -> tuple[Any, list[str]]:
+    return _call(key, fn, args, progress, _worker_should_stop)
 
 
 def _by_reference(fn: Any) -> bool:
@@ -143,7 +148,7 @@ def run_steps(steps: Sequence[Step], *, workers: int, progress: Callable[[str], 
             if not s.always and should_stop():
                 skipped.add(s.key)
                 continue
-            results[s.key] = _call(s.fn, s.args, progress, should_stop)[0]
+            results[s.key] = _call(s.key, s.fn, s.args, progress, should_stop)[0]
         return results, [s.key for s in steps if s.key in skipped]
     live = progress if _by_reference(progress) else None
     ctx = multiprocessing.get_context("spawn")
@@ -161,7 +166,7 @@ def run_steps(steps: Sequence[Step], *, workers: int, progress: Callable[[str], 
                 queue = [s for s in queue if s.always]
             while queue and len(running) < workers:
                 s = queue.pop(0)
-                running[pool.submit(_in_worker, s.fn, s.args, live)] = s
+                running[pool.submit(_in_worker, s.key, s.fn, s.args, live)] = s
             done, _ = cf.wait(list(running), timeout=POLL_S, return_when=cf.FIRST_COMPLETED)
             for fut in done:
                 s = running.pop(fut)

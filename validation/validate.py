@@ -2,8 +2,10 @@
 
 Steps (progress on stderr):
 
-1. ``magstab derive --check`` (a subprocess with ``PYTHONHASHSEED=0``, as the CLI runs it; ``--quick``
-   reuses a passing check of the same inputs, :func:`derivation_fingerprint`, ``--full`` always runs it);
+1. ``magstab derive --check`` (subprocesses with ``PYTHONHASHSEED=0``, as the CLI runs it; ``--quick``
+   reuses a passing check of the same inputs, :func:`derivation_fingerprint`, ``--full`` always runs it):
+   its derivation groups in pieces of about equal length (:func:`derive_pieces`) that are steps of
+   the pool beside steps 2 and 3, not before them;
 2. every shipped scenario through :func:`magstab.validation.runs.simulate.simulate_case` -- each run
    folder ``DIR/runs/<case>/`` holds ``run.rrd``, ``run.mcap``, ``summary.json``;
 3. the registered experiments (:mod:`magstab.validation.experiments`), among them the inclination scan
@@ -52,13 +54,14 @@ from magstab.validation.experiments import (
     SCAN_ORBITS,
     ExperimentContext,
     ExperimentResult,
+    JobSpec,
     claim_classes,
     claim_rows,
 )
 from magstab.validation.job_pool import Step, StepCrash, default_workers, run_steps
 from magstab.validation.predictions import Prediction
 
-__all__ = ["ValidationOutcome", "validate", "derived_case", "derive_check", "derivation_fingerprint", "QUICK_ORBITS", "DERIVED_CASES", "EPS_SCAN_ORBITS", "SCAN_ORBITS"]
+__all__ = ["ValidationOutcome", "validate", "derived_case", "derive_check", "derivation_fingerprint", "derive_pieces", "DERIVE_COST_S", "QUICK_ORBITS", "DERIVED_CASES", "EPS_SCAN_ORBITS", "SCAN_ORBITS"]
 
 #: --quick run lengths [orbits] by case kind (the case's own length when shorter).
 QUICK_ORBITS = {"active": 40.0, "passive": 1.0}
@@ -160,18 +163,97 @@ def derive_check(*, reuse: bool = False) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     fp = derivation_fingerprint()
-    marker = cache_dir() / f"derive-check-{fp}.ok"
-    if reuse and marker.is_file():
-        return {"ok": True, "returncode": 0, "reused": True, "fingerprint": fp, "time_s": time.perf_counter() - t0,
-                "output": f"not regenerated: symbolic/ and README.md (content hash {fp[:12]}) are unchanged since a "
-                          f"passing derive --check on this machine; `validate --full` regenerates"}
-    env = dict(os.environ, PYTHONHASHSEED="0")
-    res = subprocess.run([sys.executable, "-m", "magstab.cli", "derive", "--check"], capture_output=True, text=True, env=env)
+    if reuse:
+        hit = _reused_check(fp, t0)
+        if hit is not None:
+            return hit
+    res = _derive_subprocess(None)
     out = (res.stdout + res.stderr).strip()
     if res.returncode == 0:
-        marker.write_text(out[-4000:] + "\n", encoding="utf-8")
+        _derive_marker(fp).write_text(out[-4000:] + "\n", encoding="utf-8")
     return {"ok": res.returncode == 0, "returncode": res.returncode, "output": out[-4000:], "fingerprint": fp,
             "time_s": time.perf_counter() - t0}
+
+
+def _derive_marker(fp: str) -> Path:
+    """The file that says a ``derive --check`` of the inputs with content hash ``fp`` passed here."""
+    from magstab.numeric.codegen import cache_dir
+
+    return cache_dir() / f"derive-check-{fp}.ok"
+
+
+def _reused_check(fp: str, t0: float) -> dict[str, Any] | None:
+    """The record of a reused passing check of the inputs ``fp`` (None: no such check passed)."""
+    if not _derive_marker(fp).is_file():
+        return None
+    return {"ok": True, "returncode": 0, "reused": True, "fingerprint": fp, "time_s": time.perf_counter() - t0,
+            "output": f"not regenerated: symbolic/ and README.md (content hash {fp[:12]}) are unchanged since a "
+                      f"passing derive --check on this machine; `validate --full` regenerates"}
+
+
+def _derive_subprocess(groups: tuple[str, ...] | None) -> subprocess.CompletedProcess:
+    """``magstab derive --check`` (of ``groups`` only, when given) in a subprocess with
+    ``PYTHONHASHSEED=0``, as the CLI runs it (sympy's printed output depends on the hash seed)."""
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    extra = [a for g in groups for a in ("--group", g)] if groups else []
+    return subprocess.run([sys.executable, "-m", "magstab.cli", "derive", "--check", *extra],
+                          capture_output=True, text=True, env=env)
+
+
+#: About how long each derivation group's check takes [s] on one core (measured with an empty
+#: cache: ``munin`` 56 s, the other eight 52 s together); only splits the check into pieces of
+#: about equal length for the pool, never what is checked.  A group not listed counts 10 s.
+DERIVE_COST_S = {"munin": 56.0, "bdot": 18.0, "sampled_bdot": 14.0, "bcross": 8.0, "field_line_trap": 7.0,
+                 "bdot_normalized": 3.0, "bdot_sign": 2.0, "sampled_noise": 2.0, "spin_phase": 1.0}
+
+
+def derive_pieces(groups: list[str], pieces: int) -> list[tuple[str, ...]]:
+    """The derivation groups in at most ``pieces`` parts of about equal expected time (longest
+    group first into the lightest part), each part in the registry's order.
+
+    Parameters
+    ----------
+    groups : list of str
+        The registered groups.
+    pieces : int
+        Parts wanted (>= 1).
+    """
+    parts: list[list[str]] = [[] for _ in range(max(1, min(pieces, len(groups))))]
+    load = [0.0] * len(parts)
+    for g in sorted(groups, key=lambda g: -DERIVE_COST_S.get(g, 10.0)):
+        k = load.index(min(load))
+        parts[k].append(g)
+        load[k] += DERIVE_COST_S.get(g, 10.0)
+    return [tuple(sorted(p)) for p in parts if p]
+
+
+def _derive_piece_cost(groups: tuple[str, ...]) -> float:
+    return sum(DERIVE_COST_S.get(g, 10.0) for g in groups)
+
+
+def _derive_step(groups: tuple[str, ...], pages: bool, *, progress: Callable[[str], None],
+                 should_stop: Callable[[], bool]) -> dict[str, Any]:
+    """One piece of ``derive --check`` (a step of :func:`~magstab.validation.job_pool.run_steps`):
+    these groups (empty: all, the plain ``derive --check``) regenerated in memory and compared
+    with their artifacts, and with ``pages`` the generated findings pages compared with the
+    committed ones (what ``derive --check`` of every group adds to the groups' checks).
+    ``{"ok", "returncode", "output", "time_s"}``."""
+    t0 = time.perf_counter()
+    what = ", ".join(groups) or "all groups"
+    progress(f"derive --check of {what} ...")
+    res = _derive_subprocess(groups or None)
+    out, code = (res.stdout + res.stderr).strip(), res.returncode
+    if pages and code == 0:
+        from magstab.symbolic import findings, findings_derived
+
+        if not findings.check_readme():
+            code, out = 1, out + ("\nderive --check: docs/findings.md's findings table differs from the one generated from "
+                                  "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive`")
+        elif not findings_derived.check_doc():
+            code, out = 1, out + ("\nderive --check: docs/findings-derived.md differs from the page generated from "
+                                  "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive`")
+    progress(f"derive --check of {what}: {'ok' if code == 0 else 'FAILED'} ({time.perf_counter() - t0:.0f} s)")
+    return {"ok": code == 0, "returncode": code, "output": out[-4000:], "time_s": time.perf_counter() - t0}
 
 
 # --------------------------------------------------------------------------------------------
@@ -361,31 +443,39 @@ def _validate_in(
     reader will find it)."""
     from magstab.validation.cases.config import scenario_paths
 
-    def final(path: Path | str) -> Path:
-        """Where a file written into the staging folder will be after the move."""
-        return shown / Path(path).relative_to(out)
-
     not_run: list[str] = []
     mode = "quick" if quick else "full"
     failures: list[str] = []
     claims: list[Claim] = []
     t_start = time.perf_counter()
 
-    if check_derivations:
-        progress("derive --check ...")
-        dc = derive_check(reuse=quick)
-        progress(f"derive --check: {'ok' if dc['ok'] else 'FAILED'} ({dc['time_s']:.0f} s)")
-    else:
+    # derive --check: reused when a check of the same inputs passed here (--quick), otherwise
+    # its groups are steps of the pool beside the simulations (not before them)
+    derive_steps: list[Step] = []
+    dc: dict[str, Any] | None = None
+    if not check_derivations:
         dc = {"ok": True, "skipped": True, "returncode": None, "output": "skipped", "time_s": 0.0}
-    if not dc["ok"]:
-        failures.append("derive --check failed: " + dc["output"].splitlines()[-1] if dc["output"] else "derive --check failed")
+    else:
+        fp = derivation_fingerprint()
+        dc = _reused_check(fp, time.perf_counter()) if quick else None
+        if dc is not None:
+            progress("derive --check: reused (0 s)")
+        else:
+            from magstab.symbolic import registry
+
+            # one piece per worker but the first, which takes the longest group alone: the longest
+            # pieces start first, beside the longest experiment, and the rest fill in
+            pieces = derive_pieces(sorted(registry.GROUPS), 2 * workers - 1) if workers > 1 else [()]
+            progress(f"derive --check in {len(pieces)} piece(s) beside the runs ...")
+            derive_steps = [Step(f"derive:{'+'.join(g) or 'all'}", _derive_step, (g, k == 0 and bool(g)),
+                                 _derive_piece_cost(g or tuple(registry.GROUPS))) for k, g in enumerate(pieces)]
 
     known = scenario_paths()
     names = scenarios or sorted(known) + sorted(DERIVED_CASES)
     unknown = [n for n in names if n not in known and n not in DERIVED_CASES]
     if unknown:
         raise InputError(f"scenarios: {unknown} are not shipped or derived scenarios; allowed: {sorted(known) + sorted(DERIVED_CASES)}")
-    job = _Job(out, shown, quick, scenarios, names, run_orbits, scan_orbits, inclinations_deg, eps_values, pictures)
+    job = JobSpec(out, shown, quick, scenarios, names, run_orbits, scan_orbits, inclinations_deg, eps_values, pictures)
     ctx = job.context(progress, should_stop)
     runs = ctx.runs
     # every scenario and every registered experiment that applies is one step (job_pool): on a
@@ -395,7 +485,12 @@ def _validate_in(
     steps = [Step(f"scenario:{n}", _scenario_step, (job, n), _scenario_cost(job, n)) for n in names]
     steps += [Step(f"experiment:{n}", _experiment_step, (job, n), EXPERIMENTS[n].cost_s, not EXPERIMENTS[n].interruptible)
               for n in experiments]
-    done, skipped = run_steps(steps, workers=workers, progress=progress, should_stop=should_stop)
+    done, skipped = run_steps(derive_steps + steps, workers=workers, progress=progress, should_stop=should_stop)
+    if dc is None:
+        dc = _gather_derive(fp, derive_steps, done, set(skipped), not_run)
+        progress(f"derive --check: {'ok' if dc['ok'] else 'FAILED'} ({dc['time_s']:.0f} s in its pieces)")
+    if not dc["ok"]:
+        failures.append("derive --check failed: " + dc["output"].splitlines()[-1] if dc["output"] else "derive --check failed")
     cfgs = _gather_scenarios(job, done, set(skipped), runs, claims, failures, not_run, figures, progress)
     claims.extend(_cross_run_claims(runs))
     results = _gather_experiments(experiments, done, set(skipped), runs, claims, failures, not_run, progress)
@@ -432,32 +527,7 @@ def _validate_in(
     code = 130 if not_run else 1 if failures else 0
     state = "interrupted" if not_run else "done"
     progress(f"{state} in {time.perf_counter() - t_start:.0f} s: {counts}; exit {code}; {shown / 'report.html'}")
-    return ValidationOutcome(code, claims, failures, final(spath), [final(p) for p in report_paths], not_run)
-
-
-@dataclass(frozen=True)
-class _Job:
-    """What a step of the job needs to know of it (plain data: it travels to the pool's workers)."""
-
-    out: Path
-    shown: Path
-    quick: bool
-    scenarios: list[str] | None
-    names: list[str]
-    run_orbits: float | None
-    scan_orbits: float | None
-    inclinations_deg: tuple[float, ...] | None
-    eps_values: tuple[float, ...] | None
-    pictures: bool
-
-    def final(self, path: Path | str) -> Path:
-        """Where a file written into the staging folder will be after the move."""
-        return self.shown / Path(path).relative_to(self.out)
-
-    def context(self, progress: Callable[[str], None], should_stop: Callable[[], bool]) -> ExperimentContext:
-        """The experiments' view of the job."""
-        return ExperimentContext(self.out, self.final, self.quick, self.scenarios, self.names, self.run_orbits,
-                                 self.scan_orbits, self.inclinations_deg, self.eps_values, progress, should_stop, {})
+    return ValidationOutcome(code, claims, failures, job.final(spath), [job.final(p) for p in report_paths], not_run)
 
 
 def _pictures_note(pictures: bool) -> list:
@@ -472,13 +542,13 @@ def _pictures_note(pictures: bool) -> list:
     return [] if no_pictures is None else [Callout("warn", f"No rerun-viewer pictures of the runs: {no_pictures}.")]
 
 
-def _scenario_cost(job: _Job, name: str) -> float:
+def _scenario_cost(job: JobSpec, name: str) -> float:
     """Expected seconds of a scenario's step (orders the pool's queue only): the Munin cases of a
     full job run hundreds of orbits; a quick job's runs take a few seconds each."""
     return 2.0 if job.quick or job.run_orbits is not None else (30.0 if name.startswith("munin") else 5.0)
 
 
-def _scenario_step(job: _Job, name: str, *, progress: Callable[[str], None],
+def _scenario_step(job: JobSpec, name: str, *, progress: Callable[[str], None],
                    should_stop: Callable[[], bool]) -> dict[str, Any]:
     """One scenario of the job (a step of :func:`~magstab.validation.job_pool.run_steps`): its run
     record, claims, failures, interruptions and report figures, as plain data."""
@@ -532,7 +602,7 @@ def _scenario_step(job: _Job, name: str, *, progress: Callable[[str], None],
     return out
 
 
-def _experiment_step(job: _Job, name: str, *, progress: Callable[[str], None],
+def _experiment_step(job: JobSpec, name: str, *, progress: Callable[[str], None],
                      should_stop: Callable[[], bool]) -> tuple[ExperimentResult, dict[str, dict[str, Any]]]:
     """One registered experiment (a step of :func:`~magstab.validation.job_pool.run_steps`): its
     result and the run records it added."""
@@ -541,7 +611,29 @@ def _experiment_step(job: _Job, name: str, *, progress: Callable[[str], None],
     return res, ctx.runs
 
 
-def _gather_scenarios(job: _Job, done: dict[str, Any], skipped: set[str], runs: dict[str, dict[str, Any]],
+def _gather_derive(fp: str, steps: list[Step], done: dict[str, Any], skipped: set[str],
+                   not_run: list[str]) -> dict[str, Any]:
+    """The pieces of ``derive --check`` into one record (as :func:`derive_check` returns it); the
+    marker of a passing check is written when every piece passed."""
+    outputs, failed, interrupted, code, cpu = [], False, False, 0, 0.0
+    for s in steps:
+        r = done.get(s.key)
+        if s.key in skipped or r is None:  # interrupted: not run, not a failure
+            not_run.append(f"derive --check of {', '.join(s.args[0]) or 'all groups'}")
+            interrupted = True
+            continue
+        if isinstance(r, StepCrash):
+            r = {"ok": False, "returncode": 1, "output": f"crashed: {r.error}", "time_s": 0.0}
+        outputs.append(f"[{', '.join(s.args[0]) or 'all groups'}] {r['output']}")
+        failed, code, cpu = failed or not r["ok"], code or r["returncode"], cpu + r["time_s"]
+    out = "\n".join(outputs)
+    if not failed and not interrupted:
+        _derive_marker(fp).write_text(out[-4000:] + "\n", encoding="utf-8")
+    return {"ok": not failed, "returncode": code, "output": out[-4000:], "fingerprint": fp,
+            "time_s": cpu, "pieces": len(steps), "interrupted": interrupted}
+
+
+def _gather_scenarios(job: JobSpec, done: dict[str, Any], skipped: set[str], runs: dict[str, dict[str, Any]],
                       claims: list[Claim], failures: list[str], not_run: list[str], figures: list,
                       progress: Callable[[str], None]) -> dict[str, Any]:
     """The scenarios' results into the job's records, in the order of ``job.names``; the resolved

@@ -330,3 +330,23 @@ def test_described_without_a_compiler_is_the_vm(cache, monkeypatch):
     calls: list = []
     g = codegen.compile_described({"model": "vm"}, _counting("vmd", calls))
     assert calls == ["vmd"] and last_compile_info().backend == "vm" and isinstance(g, ca.Function)
+
+
+@needs_cc
+def test_the_compile_trace_records_each_compile_and_nothing_when_unset(tmp_path: Path, monkeypatch) -> None:
+    import json
+
+    trace = tmp_path / "trace.jsonl"
+    monkeypatch.setenv(codegen.TRACE_ENV, str(trace))
+    x = ca.SX.sym("x")
+    f = ca.Function("trace_probe", [x], [ca.sin(x) * x])
+    compile_function(f, cache=tmp_path / "cache")
+    compile_function(f, cache=tmp_path / "cache")  # a hit: no second gcc event
+    events = [json.loads(line) for line in trace.read_text().splitlines()]
+    gcc = [e for e in events if e["event"] == "gcc"]
+    assert len(gcc) == 1 and gcc[0]["name"] == "trace_probe" and gcc[0]["gcc_s"] > 0 and gcc[0]["bytes"] > 0
+    assert gcc[0]["pid"] == os.getpid() and gcc[0]["key"].startswith("trace_probe_")
+    monkeypatch.delenv(codegen.TRACE_ENV)
+    trace.unlink()
+    compile_function(ca.Function("trace_probe2", [x], [ca.cos(x)]), cache=tmp_path / "cache")
+    assert not trace.exists()
