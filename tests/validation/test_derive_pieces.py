@@ -75,3 +75,27 @@ def test_an_interrupted_piece_is_not_run_not_failed(tmp_path: Path, monkeypatch:
     dc = V._gather_derive("d" * 64, _steps(), {"derive:a": _ok()}, {"derive:b"}, not_run)
     assert dc["ok"] and dc["interrupted"] and not_run == ["derive --check of b"]
     assert not list(tmp_path.glob("derive-check-*.ok"))
+
+
+def test_a_job_whose_check_is_not_reused_runs_it_as_a_step_and_records_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    marker = tmp_path / "marker.ok"
+    monkeypatch.setattr(V, "_derive_marker", lambda fp: marker)  # never the real cache's record
+    calls: list[list[str]] = []
+
+    class Done:
+        returncode, stdout, stderr = 0, "derive --check: 157 results in 9 groups match the committed artifacts", ""
+
+    monkeypatch.setattr(V.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or Done())
+    lines: list[str] = []
+    res = V.validate(tmp_path / "v", quick=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
+                     pictures=False, workers=1, progress=lines.append)
+    assert res.exit_code == 0 and res.failures == [] and len(calls) == 1 and calls[0][-2:] == ["derive", "--check"]
+    import json
+
+    dc = json.loads((tmp_path / "v" / "summary.json").read_text())["derive_check"]
+    assert dc["ok"] and dc["pieces"] == 1 and "157 results" in dc["output"] and marker.is_file()
+    assert any("derive --check of all groups: ok" in m for m in lines)
+    again = V.validate(tmp_path / "w", quick=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
+                       pictures=False, workers=1, progress=lines.append)
+    assert again.exit_code == 0 and len(calls) == 1  # --quick: the recorded check is reused
