@@ -84,4 +84,8 @@ def run(check: bool = False, as_json: bool = False, groups: Sequence[str] | None
         from magstab.symbolic import findings_derived
 
         findings_derived.write_doc()
+        from magstab.symbolic import fingerprint
+
+        # every group and both pages regenerated: record their hashes (validate --quick reads them)
+        print(f"wrote {fingerprint.write_record()}")
     return 0

@@ -3,7 +3,9 @@
 Steps (progress on stderr):
 
 1. ``magstab derive --check`` (subprocesses with ``PYTHONHASHSEED=0``, as the CLI runs it; ``--quick``
-   reuses a passing check of the same inputs, :func:`derivation_fingerprint`, ``--full`` always runs it):
+   reuses a passing check of the same inputs on this machine, :func:`derivation_fingerprint`, or the
+   record ``magstab derive`` commits with its artifacts when the files are byte for byte what it
+   wrote, :mod:`magstab.symbolic.fingerprint`; ``--full`` always runs it):
    its derivation groups in pieces of about equal length (:func:`derive_pieces`) that are steps of
    the pool beside steps 2 and 3, not before them;
 2. every shipped scenario through :func:`magstab.validation.runs.simulate.simulate_case` -- each run
@@ -132,21 +134,18 @@ def _progress(msg: str) -> None:
 
 def derivation_fingerprint() -> str:
     """A content hash of everything ``magstab derive --check`` reads: every file of ``symbolic/``
-    (the sympy sources, ``derived/`` artifacts, ``measured.json``), the README (its generated
-    findings table), and the versions of Python and sympy."""
+    (the sympy sources, ``derived/`` artifacts, ``measured.json``), the generated findings pages in
+    ``docs/``, and the versions of Python and sympy."""
     import hashlib
     import platform
 
     import sympy
 
-    from magstab.symbolic import findings
+    from magstab.symbolic import fingerprint
 
-    root = findings.README.parent / "symbolic"
-    h = hashlib.sha256(f"python {platform.python_version()} sympy {sympy.__version__}\n".encode())
-    files = sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
-    for p in files + ([findings.README] if findings.README.is_file() else []):
-        h.update(str(p.relative_to(findings.README.parent)).encode() + b"\0" + p.read_bytes() + b"\0")
-    return h.hexdigest()
+    parts = (f"python {platform.python_version()} sympy {sympy.__version__}", fingerprint.symbolic_hash(),
+             str(fingerprint.pages_hash()))
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
 
 def derive_check(*, reuse: bool = False) -> dict[str, Any]:
@@ -189,6 +188,18 @@ def _reused_check(fp: str, t0: float) -> dict[str, Any] | None:
     return {"ok": True, "returncode": 0, "reused": True, "fingerprint": fp, "time_s": time.perf_counter() - t0,
             "output": f"not regenerated: symbolic/ and README.md (content hash {fp[:12]}) are unchanged since a "
                       f"passing derive --check on this machine; `validate --full` regenerates"}
+
+
+def _recorded_check(t0: float) -> dict[str, Any] | None:
+    """A check answered by the derivation record (:mod:`magstab.symbolic.fingerprint`): the files are
+    byte for byte what ``magstab derive`` wrote from these sources (None: they are not)."""
+    from magstab.symbolic import fingerprint
+
+    ok, why = fingerprint.record_matches()
+    if not ok:
+        return None
+    return {"ok": True, "returncode": 0, "reused": True, "recorded": True, "time_s": time.perf_counter() - t0,
+            "output": f"{why}; `validate --full` regenerates"}
 
 
 def _derive_subprocess(groups: tuple[str, ...] | None) -> subprocess.CompletedProcess:
@@ -457,9 +468,9 @@ def _validate_in(
         dc = {"ok": True, "skipped": True, "returncode": None, "output": "skipped", "time_s": 0.0}
     else:
         fp = derivation_fingerprint()
-        dc = _reused_check(fp, time.perf_counter()) if quick else None
+        dc = (_reused_check(fp, time.perf_counter()) or _recorded_check(time.perf_counter())) if quick else None
         if dc is not None:
-            progress("derive --check: reused (0 s)")
+            progress(f"derive --check: not regenerated ({dc['output']})")
         else:
             from magstab.symbolic import registry
 

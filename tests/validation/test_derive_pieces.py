@@ -81,6 +81,7 @@ def test_a_job_whose_check_is_not_reused_runs_it_as_a_step_and_records_it(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     marker = tmp_path / "marker.ok"
     monkeypatch.setattr(V, "_derive_marker", lambda fp: marker)  # never the real cache's record
+    monkeypatch.setattr(V, "_recorded_check", lambda t0: None)  # as if the committed record were stale
     calls: list[list[str]] = []
 
     class Done:
@@ -99,3 +100,25 @@ def test_a_job_whose_check_is_not_reused_runs_it_as_a_step_and_records_it(
     again = V.validate(tmp_path / "w", quick=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
                        pictures=False, workers=1, progress=lines.append)
     assert again.exit_code == 0 and len(calls) == 1  # --quick: the recorded check is reused
+
+
+def test_quick_trusts_the_committed_record_and_full_regenerates(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(V, "_derive_marker", lambda fp: tmp_path / "absent.ok")  # no machine marker
+    calls: list[list[str]] = []
+
+    class Done:
+        returncode, stdout, stderr = 0, "derive --check: 157 results in 9 groups match the committed artifacts", ""
+
+    monkeypatch.setattr(V.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or Done())
+    lines: list[str] = []
+    res = V.validate(tmp_path / "v", quick=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
+                     pictures=False, workers=1, progress=lines.append)
+    import json
+
+    dc = json.loads((tmp_path / "v" / "summary.json").read_text())["derive_check"]
+    assert res.exit_code == 0 and not [c for c in calls if "derive" in c] and dc["recorded"] and "magstab derive" in dc["output"]
+    assert any("not regenerated" in m for m in lines)
+    V.validate(tmp_path / "w", quick=False, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
+               pictures=False, workers=1, progress=lines.append)
+    derives = [c for c in calls if "derive" in c]  # (the full job may also compile: gcc runs through subprocess)
+    assert derives and all(c[-2:] == ["derive", "--check"] for c in derives)  # --full: always regenerated
