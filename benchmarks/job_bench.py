@@ -2,10 +2,10 @@
 
 ``validate``
     ``magstab validate --quick`` as a user runs it, in a private code cache: first from an empty
-    one (every model compiled, ``derive --check`` run: a fresh clone, CI's wheel stage; with the
-    compile trace, :func:`compile_timeline`), then warm (the derivation check reused by its content
-    hash) on ``--workers 2`` and on ``--workers 1`` (the serial job), then warm again without the
-    derivation check's record (after an edit of ``symbolic/`` or the README); wall and CPU time of
+    one (every model compiled: a fresh clone, CI's wheel stage; the derivations are those the
+    committed record describes, so not regenerated; with the compile trace, :func:`compile_timeline`),
+    then warm on ``--workers 2`` and on ``--workers 1`` (the serial job), then warm again with
+    ``--rederive`` (``derive --check`` run: what an edit of ``symbolic/`` costs); wall and CPU time of
     the process and its children (``getrusage``), and the verdicts of all four, claim by claim
     (they must be equal).  Targets: <= 120 s on 2 cores, same verdicts, warm and from empty.
 ``sweep``
@@ -78,8 +78,8 @@ def ten_orbit_case(folder: Path) -> Path:
 
 def validate_row(log=print) -> dict:
     """``magstab validate --quick`` from an empty code cache, then warm on two workers and on one,
-    then once more warm without the derivation check's record (what an edit of ``symbolic/`` or the
-    README costs): wall and CPU of each, the cold run's compile timeline, the verdicts of all four."""
+    then once more warm with ``--rederive`` and without this machine's record of a passing check (what
+    an edit of ``symbolic/`` costs): wall and CPU of each, the cold run's compile timeline, the verdicts of all four."""
     row: dict = {"load_average_at_start": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
         cache, trace = Path(tmp) / "cache", Path(tmp) / "trace.jsonl"
@@ -95,7 +95,9 @@ def validate_row(log=print) -> dict:
                 for marker in cache.glob("derive-check-*.ok"):
                     marker.unlink()
             out = Path(tmp) / name
-            r = _timed(MAGSTAB + ["validate", "--quick", "--workers", str(workers), "-o", str(out)], env=run_env)
+            # --rederive: not the committed derivation record either (what an edit of symbolic/ costs)
+            extra = ["--rederive"] if name == "derive_not_reused" else []
+            r = _timed(MAGSTAB + ["validate", "--quick", *extra, "--workers", str(workers), "-o", str(out)], env=run_env)
             s = json.loads((out / "summary.json").read_text())
             r["counts"] = s["counts"]
             verdicts[name] = [[c["name"], c["case"], c["verdict"]] for c in s["claims"]]

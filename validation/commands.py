@@ -551,7 +551,7 @@ def _validate_cmd(args: argparse.Namespace) -> int:
     folder = OutputFolder(args.out, force=args.force, command="validate")  # checked before any work
     with stop_on_signals("validation") as stop:
         res = validate(folder, quick=args.quick, scenarios=args.scenario, should_stop=stop, workers=args.workers,
-                       experiments=args.experiment)
+                       experiments=args.experiment, rederive=args.rederive)
     if res.not_run:
         print(f"validate: interrupted ({stop.signal_name}); not run: {'; '.join(res.not_run)}", file=sys.stderr)
     counts = {k: v for k, v in claim_counts(res.claims).items() if v}
@@ -582,6 +582,9 @@ def _add_validate(sub: argparse._SubParsersAction) -> None:
                    help="only this experiment (may repeat; names as in the report: scans, control-laws, ...)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="processes for the scenarios and experiments (default: every core; 1: one after the other)")
+    p.add_argument("--rederive", action="store_true",
+                   help="with --quick, regenerate the derivations even when symbolic/ matches the record `magstab "
+                        "derive` committed (--full always regenerates)")
     p.set_defaults(func=_validate_cmd)
 
 

@@ -351,6 +351,7 @@ def validate(
     inclinations_deg: tuple[float, ...] | None = None,
     eps_values: tuple[float, ...] | None = None,
     check_derivations: bool = True,
+    rederive: bool = False,
     progress: Callable[[str], None] = _progress,
     should_stop: Callable[[], bool] | None = None,
     workers: int | None = None,
@@ -381,6 +382,9 @@ def validate(
         :data:`~magstab.validation.sweeps.scan.DEFAULT_EPS`).
     check_derivations : bool
         Run ``derive --check`` (default); when False it is reported as skipped.
+    rederive : bool
+        With ``quick``, regenerate the derivations even when the files match the committed record
+        or a passing check on this machine (``--full`` always regenerates).
     progress : callable
         Receives progress lines (default: stderr).
     should_stop : callable, optional
@@ -411,7 +415,7 @@ def validate(
     with folder.staging() as tmp:
         outcome = _validate_in(
             tmp, folder.path, quick=quick, scenarios=scenarios, run_orbits=run_orbits, scan_orbits=scan_orbits,
-            inclinations_deg=inclinations_deg, eps_values=eps_values, check_derivations=check_derivations,
+            inclinations_deg=inclinations_deg, eps_values=eps_values, check_derivations=check_derivations, rederive=rederive,
             progress=progress, should_stop=should_stop if should_stop is not None else (lambda: False),
             workers=n_workers, pictures=(not quick) if pictures is None else bool(pictures), only=only,
         )
@@ -444,6 +448,7 @@ def _validate_in(
     inclinations_deg: tuple[float, ...] | None,
     eps_values: tuple[float, ...] | None,
     check_derivations: bool,
+    rederive: bool,
     progress: Callable[[str], None],
     should_stop: Callable[[], bool],
     workers: int = 1,
@@ -468,7 +473,7 @@ def _validate_in(
         dc = {"ok": True, "skipped": True, "returncode": None, "output": "skipped", "time_s": 0.0}
     else:
         fp = derivation_fingerprint()
-        dc = (_reused_check(fp, time.perf_counter()) or _recorded_check(time.perf_counter())) if quick else None
+        dc = (_reused_check(fp, time.perf_counter()) or _recorded_check(time.perf_counter())) if quick and not rederive else None
         if dc is not None:
             progress(f"derive --check: not regenerated ({dc['output']})")
         else:

@@ -102,7 +102,7 @@ def test_a_job_whose_check_is_not_reused_runs_it_as_a_step_and_records_it(
     assert again.exit_code == 0 and len(calls) == 1  # --quick: the recorded check is reused
 
 
-def test_quick_trusts_the_committed_record_and_full_regenerates(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_quick_trusts_the_committed_record_and_rederive_and_full_regenerate(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(V, "_derive_marker", lambda fp: tmp_path / "absent.ok")  # no machine marker
     calls: list[list[str]] = []
 
@@ -122,3 +122,7 @@ def test_quick_trusts_the_committed_record_and_full_regenerates(tmp_path: Path, 
                pictures=False, workers=1, progress=lines.append)
     derives = [c for c in calls if "derive" in c]  # (the full job may also compile: gcc runs through subprocess)
     assert derives and all(c[-2:] == ["derive", "--check"] for c in derives)  # --full: always regenerated
+    n = len(derives)
+    V.validate(tmp_path / "x", quick=True, rederive=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05,
+               experiments=[], pictures=False, workers=1, progress=lines.append)
+    assert len([c for c in calls if "derive" in c]) == n + 1  # --quick --rederive: regenerated too
