@@ -215,8 +215,12 @@ def _energy_table(c: dict[str, Any]) -> Table:
         return f"{j / c['days']:.4g} J/day" if c["days"] > 0 else "-"
 
     rows = [["change of E (kinetic + magnet's -m.B + gravity gradient)", per_day(c["energy_change_J"])]]
-    meaning = {"W.rods": "rods' torque work (w.tau)", "Wt.magnet": "the orbiting field's work on the magnet (-m.dB/dt)",
-               "Wt.gg": "the turning radius's work on the gravity gradient"}
+    from magstab.numeric.energy_ledger import explicit_state, work_state
+    from magstab.numeric.torques import GravityGradient, Magnet, Rods
+
+    meaning = {work_state(Rods.label): "rods' torque work (w.tau)",
+               explicit_state(Magnet.label): "the orbiting field's work on the magnet (-m.dB/dt)",
+               explicit_state(GravityGradient.label): "the turning radius's work on the gravity gradient"}
     for k, v in c["works_J"].items():
         rows.append([meaning.get(k, f"{k} (work)"), per_day(v)])
     ax = c.get("axial") or {}

@@ -640,6 +640,8 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     from magstab.symbolic.constants import MU0
     from magstab.validation.cases.case_model import build_system, rods_for
     from magstab.validation.cases.config import config_from_dict
+    from magstab.numeric.energy_ledger import field_on_dipole_state, interaction_output
+    from magstab.numeric.torques import Rods
     from magstab.validation.passive_energy import ledger_series, rods_intake
 
     if not s_rel_deg_s > 0:
@@ -689,7 +691,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     # averages the oscillation out (the end-point rate is kept for the record)
     p_end = float((intake[i2] - intake[i1]) / dt)
     p_meas = float(np.polyfit(t[win], intake[win], 1)[0])
-    wf = float((series["Wf.rods"][i2] - series["Wf.rods"][i1]) / dt)
+    wf = float((series[field_on_dipole_state(Rods.label)][i2] - series[field_on_dipole_state(Rods.label)][i1]) / dt)
     rate_meas = float(np.polyfit(t[win], w_ax[win], 1)[0])
     u_w = float(np.mean(cosb[win]))
     amp = _registry("field_line_trap.magnet_cone.rod_amplitude", {"B_mag": float(Bn[win].mean()), "u_cone": u_w,
@@ -709,7 +711,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     zero = np.nonzero(s <= 0.0)[0]
     beta = np.degrees(np.arccos(np.clip(cosb[win], -1, 1)))
     return {"hysteresis": hysteresis, "s_rel_start_deg_s": s_rel_deg_s, "power_measured_W": p_meas,
-            "power_endpoints_W": p_end, "stored_swing_over_window_loss": float(np.ptp(series["energy.mB.rods"][win])
+            "power_endpoints_W": p_end, "stored_swing_over_window_loss": float(np.ptp(series[interaction_output(Rods.label)][win])
                                                                              / (p_meas * dt)),
             "power_derived_W": float(p_der), "axial_rate_measured": rate_meas, "axial_rate_derived": float(rate_der),
             "lock_time_measured_s": float(t[zero[0]]) if zero.size else float("nan"),

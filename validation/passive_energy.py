@@ -26,6 +26,17 @@ from typing import Any
 
 import numpy as np
 
+from magstab.numeric.energy_ledger import (KINETIC, KINETIC_AXIAL, axial_state, explicit_state, field_on_dipole_state,
+                                           interaction_output, potential_output, work_state)
+from magstab.numeric.torques import Rods
+
+#: The ledger's names of the rods' columns and the prefixes of its families (numeric.energy_ledger's functions).
+_W_RODS, _WF_RODS, _MB_RODS = work_state(Rods.label), field_on_dipole_state(Rods.label), interaction_output(Rods.label)
+_W_RODS_AXIAL = axial_state(Rods.label)
+_W, _WT, _WF, _U = work_state(""), explicit_state(""), field_on_dipole_state(""), potential_output("")
+_AXIAL_SUFFIX = axial_state("")[len(work_state("")):]  # ".axial"
+_ENERGY = KINETIC.split(".")[0] + "."  # every ledger output starts with it
+
 __all__ = ["rods_intake", "CLOSURE_FRACTION", "DRIFT_FRACTION", "axial_energy_flow", "energy_budget", "energy_closure",
            "ledger_series"]
 
@@ -163,8 +174,8 @@ def ledger_series(system, x: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]
     x, y : ndarray, shape (M, nx), (M, ny)
         States and outputs at the logged samples.
     """
-    out = {n: x[:, k] for k, n in enumerate(system.state_names) if n.startswith(("W.", "Wt.", "Wf."))}
-    out.update({n: y[:, k] for k, n in enumerate(system.output_names) if n.startswith("energy.")})
+    out = {n: x[:, k] for k, n in enumerate(system.state_names) if n.startswith((_W, _WT, _WF))}
+    out.update({n: y[:, k] for k, n in enumerate(system.output_names) if n.startswith(_ENERGY)})
     return out
 
 
@@ -210,9 +221,9 @@ def energy_closure(cfg, t: np.ndarray, series: dict[str, np.ndarray], signs: dic
     """
     signs = dict(signs or {})
     days = (t[-1] - t[0]) / 86400.0
-    U = sum((v for n, v in series.items() if n.startswith("energy.U.")), np.zeros_like(t))
-    E = series["energy.kinetic"] + U
-    works = {n: v for n, v in series.items() if n.startswith(("W.", "Wt.")) and not n.endswith(".axial")}  # on the satellite
+    U = sum((v for n, v in series.items() if n.startswith(_U)), np.zeros_like(t))
+    E = series[KINETIC] + U
+    works = {n: v for n, v in series.items() if n.startswith((_W, _WT)) and not n.endswith(_AXIAL_SUFFIX)}  # on the satellite
     W = sum((signs.get(n, 1.0) * v for n, v in works.items()), np.zeros_like(t))
     residual = E - E[0] - W
     intake = rods_intake(series)
@@ -229,10 +240,10 @@ def energy_closure(cfg, t: np.ndarray, series: dict[str, np.ndarray], signs: dic
         "residual_J_per_day": per_day,
         "residual_max_J": float(np.max(np.abs(residual))),
         "rods_dissipation_J_per_day": dissipation,
-        "rods_torque_work_J_per_day": None if "W.rods" not in series or days <= 0 else
-        float((series["W.rods"][-1] - series["W.rods"][0]) / days),
-        "field_work_on_rods_J_per_day": None if "Wf.rods" not in series or days <= 0 else
-        float((series["Wf.rods"][-1] - series["Wf.rods"][0]) / days),
+        "rods_torque_work_J_per_day": None if _W_RODS not in series or days <= 0 else
+        float((series[_W_RODS][-1] - series[_W_RODS][0]) / days),
+        "field_work_on_rods_J_per_day": None if _WF_RODS not in series or days <= 0 else
+        float((series[_WF_RODS][-1] - series[_WF_RODS][0]) / days),
         "residual_over_dissipation": ratio,
         "last_day": last,
         "closes": None if ratio is None else bool(ratio <= CLOSURE_FRACTION and (
@@ -279,16 +290,16 @@ def rods_intake(series: dict[str, np.ndarray]) -> np.ndarray | None:
     ndarray or None
         The intake at every sample [J]; None without the rods' columns.
     """
-    need = ("W.rods", "Wf.rods", "energy.mB.rods")
+    need = (_W_RODS, _WF_RODS, _MB_RODS)
     if not all(n in series for n in need):
         return None
-    mB = series["energy.mB.rods"]
-    return (mB - mB[0]) - series["W.rods"] - series["Wf.rods"]
+    mB = series[_MB_RODS]
+    return (mB - mB[0]) - series[_W_RODS] - series[_WF_RODS]
 
 
 def _axial_split(cfg, series: dict[str, np.ndarray]) -> dict[str, Any]:
     """The spin-up's energy flows about the magnet axis: axial kinetic energy against the rods' axial work."""
-    if "energy.kinetic_axial" not in series or cfg.magnet is None:
+    if KINETIC_AXIAL not in series or cfg.magnet is None:
         return {"defined": False, "reason": "no magnet axis"}
     e = np.asarray(cfg.magnet.dipole_A_m2, dtype=float)
     e = e / np.linalg.norm(e)
@@ -297,10 +308,10 @@ def _axial_split(cfg, series: dict[str, np.ndarray]) -> dict[str, Any]:
         return {"defined": False,
                 "reason": "the magnet axis is not a symmetry axis of J: the axial kinetic energy is not "
                           "changed by the axial torque alone"}
-    Ka, K = series["energy.kinetic_axial"], series["energy.kinetic"]
-    U = sum((v for n, v in series.items() if n.startswith("energy.U.")), np.zeros_like(K))
-    axial_w = {n: float(v[-1] - v[0]) for n, v in series.items() if n.endswith(".axial")}
-    total_w = {n[:-len(".axial")]: float(series[n[:-len(".axial")]][-1] - series[n[:-len(".axial")]][0])
+    Ka, K = series[KINETIC_AXIAL], series[KINETIC]
+    U = sum((v for n, v in series.items() if n.startswith(_U)), np.zeros_like(K))
+    axial_w = {n: float(v[-1] - v[0]) for n, v in series.items() if n.endswith(_AXIAL_SUFFIX)}
+    total_w = {n[:-len(_AXIAL_SUFFIX)]: float(series[n[:-len(_AXIAL_SUFFIX)]][-1] - series[n[:-len(_AXIAL_SUFFIX)]][0])
                for n in axial_w}
     res = (Ka - Ka[0]) - sum((series[n] - series[n][0] for n in axial_w), np.zeros_like(Ka))
     return {
@@ -309,7 +320,7 @@ def _axial_split(cfg, series: dict[str, np.ndarray]) -> dict[str, Any]:
         "axial_works_J": axial_w,
         "transverse_energy_change_J": float((K - Ka + U)[-1] - (K - Ka + U)[0]),
         "transverse_works_J": {n: total_w[n] - axial_w[f"{n}.axial"] for n in total_w},
-        "field_work_J": {n: float(v[-1] - v[0]) for n, v in series.items() if n.startswith("Wt.")},
+        "field_work_J": {n: float(v[-1] - v[0]) for n, v in series.items() if n.startswith(_WT)},
         "axial_residual_max_J": float(np.max(np.abs(res))),
         "meaning": "the axial kinetic energy (1/2) J_e (w.e)^2 changes only by the terms' axial work; the "
                    "transverse energy (kinetic - axial + potentials) by the rest of the works and the field's",
@@ -365,11 +376,11 @@ def energy_flows(cfg, days: float, *, sample_s: float = 60.0, bin_days: float | 
     e = e / np.linalg.norm(e)
     w_ax = np.degrees(x[:, 4:7] @ e)
     ang = np.degrees(y[:, system.output_names.index("angle_magnet_field")])
-    U = sum((v for n, v in s.items() if n.startswith("energy.U.")), np.zeros_like(t))
-    E = s["energy.kinetic"] + U
-    Ka = s["energy.kinetic_axial"]
-    Wnc = sum((v for n, v in s.items() if n.startswith("W.") and not n.endswith(".axial")), np.zeros_like(t))
-    Wt = sum((v for n, v in s.items() if n.startswith("Wt.")), np.zeros_like(t))
+    U = sum((v for n, v in s.items() if n.startswith(_U)), np.zeros_like(t))
+    E = s[KINETIC] + U
+    Ka = s[KINETIC_AXIAL]
+    Wnc = sum((v for n, v in s.items() if n.startswith(_W) and not n.endswith(_AXIAL_SUFFIX)), np.zeros_like(t))
+    Wt = sum((v for n, v in s.items() if n.startswith(_WT)), np.zeros_like(t))
     intake = rods_intake(s)
     T = cfg.orbit.period_s
     if isinstance(bin_days, (int, float)):
@@ -389,9 +400,9 @@ def energy_flows(cfg, days: float, *, sample_s: float = 60.0, bin_days: float | 
             return float(v[b] - v[a])
 
         rows.append({"from_days": float(t[a] / 86400.0), "to_days": float(t[b] / 86400.0),
-                     "axial_kinetic_J": d(Ka), "rods_axial_work_J": d(s["W.rods.axial"]),
-                     "transverse_energy_J": d(E - Ka), "rods_transverse_work_J": d(s["W.rods"] - s["W.rods.axial"]),
-                     "field_work_J": d(Wt), "field_work_on_rods_J": d(s["Wf.rods"]), "rods_intake_J": d(intake),
+                     "axial_kinetic_J": d(Ka), "rods_axial_work_J": d(s[_W_RODS_AXIAL]),
+                     "transverse_energy_J": d(E - Ka), "rods_transverse_work_J": d(s[_W_RODS] - s[_W_RODS_AXIAL]),
+                     "field_work_J": d(Wt), "field_work_on_rods_J": d(s[_WF_RODS]), "rods_intake_J": d(intake),
                      "residual_J": d(E - Wnc - Wt),
                      "axial_rate_end_deg_s": float(w_ax[b]), "orbit_max_angle_end_deg": float(ang[last].max())})
     k = np.floor(t / T).astype(int)
