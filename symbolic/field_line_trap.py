@@ -326,7 +326,7 @@ def _magnet_results() -> list[Result]:
             "|dB/dt| in body axes on that relative equilibrium: zero. The field is fixed in the body, so the rods see a "
             "steady field and lose no hysteresis energy at this order (with a relative spin s_rel the field turns in "
             "the body at s_rel: field_line_trap.magnet_cone.spin_field_rate)."), assumptions=small),
-    ] + _top_results() + _rod_results()
+    ] + _top_results() + _rod_results() + _locked_results()
 
 
 def _rod_results() -> list[Result]:
@@ -417,6 +417,98 @@ def _rod_results() -> list[Result]:
             "the relative spin falls at a constant rate (not exponentially), so the cone with a relative spin ends in "
             "this finite time; with several groups, V_rod W_loop is their sum. On the s_rel = 0 cone the rods see only "
             "the nutation and the field's own turning (not derived here)."), assumptions=prem),
+    ]
+
+
+def _locked_results() -> list[Result]:
+    """The locked cone (s_rel = 0 on average) along an orbit: adiabatic following of |B|, what it costs the satellite,
+    and the offset of the cone's axis that the field's turning demands."""
+    from magstab.symbolic.symbols import PAPER_SYMBOLS, psi_rod
+
+    I_x, I_t, m_mag, _w_c = magnet_cone
+    w_p, w_ax, s_rel, u, _E, H_f = magnet_top[:6]
+    mu0 = PAPER_SYMBOLS["mu_0"]
+    # the steady family (field_line_trap.magnet_cone.precession) and the momentum along B, both held by the magnet
+    F1 = I_t * w_p**2 * u - I_x * w_ax * w_p - m_mag * B_mag
+    F2 = I_x * w_ax * u + I_t * w_p * (1 - u**2) - H_f
+    dwp, du = sp.symbols("dwp du")  # d omega_p / d ln|B|, d u / d ln|B| at fixed omega_ax and H_field
+    sol = sp.solve([sp.diff(F1, w_p) * dwp + sp.diff(F1, u) * du - m_mag * B_mag,
+                    sp.diff(F2, w_p) * dwp + sp.diff(F2, u) * du], [dwp, du], dict=True)
+    if len(sol) != 1:
+        raise ArithmeticError(f"locked cone: {sol}")
+    mB = sp.solve(F1, B_mag)[0]
+    lock = {w_ax: w_p * u}  # s_rel = 0
+    resp = {k: sp.factor(sp.simplify(v.subs(B_mag, mB).subs(lock))) for k, v in sol[0].items()}
+    ds = sp.factor(sp.simplify((-u * resp[dwp] - w_p * resp[du])))
+    # the energy on the steady family at fixed omega_ax, H_field is a function of |B| alone: dE/d|B| = -m u
+    E = sp.Rational(1, 2) * I_x * w_ax**2 + sp.Rational(1, 2) * I_t * w_p**2 * (1 - u**2) - m_mag * B_mag * u
+    dE = sp.simplify((sp.diff(E, w_p) * sol[0][dwp] + sp.diff(E, u) * sol[0][du]) / B_mag + sp.diff(E, B_mag))
+    dE = sp.simplify(dE.subs(B_mag, mB))
+    if sp.simplify(dE + m_mag * u) != 0:
+        raise ArithmeticError(f"locked cone: dE/d|B| = {dE}, not -m u")
+    # the field's turning: the momentum H_field b_hat must turn at Omega_b; the magnet's torque averaged over the
+    # precession about the cone axis c is m <x> x B = m u (c x B), so the cone axis leads the field line by eps with
+    # m u |B| sin(eps) = H_field Omega_b
+    ph, eps = sp.Symbol("phi_c", real=True), sp.Symbol("eps_c", positive=True)  # eps: local to the check
+    c = sp.Matrix([0, 0, 1])
+    x_ax = sp.Matrix([sp.sqrt(1 - u**2) * sp.cos(ph), sp.sqrt(1 - u**2) * sp.sin(ph), u])  # the magnet on its cone
+    x_mean = (x_ax.applyfunc(lambda e: sp.integrate(e, (ph, 0, 2 * sp.pi))) / (2 * sp.pi)).applyfunc(sp.simplify)
+    if sp.simplify(x_mean - u * c) != sp.zeros(3, 1):
+        raise ArithmeticError(f"mean magnet axis {x_mean}")
+    b_off = sp.Matrix([sp.sin(eps), 0, sp.cos(eps)])  # the field line, eps off the cone axis
+    tau_mean = sp.simplify((m_mag * x_mean).cross(B_mag * b_off))
+    mag = sp.simplify(sp.sqrt(sp.simplify(tau_mean.dot(tau_mean))).subs(sp.Abs(u), u))  # the cone has u > 0
+    sin_eps = H_f * Omega_b / (m_mag * u * B_mag)
+    if sp.simplify(mag.subs(sp.Abs(sp.sin(eps)), sp.sin(eps)).subs(sp.sin(eps), sin_eps) - H_f * Omega_b) != 0:  # 0 < eps < pi/2
+        raise ArithmeticError(f"turning offset: |<torque>| = {mag}")
+    turn_lock = sp.solve(sp.Eq(sin_eps, 1), Omega_b)[0]
+    # in the body the field line circles the cone axis at the precession rate, radius eps: a rod across the magnet
+    # axis at azimuth psi_rod from the cone axis' transverse part sees H oscillate with amplitude |B| eps |e_perp|/mu0,
+    # |e_perp|^2 = 1 - (e . c)^2, e . c = sin(beta) cos(psi_rod)
+    e_rod = sp.Matrix([sp.cos(psi_rod), sp.sin(psi_rod), 0])  # body: x, y across the magnet axis z
+    c_body = sp.Matrix([sp.sqrt(1 - u**2), 0, u])  # the cone axis in the body (magnet along z)
+    e_perp = e_rod - e_rod.dot(c_body) * c_body
+    wiggle = sp.simplify(B_mag * sin_eps * sp.sqrt(sp.simplify(e_perp.dot(e_perp))) / mu0)  # eps ~ sin eps
+    prem = ("symmetric body (I_x about the magnet axis, I_t across), magnet on the axis, rods across it",
+            "adiabatic: |B| and the field direction change slowly against the precession and the nutation "
+            "(orbital rate << omega_p, the nutation frequency)",
+            "the rods' torque small against the magnet's (the state stays near the steady precession)")
+    turn = prem + ("the field line turns at Omega_b (inertial) slowly; eps small (first order in the turning)",)
+    return [
+        Result("field_line_trap.magnet_cone.locked_precession_response", resp[dwp], note=(
+            "d omega_p / d ln|B| of the locked cone (s_rel = 0) when |B| changes slowly along the orbit: the magnet "
+            "keeps omega_ax (...axial_spin_rate = 0) and any dipole torque keeps the momentum along the field line, "
+            "so the state follows the steady precession those two define at each |B| (implicit differentiation of "
+            "...precession and the momentum)."), assumptions=prem),
+        Result("field_line_trap.magnet_cone.locked_cone_response", resp[du], note=(
+            "d cos(beta) / d ln|B| of the same following: a stronger field narrows the cone."), assumptions=prem),
+        Result("field_line_trap.magnet_cone.locked_spin_response", ds, note=(
+            "d s_rel / d ln|B| of the same following: the locked cone does not stay locked when |B| changes; the "
+            "relative spin swings with ln|B| (twice per orbit on a polar dipole orbit) and the field's transverse part "
+            "sweeps to and fro across the rods by int s_rel dt (on the 2U of docs/passive.md more than a radian, so "
+            "the sweep is not a small excursion: validation.locked_cone drives the rod models through it)."),
+            assumptions=prem),
+        Result("field_line_trap.magnet_cone.locked_energy_gradient", dE, note=(
+            "dE/d|B| along the steady family at fixed omega_ax and H_field (E kinetic + the magnet's -m.B): -m_mag u, "
+            "the field's work on the magnet. E is a function of (omega_ax, H_field, |B|) there, so over an orbit at "
+            "whose end omega_ax and H_field are back the satellite's energy is back too: the rods' loss is paid by "
+            "the orbiting field (its work on the magnet and on the rods), not by the satellite, and in a field of "
+            "fixed direction the locked cone does not drain at this order. Only the field's turning (which moves "
+            "H_field) and the rods' net axial torque over an orbit (which moves omega_ax) can end it."),
+            assumptions=prem),
+        Result("field_line_trap.magnet_cone.turning_offset", sin_eps, note=(
+            "sin(eps), eps the angle by which the cone's axis must lead the field line for the magnet's mean torque "
+            "m u (c x B) to turn the momentum H_field b_hat with the field line at Omega_b (the magnet's axis averaged "
+            "over the precession is u c, checked in the derivation)."), assumptions=turn),
+        Result("field_line_trap.magnet_cone.turning_lock", turn_lock, note=(
+            "Largest field-turning rate the cone follows: Omega_b < m_mag u |B| / H_field (sin eps = 1). Above it the "
+            "magnet cannot turn the momentum with the field line, the cone does not follow the field and the magnet "
+            "swings through the whole range of angles (as a faster cone does on the 2U's orbit)."), assumptions=turn),
+        Result("field_line_trap.magnet_cone.turning_rod_amplitude", wiggle, note=(
+            "Amplitude of the field along a rod across the magnet axis from the offset: in the body the field line "
+            "circles the cone axis at the precession rate with radius eps, so a rod at azimuth psi_rod from the cone "
+            "axis' transverse part sees a sinusoid of this amplitude once per precession period (many per orbit), on "
+            "top of the orbital sweep (...locked_spin_response)."), assumptions=turn),
     ]
 
 

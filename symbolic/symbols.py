@@ -105,3 +105,7 @@ register(*relay)
 # vacuum permeability (the Munin group's symbol).
 rod_cone = sp.symbols("V_rod W_loop", positive=True)
 register(*rod_cone)
+# The locked cone along an orbit (field_line_trap.magnet_cone.locked_*, ...turning_*): the azimuth about the magnet
+# axis between the cone axis' transverse part and a rod across it [rad].
+psi_rod = sp.Symbol("psi_rod", real=True)
+register(psi_rod)
