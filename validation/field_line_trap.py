@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 
 __all__ = ["trap_check", "lag_study", "lag_table", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
-           "symmetric_moments", "nutation_mean_angle", "ROD_CONE_CASE", "rod_cone_run", "rod_cone_table"]
+           "symmetric_moments", "nutation_mean_angle", "ROD_CONE_CASE", "rod_cone_run", "rod_cone_table",
+           "start_on_precession", "field_at_start_Y"]
 
 
 def _registry(name: str, bind: dict[str, float]) -> float:
@@ -427,7 +428,7 @@ def _start_on_cone(cfg: Any, system: Any, terms: Any, rate: float, I_x: float, I
     from magstab.numeric.attitude import quaternion_from_dcm
     from magstab.numeric.models import initial_state
 
-    B_Y = _field_at_start_Y(cfg, system, terms)
+    B_Y = field_at_start_Y(cfg, system, terms)
     b_hat = B_Y / np.linalg.norm(B_Y)
     cos_b = _registry("field_line_trap.magnet_cone", {"B_mag": float(np.linalg.norm(B_Y)), "m_mag": m_mag,
                                                       "I_t": I_t, "I_x": I_x, "omega_c": rate})
@@ -541,13 +542,32 @@ ROD_CONE_CASE: dict[str, Any] = {
 }
 
 
-def _start_on_precession(cfg: Any, system: Any, terms: Any, rate: float, s_rel: float, I_x: float, I_t: float,
+def start_on_precession(cfg: Any, system: Any, terms: Any, rate: float, s_rel: float, I_x: float, I_t: float,
                          m_mag: float, axis: np.ndarray) -> tuple[np.ndarray, float]:
     """Initial state on a steady precession with relative spin ``s_rel`` at the ``s_rel = 0`` cone's angle of ``rate``.
 
     The precession rate solves ``field_line_trap.magnet_cone.precession`` at that angle with
     ``omega_ax = omega_p cos beta + s_rel``; the body rate is ``omega_p b_hat + s_rel a`` (Euler angles with a
     constant nutation angle).  Returns the state and ``omega_p``.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        The case (its field at ``t = 0`` sets the cone).
+    system : OdeSystem
+        Its compiled model.
+    terms : sequence of TorqueTerm
+        The model's terms (for the initial state's memory).
+    rate : float
+        Rate of the ``s_rel = 0`` cone whose angle the start takes [rad/s].
+    s_rel : float
+        Relative spin about the magnet axis [rad/s].
+    I_x, I_t : float
+        Axial and transverse moments [kg m^2] (:func:`symmetric_moments`).
+    m_mag : float
+        The magnet's dipole [A m^2].
+    axis : ndarray, shape (3,)
+        The magnet's direction in body axes.
     """
     from magstab.numeric.models import initial_state
 
@@ -568,8 +588,18 @@ def _start_on_precession(cfg: Any, system: Any, terms: Any, rate: float, s_rel: 
     return initial_state(system, q0, w_p * b_body + s_rel * axis / np.linalg.norm(axis), torques=tuple(terms)), w_p
 
 
-def _field_at_start_Y(cfg: Any, system: Any, terms: Any) -> np.ndarray:
-    """The field [T] at ``t = 0`` in inertial axes: the body output of a body at rest aligned with Y."""
+def field_at_start_Y(cfg: Any, system: Any, terms: Any) -> np.ndarray:
+    """The field [T] at ``t = 0`` in inertial axes: the body output of a body at rest aligned with Y.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        The case (its step sets the probe's one step).
+    system : OdeSystem
+        Its compiled model.
+    terms : sequence of TorqueTerm
+        The model's terms.
+    """
     from magstab.numeric.integrators import simulate
     from magstab.numeric.models import initial_state
 
@@ -580,7 +610,7 @@ def _field_at_start_Y(cfg: Any, system: Any, terms: Any) -> np.ndarray:
 
 def _field_at_start(cfg: Any, system: Any, terms: Any) -> float:
     """``|B|`` [T] at ``t = 0``."""
-    return float(np.linalg.norm(_field_at_start_Y(cfg, system, terms)))
+    return float(np.linalg.norm(field_at_start_Y(cfg, system, terms)))
 
 
 def _loop_work(rod: Any, H_amp: float) -> float:
@@ -661,7 +691,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
             raise ValueError(f"rods[{j}].axis = {list(r.axis)} is not across the magnet axis {axis.tolist()}: the "
                              "cone's rod power is derived for rods perpendicular to it (allowed: axis . magnet = 0)")
     s0 = math.radians(s_rel_deg_s)
-    x0, w_p0 = _start_on_precession(cfg, system, terms, math.radians(rate_deg_s), s0, I_x, I_t, m_mag, axis)
+    x0, w_p0 = start_on_precession(cfg, system, terms, math.radians(rate_deg_s), s0, I_x, I_t, m_mag, axis)
     tr = simulate(system, x0, t_end=t_end_s, dt=cfg.run.step_s, output_every=every)
     t, x, y = np.asarray(tr.t), np.asarray(tr.x), np.asarray(tr.outputs)
     B_b = y[:, [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]]

@@ -1,0 +1,117 @@
+"""The locked magnet cone along an orbit: the derived responses against the numerical following, and a full run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from magstab.symbolic.registry import load
+from magstab.validation.locked_cone import adiabatic_history
+
+#: The 2U (docs/passive.md): moments [kg m^2], magnet [A m^2].
+I_X, I_T, M = 0.004, 0.012, 0.3
+
+
+def _value(name: str, **kw: float) -> float:
+    expr = load(name)
+    return float(expr.subs({s: kw[s.name] for s in expr.free_symbols}))
+
+
+@pytest.mark.parametrize("beta_deg", [30.0, 55.0, 75.0])
+def test_locked_responses_are_the_numerical_following(beta_deg: float) -> None:
+    """Independent route: Newton on the steady precession and the momentum along B at |B| (1 +- h), the derivative
+    by central differences, against ...locked_precession_response, ...locked_cone_response, ...locked_spin_response
+    and ...locked_energy_gradient (the energy along the numerical family)."""
+    u = math.cos(math.radians(beta_deg))
+    B = 3e-5
+    w_p = math.sqrt(M * B / ((I_T - I_X) * u))  # the s_rel = 0 member: omega_ax = omega_p u
+    w_ax = w_p * u
+    H_f = I_X * w_ax * u + I_T * w_p * (1 - u * u)
+    h = 1e-5
+    Bs = np.array([B * math.exp(-h), B, B * math.exp(h)])
+    uu, wp, s = adiabatic_history(I_X, I_T, M, w_ax, H_f, Bs, u, w_p)
+    assert uu[1] == pytest.approx(u, rel=1e-12) and s[1] == pytest.approx(0.0, abs=1e-12)
+    kw = {"omega_p": w_p, "u_cone": u, "I_x": I_X, "I_t": I_T}
+    assert (wp[2] - wp[0]) / (2 * h) == pytest.approx(_value("field_line_trap.magnet_cone.locked_precession_response",
+                                                             **kw), rel=1e-6)
+    assert (uu[2] - uu[0]) / (2 * h) == pytest.approx(_value("field_line_trap.magnet_cone.locked_cone_response", **kw),
+                                                      rel=1e-6)
+    assert (s[2] - s[0]) / (2 * h) == pytest.approx(_value("field_line_trap.magnet_cone.locked_spin_response", **kw),
+                                                    rel=1e-6)
+    E = 0.5 * I_X * w_ax**2 + 0.5 * I_T * wp**2 * (1 - uu**2) - M * Bs * uu
+    assert (E[2] - E[0]) / (Bs[2] - Bs[0]) == pytest.approx(
+        _value("field_line_trap.magnet_cone.locked_energy_gradient", m_mag=M, u_cone=u), rel=1e-6)
+
+
+def test_turning_lock_is_where_the_offset_reaches_a_right_angle() -> None:
+    kw = {"H_field": 4e-4, "m_mag": M, "u_cone": 0.6, "B_mag": 2.5e-5}
+    lock = _value("field_line_trap.magnet_cone.turning_lock", **kw)
+    assert _value("field_line_trap.magnet_cone.turning_offset", Omega_b=lock, **kw) == pytest.approx(1.0)
+    # the rod amplitude at the precession rate is |B| sin(eps) |e_perp| / mu0, |e_perp| 1 at psi_rod = 90 deg
+    amp = load("field_line_trap.magnet_cone.turning_rod_amplitude")
+    sub = {s: v for s, v in ((s, {**kw, "Omega_b": 0.5 * lock, "psi_rod": math.pi / 2,
+                                  "mu_0": 4e-7 * math.pi}[s.name]) for s in amp.free_symbols)}
+    assert float(amp.subs(sub)) == pytest.approx(2.5e-5 * 0.5 / (4e-7 * math.pi))
+
+
+def test_locked_cone_run_refuses_a_cone_that_cannot_follow_the_field() -> None:
+    """At 8 deg/s the 2U's cone is so wide (cos beta ~ 0.04) that the magnet cannot turn its momentum with the field
+    line (...turning_lock): no locked cone, and the run refuses rather than report one."""
+    from magstab.validation.locked_cone import locked_cone_run
+
+    with pytest.raises(ValueError, match="above what the cone follows"):
+        locked_cone_run("flatley-henretty", rate_deg_s=8.0, orbits=1)
+
+
+@pytest.mark.slow
+def test_locked_cone_rods_intake_against_the_derived_loss(measurement) -> None:
+    """Full runs of the 2U started on the locked cone (6 orbits, RK4 1 s) against the derived history.
+
+    Tolerance fixed before the 6-orbit comparison was first run (after a 3-orbit preview, reported in
+    docs/findings-derived.md): the rods' intake per orbit over orbits 2-6 (least-squares slope of the ledger's
+    ``int B.dm``) within 35 % of the loss of the same rod model driven through the derived field history.
+    flatley-henretty meets it; the limiting loop does not (the derivation over-predicts its loss), which is
+    recorded and pinned as a disagreement, not asserted as agreement."""
+    from magstab.validation.locked_cone import locked_cone_run
+
+    out = {}
+    for model in ("flatley-henretty", "limiting-loop"):
+        r = locked_cone_run(model, orbits=6)
+        sm, rows = r["summary"], r["rows"]
+        ratio = sm["intake_per_orbit_J"] / sm["intake_derived_per_orbit_J"]
+        out[model] = ratio
+        key = f"locked_cone.{model}."
+        measurement(key + "intake_uJ_per_orbit", 1e6 * sm["intake_per_orbit_J"],
+                    f"2U on the locked cone, {model}: rods' intake per orbit, orbits 2-6 [uJ]")
+        measurement(key + "intake_derived_uJ_per_orbit", 1e6 * sm["intake_derived_per_orbit_J"],
+                    f"the same, the rod model driven through the derived field history [uJ]")
+        measurement(key + "intake_sweep_only_uJ_per_orbit", 1e6 * sm["intake_sweep_only_per_orbit_J"],
+                    f"the same without the turning's circling of the field line (the |B| sweep alone) [uJ]")
+        measurement(key + "intake_ratio", ratio, f"{model}: measured over derived intake")
+        measurement(key + "beta_max_deg", max(q["beta_max_deg"] for q in rows[1:]), "orbits 2-6: largest beta [deg]")
+        measurement(key + "beta_min_deg", min(q["beta_min_deg"] for q in rows[1:]), "orbits 2-6: smallest beta [deg]")
+        measurement(key + "beta_max_derived_deg", max(q["beta_max_derived_deg"] for q in rows[1:]),
+                    "the derived history's largest beta [deg]")
+        measurement(key + "beta_min_derived_deg", min(q["beta_min_derived_deg"] for q in rows[1:]),
+                    "the derived history's smallest beta [deg]")
+        measurement(key + "omega_ax_change_orbit1_deg_s", rows[0]["omega_ax_change_deg_s"],
+                    "orbit 1: change of the axial spin [deg/s]")
+        measurement(key + "omega_ax_change_orbit1_derived_deg_s", rows[0]["omega_ax_change_derived_deg_s"],
+                    "orbit 1: the driven rods' axial impulse over I_x [deg/s]")
+        measurement(key + "omega_ax_change_orbit6_deg_s", rows[-1]["omega_ax_change_deg_s"],
+                    "orbit 6: change of the axial spin [deg/s]")
+        measurement(key + "energy_change_uJ_per_orbit", 1e6 * sm["energy_change_per_orbit_J"],
+                    "orbits 2-6: slope of the satellite's energy (kinetic + magnet's) [uJ/orbit]")
+        measurement(key + "energy_swing_uJ", 1e6 * sm["energy_swing_J"], "orbits 2-6: range of that energy [uJ]")
+        measurement(key + "H_field_change_pct_per_orbit", 100 * sm["H_field_change_per_orbit"] / r["H_field"],
+                    "orbits 2-6: slope of the momentum along the field line [% of the start per orbit]")
+        measurement(key + "sin_eps_max", r["turning_over_lock"], "largest derived sin(eps) along the run")
+        assert r["Omega_b_over_omega_p"] < 0.1  # the adiabatic premise holds on this case
+    measurement("locked_cone.start_beta_deg", r["start_beta_deg"], "the start's cone angle [deg]")
+    measurement("locked_cone.start_s_rel_deg_s", r["start_s_rel_deg_s"], "the start's relative spin [deg/s]")
+    measurement("locked_cone.omega_p_deg_s", r["omega_p_deg_s"], "the start's precession rate [deg/s]")
+    assert abs(out["flatley-henretty"] - 1.0) <= 0.35
+    assert out["limiting-loop"] < 1.0  # the recorded disagreement: the derived loss is too large for the limiting loop

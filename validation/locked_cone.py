@@ -1,0 +1,458 @@
+"""The locked magnet cone (``s_rel = 0`` on average) along an orbit whose ``|B|`` changes: derived against a full run.
+
+After the rods have drained the relative spin (``field_line_trap.magnet_cone.rod_lock_time``) a body symmetric
+about its magnet axis precesses about the field line with the magnet on a cone.  Along a real orbit ``|B|``
+changes (by about 2 twice per orbit on a polar dipole orbit): the magnet keeps the axial spin ``omega_ax``
+(``...axial_spin_rate = 0``) and the momentum along the field line ``H_field`` (its torque is across ``B``), so the
+state follows the steady precession that those two and the instantaneous ``|B|`` define
+(``field_line_trap.magnet_cone.locked_*``: adiabatic, orbital rate << precession rate).  The relative spin then
+swings with ``|B|`` (``...locked_spin_response``), and the field's transverse part sweeps across the rods.
+
+:func:`adiabatic_history` follows that steady precession along a sampled ``|B(t)|``; :func:`locked_cone_run` starts
+a full run of the 2U (:data:`LOCKED_CASE`) on the locked state (the orbit mean of the derived ``s_rel`` zero) and
+compares per orbit: the body-frame field's sweep across the rods and the magnet-to-field angle with the derived
+history, the rods' intake from the energy ledger with the loss of the same rod models driven through the derived
+field history (:func:`magstab.numeric.loop_work.drive`), and where the energy comes from (the satellite, or the
+orbiting field: ``field_line_trap.magnet_cone.locked_orbit_energy_change``).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["LOCKED_CASE", "adiabatic_history", "locked_start_spin", "locked_cone_run", "locked_cone_table",
+           "derived_rod_loss"]
+
+#: The 2U of docs/passive.md (rod_model_spread's design case) without its tumble: the start is set by
+#: :func:`locked_cone_run`.
+LOCKED_CASE: dict[str, Any] = {
+    "name": "locked-cone-2u",
+    "description": "2U, 0.3 A m^2 magnet on the long axis, four 100 x 1 mm rods across it, started on the locked cone",
+    "satellite": {"inertia_kg_m2": [0.012, 0.012, 0.004]},
+    "orbit": {"altitude_km": 600.0, "inclination_deg": 97.8},
+    "field": {"model": "direct-dipole"},
+    "magnet": {"dipole_A_m2": [0.0, 0.0, 0.3]},
+    "rods": [{"axis": ax, "count": 2, "length_m": 0.1, "diameter_m": 0.001,
+              "material": {"coercive_A_m": 1.6, "remanence_T": 0.35, "saturation_T": 0.74},
+              "hysteresis": "flatley-henretty"} for ax in ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0])],
+    "initial": {"attitude_deg": [0.0, 0.0, 0.0], "rate_deg_s": [0.0, 0.0, 0.0]},
+    "run": {"orbits": 4.0, "step_s": 1.0},
+}
+
+
+def _registry(name: str, bind: dict[str, float]) -> float:
+    from magstab.validation.predictions import registry_value
+
+    val, why = registry_value(name, bind)
+    if val is None:
+        raise LookupError(why)
+    return float(val)
+
+
+def adiabatic_history(I_x: float, I_t: float, m_mag: float, omega_ax: float, H_field: float,
+                      B: np.ndarray, u0: float, w_p0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The steady precession that ``omega_ax``, ``H_field`` and each ``|B|`` define: ``(u, omega_p, s_rel)``.
+
+    At each sample, Newton on ``field_line_trap.magnet_cone.precession`` (``I_t w_p^2 u - I_x w_ax w_p = m |B|``)
+    and the momentum along the field line (``I_x w_ax u + I_t w_p (1 - u^2) = H_field``), from the previous
+    sample's root; ``s_rel = omega_ax - omega_p u``.
+
+    Parameters
+    ----------
+    I_x, I_t : float
+        Axial and transverse moments [kg m^2].
+    m_mag : float
+        The magnet's dipole [A m^2].
+    omega_ax : float
+        Axial spin [rad/s] (kept by the magnet).
+    H_field : float
+        Momentum along the field line [N m s] (kept by any dipole torque in a field of fixed direction).
+    B : ndarray
+        ``|B|`` [T] along the orbit.
+    u0, w_p0 : float
+        A root near the first sample (``cos beta``, precession rate [rad/s]).
+
+    Raises
+    ------
+    ArithmeticError
+        When Newton does not converge at a sample (no steady precession there: the cone ends).
+    """
+    B = np.asarray(B, float)
+    u_out, w_out = np.empty_like(B), np.empty_like(B)
+    u, w = float(u0), float(w_p0)
+    for k, b in enumerate(B):
+        for _ in range(50):
+            f1 = I_t * w * w * u - I_x * omega_ax * w - m_mag * b
+            f2 = I_x * omega_ax * u + I_t * w * (1.0 - u * u) - H_field
+            a11, a12 = 2 * I_t * w * u - I_x * omega_ax, I_t * w * w
+            a21, a22 = I_t * (1.0 - u * u), I_x * omega_ax - 2 * I_t * w * u
+            det = a11 * a22 - a12 * a21
+            dw, du = (f1 * a22 - f2 * a12) / det, (a11 * f2 - a21 * f1) / det
+            w, u = w - dw, u - du
+            if abs(dw) < 1e-15 and abs(du) < 1e-13:
+                break
+        else:
+            raise ArithmeticError(f"no steady precession at |B| = {b:g} T (sample {k})")
+        if not -1.0 < u < 1.0:
+            raise ArithmeticError(f"the cone closes at |B| = {b:g} T (cos beta = {u:g})")
+        u_out[k], w_out[k] = u, w
+    return u_out, w_out, omega_ax - w_out * u_out
+
+
+def _invariants(I_x: float, I_t: float, m_mag: float, u: float, s: float, B0: float) -> tuple[float, float, float]:
+    """``(omega_p, omega_ax, H_field)`` of the steady precession at ``cos beta = u`` with relative spin ``s``."""
+    a2, a1, a0 = (I_t - I_x) * u, -I_x * s, -m_mag * B0
+    w_p = (-a1 + math.sqrt(a1 * a1 - 4 * a2 * a0)) / (2 * a2)
+    w_ax = w_p * u + s
+    return w_p, w_ax, I_x * w_ax * u + I_t * w_p * (1.0 - u * u)
+
+
+def locked_start_spin(I_x: float, I_t: float, m_mag: float, u0: float, B: np.ndarray) -> float:
+    """The relative spin at the first sample whose derived history has a zero mean ``s_rel`` over ``B``.
+
+    The locked state: the field's transverse part does not drift in the body over an orbit (it sweeps to and
+    fro).  Bisection on the start's ``s_rel`` at ``cos beta = u0`` in ``B[0]``.
+
+    Parameters
+    ----------
+    I_x, I_t : float
+        Axial and transverse moments [kg m^2].
+    m_mag : float
+        The magnet's dipole [A m^2].
+    u0 : float
+        ``cos beta`` at the start.
+    B : ndarray
+        ``|B|`` [T] over one orbit, uniformly sampled.
+    """
+    def mean_s(s: float) -> float:
+        w_p, w_ax, H_f = _invariants(I_x, I_t, m_mag, u0, s, float(B[0]))
+        return float(np.mean(adiabatic_history(I_x, I_t, m_mag, w_ax, H_f, B, u0, w_p)[2]))
+
+    w_p0 = _invariants(I_x, I_t, m_mag, u0, 0.0, float(B[0]))[0]
+    lo, hi = -0.8 * w_p0, 0.8 * w_p0
+    f_lo, f_hi = mean_s(lo), mean_s(hi)
+    if f_lo * f_hi > 0:
+        raise ArithmeticError("no locked state near this cone: the orbit mean of s_rel keeps its sign")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        f = mean_s(mid)
+        if f * f_lo > 0:
+            lo, f_lo = mid, f
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def derived_rod_loss(rods: tuple, t: np.ndarray, H_rod: list[np.ndarray], period: float, step: float,
+                     arm: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-orbit loss [J] and axial impulse [N m s] of the rods driven through the derived field history.
+
+    Each group's model (its own demagnetisation) is driven from its virgin state along ``H_rod[j](t)`` with its
+    exact rate (a cubic spline of the samples) by :func:`magstab.numeric.loop_work.drive` at the run's step;
+    the loss of orbit ``k`` is ``V mu0 int H dM`` over it, summed over the groups; the axial impulse is
+    ``int V M (e x B_body) . a dt`` (``arm[j]`` the sampled ``(e x B_body) . a`` [T]), the rods' torque about the magnet
+    axis integrated over the orbit.
+
+    Parameters
+    ----------
+    rods : tuple of Rod
+        The case's rod groups (:func:`magstab.validation.cases.case_model.rods_for`).
+    t : ndarray
+        Sample times [s] (from 0).
+    H_rod : list of ndarray
+        The derived field along each group [A/m] at ``t``.
+    period : float
+        Orbit period [s].
+    step : float
+        Drive step [s].
+    arm : list of ndarray, optional
+        ``(e_j x B_body) . a`` [T] at ``t`` per group (None: impulse zero).
+    """
+    from scipy.interpolate import CubicSpline
+
+    from magstab.numeric.loop_work import cycle_work, drive
+
+    n_orb = int(math.floor(t[-1] / period + 1e-9))
+    n_steps = int(round(n_orb * period / step))
+    loss, impulse = np.zeros(n_orb), np.zeros(n_orb)
+    for j, (r, H) in enumerate(zip(rods, H_rod)):
+        sp_ = CubicSpline(t, H)
+        tt, HH, MM = drive(r.material, sp_, sp_.derivative(), n_steps * step, n_steps, N=r.N_d)
+        tau = r.volume_m3 * MM * (np.interp(tt, t, arm[j]) if arm is not None else 0.0)
+        for k in range(n_orb):
+            sel = (tt >= k * period - 1e-9) & (tt <= (k + 1) * period + 1e-9)
+            loss[k] += r.volume_m3 * cycle_work(HH[sel], MM[sel])
+            impulse[k] += float(np.trapezoid(tau[sel], tt[sel]))
+    return loss, impulse
+
+
+def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.2, orbits: int = 4,
+                    every: int = 2, case: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Full run started on the locked cone; per orbit measured against the derived history.
+
+    The start: the steady precession at the ``s_rel = 0`` cone's angle of ``rate_deg_s`` in the field at
+    ``t = 0``, with the relative spin :func:`locked_start_spin` (the derived orbit mean of ``s_rel`` zero).
+    Derived from the run's own ``|B(t)|`` (attitude-independent) by :func:`adiabatic_history`: the magnet-to-field
+    angle, the body-frame azimuth of the field about the magnet axis ``psi(t) = psi(0) - int s_rel dt`` and the field
+    along each rod ``|B| sin(beta) cos(psi - alpha_rod)/mu0``; the rods' loss per orbit by :func:`derived_rod_loss`.
+    Measured: the same angles from the run, and from the energy ledger per orbit the rods' intake
+    (``int B.dm``), the rods' torque work on the satellite, the orbiting field's work on the magnet and on the rods,
+    and the change of the satellite's energy (kinetic + magnet's), with ``omega_ax`` and ``H_field`` at each orbit's
+    end.
+
+    Parameters
+    ----------
+    hysteresis : str
+        Rod model of every group (a ``rods[].hysteresis`` value).
+    rate_deg_s : float
+        Rate of the ``s_rel = 0`` cone whose angle the start takes [deg/s].
+    orbits : int
+        Run length [orbits].
+    every : int
+        Steps between samples.
+    case : dict, optional
+        Raw case (default :data:`LOCKED_CASE`); its rods' ``hysteresis`` is replaced.
+
+    Raises
+    ------
+    ValueError
+        Outside the premises: a body not symmetric about its magnet axis, a rod not across it.
+
+    Returns
+    -------
+    dict
+        ``rows`` (per orbit: ``intake_J``, ``intake_derived_J``, ``rods_work_J``, ``field_on_magnet_J``,
+        ``field_on_rods_J``, ``energy_change_J``, ``omega_ax_deg_s``, ``H_field``, ``psi_sweep_deg`` and
+        ``psi_sweep_derived_deg`` (range of the azimuth over the orbit), ``beta_range_deg`` and its derived),
+        ``beta_rms_error_deg``, ``psi_rms_error_deg`` (whole run), the start and the premise's ratio
+        ``Omega_b/omega_p``.
+    """
+    from magstab.numeric.energy_ledger import (KINETIC, explicit_state, field_on_dipole_state, potential_output,
+                                               work_state)
+    from magstab.numeric.integrators import simulate
+    from magstab.numeric.torques import Magnet, Rods
+    from magstab.symbolic.constants import MU0
+    from magstab.validation.cases.case_model import build_system, rods_for
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.field_line_trap import field_at_start_Y, start_on_precession, symmetric_moments
+    from magstab.validation.passive_energy import ledger_series, rods_intake
+
+    raw = copy.deepcopy(case or LOCKED_CASE)
+    raw["rods"] = [{**r, "hysteresis": hysteresis} for r in raw["rods"]]
+    raw["run"] = {**raw.get("run", {}), "orbits": float(orbits)}
+    cfg = config_from_dict(raw, where="locked cone check")
+    system, _orbit, terms = build_system(cfg, energy_ledger=True)
+    J = np.asarray(cfg.satellite.inertia, float)
+    m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
+    m_mag = float(np.linalg.norm(m_vec))
+    axis = m_vec / m_mag
+    I_x, I_t = symmetric_moments(J, axis)
+    rods = rods_for(cfg)
+    for j, r in enumerate(rods):
+        if abs(float(np.asarray(r.axis) @ axis)) > 1e-9:
+            raise ValueError(f"rods[{j}].axis = {list(r.axis)} is not across the magnet axis {axis.tolist()}: the "
+                             "locked cone's rod field is derived for rods perpendicular to it (allowed: axis . magnet = 0)")
+    T, h = cfg.orbit.period_s, cfg.run.step_s
+    # |B| and the field direction along one orbit (attitude-independent): a probe run of the s_rel = 0 start
+    x_probe, _ = start_on_precession(cfg, system, terms, math.radians(rate_deg_s), 0.0, I_x, I_t, m_mag, axis)
+    pr = simulate(system, x_probe, t_end=T, dt=h, output_every=every)
+    idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
+    B_pY = np.einsum("nji,nj->ni", _dcm(np.asarray(pr.x)[:, 0:4]), np.asarray(pr.outputs)[:, idx])
+    B_orbit = np.linalg.norm(B_pY, axis=1)[:-1]
+    B_Y0 = field_at_start_Y(cfg, system, terms)
+    B0 = float(np.linalg.norm(B_Y0))
+    u0 = _registry("field_line_trap.magnet_cone", {"B_mag": B0, "m_mag": m_mag, "I_t": I_t, "I_x": I_x,
+                                                   "omega_c": math.radians(rate_deg_s)})
+    if not 0.0 < u0 < 1.0:
+        raise ValueError(f"rate_deg_s = {rate_deg_s!r}: no magnet cone there (cos beta = {u0:g}); allowed: a rate "
+                         "with omega^2 > m |B| / (I_t - I_x)")
+    s0 = locked_start_spin(I_x, I_t, m_mag, u0, B_orbit)
+    w_p0, w_ax, H_f = _invariants(I_x, I_t, m_mag, u0, s0, B0)
+    b_pY = B_pY / np.linalg.norm(B_pY, axis=1)[:, None]
+    bdot0 = np.gradient(b_pY, np.asarray(pr.t), axis=0, edge_order=2)[0]
+    x0 = _start_offset(system, terms, axis, b_pY[0], bdot0, u0, w_p0, s0, H_f, m_mag, B0)
+    tr = simulate(system, x0, t_end=orbits * T, dt=h, output_every=every)
+    t, x, y = np.asarray(tr.t), np.asarray(tr.x), np.asarray(tr.outputs)
+    B_b = y[:, idx]
+    Bn = np.linalg.norm(B_b, axis=1)
+    b = B_b / Bn[:, None]
+    w = x[:, 4:7]
+    cosb = b @ axis
+    A = _dcm(x[:, 0:4])
+    b_Y = np.einsum("nji,nj->ni", A, b)
+    Omega_b = np.linalg.norm(np.gradient(b_Y, t, axis=0), axis=1)  # the field line's turning, inertial [rad/s]
+    # transverse basis: the first rod's axis and axis x it
+    e1 = np.asarray(rods[0].axis, float)
+    e1 = e1 - (e1 @ axis) * axis
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    psi = np.unwrap(np.arctan2(b @ e2, b @ e1))
+    # derived: the steady precession the invariants define at each |B| (the cone axis c), the field line leading
+    # it by eps (...turning_offset) and circling it in the body at the body's rate about c
+    u_d, wp_d, s_d = adiabatic_history(I_x, I_t, m_mag, w_ax, H_f, Bn, u0, w_p0)
+    c0 = _cone_axis_body(x0, axis, b_pY[0], bdot0, H_f, m_mag, u0, B0)
+    psi_c = math.atan2(float(c0 @ e2), float(c0 @ e1))
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (s_d[1:] + s_d[:-1]) * np.diff(t))])
+    psi_d = psi_c - cum
+    sin_eps = np.clip(_turning_offset()(H_field=H_f, Omega_b=Omega_b, m_mag=m_mag, u_cone=u_d, B_mag=Bn), 0.0, 1.0)
+    sb = np.sqrt(1.0 - u_d**2)
+    c_b = (u_d[:, None] * axis[None, :] + sb[:, None] * (np.cos(psi_d)[:, None] * e1 + np.sin(psi_d)[:, None] * e2))
+    e_a = (axis[None, :] - u_d[:, None] * c_b) / sb[:, None]
+    e_b = np.cross(c_b, e_a)
+    rate_c = wp_d + s_d * u_d  # the body's rate about c
+    b0 = A[0] @ b_pY[0]  # the field line in the body at t = 0
+    ea0, eb0 = e_a[0], e_b[0]
+    phi0 = math.atan2(float(b0 @ eb0), float(b0 @ ea0))
+    phi = phi0 - np.concatenate([[0.0], np.cumsum(0.5 * (rate_c[1:] + rate_c[:-1]) * np.diff(t))])
+    ce = np.sqrt(1.0 - sin_eps**2)
+    b_d = (ce[:, None] * c_b + sin_eps[:, None] * (np.cos(phi)[:, None] * e_a + np.sin(phi)[:, None] * e_b))
+    H_rod, H_sweep, arm = [], [], []
+    for r in rods:
+        e = np.asarray(r.axis, float)
+        H_rod.append(Bn * (b_d @ e) / MU0)
+        H_sweep.append(Bn * (c_b @ e) / MU0)
+        arm.append(Bn * (np.cross(e, b_d) @ axis))
+    loss, impulse = derived_rod_loss(rods, t, H_rod, T, h, arm)
+    loss_sweep, _ = derived_rod_loss(rods, t, H_sweep, T, h)
+    beta_d_full = np.degrees(np.arccos(np.clip(b_d @ axis, -1, 1)))
+    series = ledger_series(system, x, y)
+    intake = rods_intake(series)
+    E = series[KINETIC] + series[potential_output(Magnet.label)]
+    W_r, Wf_r, Wt_m = (series[n] for n in (work_state(Rods.label), field_on_dipole_state(Rods.label),
+                                           explicit_state(Magnet.label)))
+    H_b = np.sum((w @ J) * b, axis=1)
+    wax_run = w @ axis
+    beta, beta_d = np.degrees(np.arccos(np.clip(cosb, -1, 1))), beta_d_full
+    rows = []
+    for k in range(orbits):
+        i0, i1 = int(np.searchsorted(t, k * T - 1e-6)), int(np.searchsorted(t, (k + 1) * T - 1e-6))
+        i1 = min(i1, len(t) - 1)
+        sel = slice(i0, i1 + 1)
+
+        def d(v: np.ndarray) -> float:
+            return float(v[i1] - v[i0])
+
+        rows.append({"orbit": k + 1, "intake_J": d(intake), "intake_derived_J": float(loss[k]),
+                     "intake_sweep_only_J": float(loss_sweep[k]),
+                     "omega_ax_change_deg_s": math.degrees(d(wax_run)),
+                     "omega_ax_change_derived_deg_s": math.degrees(float(impulse[k]) / I_x),
+                     "rods_work_J": d(W_r), "field_on_magnet_J": d(Wt_m), "field_on_rods_J": d(Wf_r),
+                     "energy_change_J": d(E), "omega_ax_deg_s": math.degrees(float(wax_run[i1])),
+                     "H_field_end": float(H_b[i1]), "psi_sweep_deg": float(np.degrees(np.ptp(psi[sel]))),
+                     "psi_sweep_derived_deg": float(np.degrees(np.ptp(psi_d[sel]))),
+                     "beta_min_deg": float(beta[sel].min()), "beta_max_deg": float(beta[sel].max()),
+                     "beta_min_derived_deg": float(beta_d[sel].min()), "beta_max_derived_deg": float(beta_d[sel].max()),
+                     "sin_eps_mean": float(np.mean(sin_eps[sel]))})
+    win = t >= T  # orbits 2..N: the rods out of their virgin state
+    n_w = orbits - 1
+    summary = {
+        # the least-squares slope averages the rods' stored energy (which swings with the field) out
+        "intake_per_orbit_J": float(np.polyfit(t[win], intake[win], 1)[0] * T),
+        "intake_derived_per_orbit_J": float(np.mean(loss[1:])),
+        "intake_sweep_only_per_orbit_J": float(np.mean(loss_sweep[1:])),
+        "energy_change_per_orbit_J": float(np.polyfit(t[win], E[win], 1)[0] * T),
+        "energy_swing_J": float(np.ptp(E[win])),
+        "omega_ax_rate_deg_s_per_orbit": math.degrees(float(np.polyfit(t[win], wax_run[win], 1)[0] * T)),
+        "omega_ax_rate_derived_deg_s_per_orbit": math.degrees(float(np.mean(impulse[1:])) / I_x),
+        "H_field_change_per_orbit": float(np.polyfit(t[win], H_b[win], 1)[0] * T),
+        "orbits_in_window": n_w,
+        "energy_J": float(np.mean(E[win])),
+    }
+    return {"hysteresis": hysteresis, "rows": rows, "summary": summary, "start_s_rel_deg_s": math.degrees(s0),
+            "turning_over_lock": float(np.max(sin_eps)),
+            "start_beta_deg": math.degrees(math.acos(u0)), "omega_p_deg_s": math.degrees(w_p0),
+            "omega_ax_deg_s": math.degrees(w_ax), "H_field": H_f, "B0_T": B0,
+            "beta_rms_error_deg": float(np.sqrt(np.mean((beta - beta_d) ** 2))),
+            "psi_rms_error_deg": float(np.degrees(np.sqrt(np.mean((psi - psi_d) ** 2)))),
+            "Omega_b_over_omega_p": float(np.mean(Omega_b) / np.mean(wp_d)),
+            "B_max_over_min": float(Bn.max() / Bn.min()), "_series": {"t": t, "psi": psi, "psi_d": psi_d,
+                                                                       "beta": beta, "beta_d": beta_d}}
+
+
+def _cone_axis_Y(b: np.ndarray, bdot: np.ndarray, H_f: float, m_mag: float, u: float, B: float) -> np.ndarray:
+    """The cone axis c (inertial) leading the field line ``b`` by eps along ``b x (d b/dt)``'s side: ``c x b`` along
+    ``d b/dt`` with ``sin eps`` from ``field_line_trap.magnet_cone.turning_offset``."""
+    Om = float(np.linalg.norm(bdot))
+    se = _turning_offset()(H_field=H_f, Omega_b=Om, m_mag=m_mag, u_cone=u, B_mag=B)
+    if not 0.0 <= se < 1.0:
+        raise ValueError(f"the field turns at {Om:g} rad/s, above what the cone follows (sin eps = {se:g}; "
+                         "field_line_trap.magnet_cone.turning_lock): no locked cone")
+    if Om == 0.0:
+        return b
+    e = bdot / Om
+    return math.sqrt(1.0 - se * se) * b + se * np.cross(b, e)
+
+
+def _cone_axis_body(x0: np.ndarray, axis: np.ndarray, b: np.ndarray, bdot: np.ndarray, H_f: float, m_mag: float,
+                    u: float, B: float) -> np.ndarray:
+    """The start's cone axis in body axes."""
+    return _dcm(x0[None, 0:4])[0] @ _cone_axis_Y(b, bdot, H_f, m_mag, u, B)
+
+
+def _start_offset(system: Any, terms: Any, axis: np.ndarray, b: np.ndarray, bdot: np.ndarray, u: float, w_p: float,
+                  s: float, H_f: float, m_mag: float, B: float) -> np.ndarray:
+    """Initial state on the locked cone about the axis c that leads the field line (``...turning_offset``): the
+    magnet at ``acos(u)`` from c, the body rate ``w_p c + s a + b x db/dt`` (the precession, the relative spin and
+    the field line's own turning)."""
+    from magstab.numeric.attitude import quaternion_from_dcm
+    from magstab.numeric.models import initial_state
+
+    c = _cone_axis_Y(b, bdot, H_f, m_mag, u, B)
+    p = np.cross(c, [1.0, 0.0, 0.0])
+    p /= np.linalg.norm(p)
+    d_Y = u * c + math.sqrt(1.0 - u * u) * p  # the magnet axis, inertial
+    a = axis / np.linalg.norm(axis)
+    v, cc = np.cross(a, d_Y), float(a @ d_Y)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    R = np.eye(3) + K + K @ K / (1.0 + cc)  # body -> Y, the magnet axis onto d_Y
+    w_Y = w_p * c + s * d_Y + np.cross(b, bdot)
+    return initial_state(system, quaternion_from_dcm(R.T), R.T @ w_Y, torques=tuple(terms))
+
+
+def _turning_offset() -> Any:
+    """``field_line_trap.magnet_cone.turning_offset`` (``sin eps``) as a vectorised function."""
+    return _lambdified("field_line_trap.magnet_cone.turning_offset")
+
+
+def _lambdified(name: str) -> Any:
+    import sympy as sp
+
+    from magstab.symbolic.registry import load
+
+    expr = load(name)
+    args = sorted(expr.free_symbols, key=lambda s: s.name)
+    f = sp.lambdify(args, expr, "numpy")
+    return lambda **kw: np.asarray(f(*[kw[a.name] for a in args]), float)
+
+
+def _dcm(q: np.ndarray) -> np.ndarray:
+    from magstab.numeric.attitude import dcm_from_quaternion
+
+    return dcm_from_quaternion(q)
+
+
+def locked_cone_table(results: list[dict[str, Any]]) -> str:
+    """Markdown table of :func:`locked_cone_run` results, one line per orbit.
+
+    Parameters
+    ----------
+    results : list of dict
+        From :func:`locked_cone_run`.
+    """
+    lines = ["| rods | orbit | field's sweep across the rods, measured / derived [deg] | beta range measured [deg] | "
+             "derived [deg] | rods' intake measured [uJ] | derived [uJ] | rods' work on the satellite [uJ] | "
+             "field's work on the magnet [uJ] | on the rods [uJ] | satellite's energy change [uJ] | "
+             "omega_ax at the end [deg/s] |", "|---|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for res in results:
+        for r in res["rows"]:
+            lines.append(
+                f"| {res['hysteresis']} | {r['orbit']} | {r['psi_sweep_deg']:.3g} / {r['psi_sweep_derived_deg']:.3g} | "
+                f"{r['beta_min_deg']:.3g} .. {r['beta_max_deg']:.3g} | {r['beta_min_derived_deg']:.3g} .. "
+                f"{r['beta_max_derived_deg']:.3g} | {1e6 * r['intake_J']:.3g} | {1e6 * r['intake_derived_J']:.3g} | "
+                f"{1e6 * r['rods_work_J']:.3g} | {1e6 * r['field_on_magnet_J']:.3g} | {1e6 * r['field_on_rods_J']:.3g} | "
+                f"{1e6 * r['energy_change_J']:.3g} | {r['omega_ax_deg_s']:.4g} |")
+    return "\n".join(lines)
