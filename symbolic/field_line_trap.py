@@ -423,7 +423,7 @@ def _rod_results() -> list[Result]:
 def _locked_results() -> list[Result]:
     """The locked cone (s_rel = 0 on average) along an orbit: adiabatic following of |B|, what it costs the satellite,
     and the offset of the cone's axis that the field's turning demands."""
-    from magstab.symbolic.symbols import PAPER_SYMBOLS, psi_rod
+    from magstab.symbolic.symbols import PAPER_SYMBOLS, psi_rod, tau_turn
 
     I_x, I_t, m_mag, _w_c = magnet_cone
     w_p, w_ax, s_rel, u, _E, H_f = magnet_top[:6]
@@ -469,6 +469,32 @@ def _locked_results() -> list[Result]:
     c_body = sp.Matrix([sp.sqrt(1 - u**2), 0, u])  # the cone axis in the body (magnet along z)
     e_perp = e_rod - e_rod.dot(c_body) * c_body
     wiggle = sp.simplify(B_mag * sin_eps * sp.sqrt(sp.simplify(e_perp.dot(e_perp))) / mu0)  # eps ~ sin eps
+    # what the rods drain through the turning: axes (b_hat, e = d b_hat/dt / Omega_b, n = b_hat x e); the cone axis
+    # c = b_hat + c_e e + c_n n (first order); the mean momentum H_field c must turn with b_hat: the magnet's mean
+    # torque m u |B| (c x b_hat) plus the rods' (across B: tau_e e + tau_turn n) is H_field Omega_b e
+    c_e, c_n, tau_e = sp.symbols("c_e c_n tau_e", real=True)
+    cvec = sp.Matrix([1, c_e, c_n])
+    bal = m_mag * u * B_mag * cvec.cross(sp.Matrix([1, 0, 0])) + sp.Matrix([0, tau_e, tau_turn]) \
+        - sp.Matrix([0, H_f * Omega_b, 0])
+    csol = sp.solve([bal[1], bal[2]], [c_e, c_n], dict=True)
+    if len(csol) != 1 or sp.simplify(bal[0]) != 0:
+        raise ArithmeticError(f"turning balance: {csol}")
+    # d(H . b_hat)/dt = tau . b_hat + H . d b_hat/dt = 0 + H_field c . (Omega_b e)
+    drain = sp.simplify((H_f * cvec.dot(sp.Matrix([0, Omega_b, 0]))).subs(csol[0]))
+    if sp.simplify(csol[0][c_n] - sin_eps.subs(H_f, H_f - tau_e / Omega_b)) != 0:
+        raise ArithmeticError(f"turning balance: the lead {csol[0][c_n]} is not ...turning_offset")
+    # the energy on the family at fixed omega_ax, |B|: dE/dH_field = omega_p (the precession is the angle conjugate
+    # to the momentum along B)
+    dF = sp.solve([sp.diff(F1, w_p) * dwp + sp.diff(F1, u) * du, sp.diff(F2, w_p) * dwp + sp.diff(F2, u) * du - 1],
+                  [dwp, du], dict=True)[0]
+    dEH = sp.simplify((sp.diff(E, w_p) * dF[dwp] + sp.diff(E, u) * dF[du]).subs(B_mag, mB))
+    if sp.simplify(dEH - w_p) != 0:
+        raise ArithmeticError(f"dE/dH_field = {dEH}, not omega_p")
+    e_drain = sp.simplify(dEH * drain)
+    # the cone closes (beta -> 0, the magnet on the field line spinning about it) where the momentum along B is the
+    # axial one: the momentum relation at u = 1
+    H_close = sp.solve(F2.subs(u, 1), H_f)[0]
+    life = sp.simplify((H_f - H_close) / (-drain))
     prem = ("symmetric body (I_x about the magnet axis, I_t across), magnet on the axis, rods across it",
             "adiabatic: |B| and the field direction change slowly against the precession and the nutation "
             "(orbital rate << omega_p, the nutation frequency)",
@@ -504,6 +530,22 @@ def _locked_results() -> list[Result]:
             "Largest field-turning rate the cone follows: Omega_b < m_mag u |B| / H_field (sin eps = 1). Above it the "
             "magnet cannot turn the momentum with the field line, the cone does not follow the field and the magnet "
             "swings through the whole range of angles (as a faster cone does on the 2U's orbit)."), assumptions=turn),
+        Result("field_line_trap.magnet_cone.turning_drain", drain, note=(
+            "d H_field/dt of the locked cone on a turning field: the rods' torque is across B, but its mean component "
+            "tau_turn along the turning axis b_hat x e (e the turning direction) tips the cone axis along e by "
+            "tau_turn/(m u |B|), and the momentum along the turning field line then changes at H_field Omega_b times "
+            "that (the balance of the magnet's mean torque m u (c x B), the rods' and H_field Omega_b e, first order; "
+            "its lead across e is ...turning_offset, checked in the derivation). The only drain of the locked cone at "
+            "this order: zero in a field of fixed direction (...locked_energy_gradient)."), assumptions=turn),
+        Result("field_line_trap.magnet_cone.turning_energy_drain", e_drain, note=(
+            "dE/dt of the satellite (kinetic + the magnet's -m.B) from that drain: dE/dH_field = omega_p along the "
+            "steady family at fixed omega_ax and |B| (checked in the derivation: the precession angle is conjugate to "
+            "the momentum along B)."), assumptions=turn),
+        Result("field_line_trap.magnet_cone.locked_lifetime", life, note=(
+            "Time for the locked cone to close (beta -> 0: the magnet on the field line, spinning about it at "
+            "omega_ax; the momentum relation at u = 1 gives H_field = I_x omega_ax there) under ...turning_drain, to "
+            "first order: tau_turn, omega_ax and the turning taken at the start (their orbit means). Negative or "
+            "undefined where tau_turn does not drain (the cone does not end at this order)."), assumptions=turn),
         Result("field_line_trap.magnet_cone.turning_rod_amplitude", wiggle, note=(
             "Amplitude of the field along a rod across the magnet axis from the offset: in the body the field line "
             "circles the cone axis at the precession rate with radius eps, so a rod at azimuth psi_rod from the cone "

@@ -108,4 +108,7 @@ register(*rod_cone)
 # The locked cone along an orbit (field_line_trap.magnet_cone.locked_*, ...turning_*): the azimuth about the magnet
 # axis between the cone axis' transverse part and a rod across it [rad].
 psi_rod = sp.Symbol("psi_rod", real=True)
-register(psi_rod)
+# ... and the rods' torque along the field line's turning axis b_hat x (d b_hat/dt)/|d b_hat/dt|, averaged over the
+# precession [N m].
+tau_turn = sp.Symbol("tau_turn", real=True)
+register(psi_rod, tau_turn)

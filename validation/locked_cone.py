@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["LOCKED_CASE", "adiabatic_history", "locked_start_spin", "locked_cone_run", "locked_cone_table",
-           "derived_rod_loss"]
+__all__ = ["LOCKED_CASE", "CLOSED_DEG", "adiabatic_history", "locked_start_spin", "locked_cone_run", "locked_cone_of",
+           "locked_cone_table", "derived_rod_loss"]
 
 #: The 2U of docs/passive.md (rod_model_spread's design case) without its tumble: the start is set by
 #: :func:`locked_cone_run`.
@@ -148,14 +148,14 @@ def locked_start_spin(I_x: float, I_t: float, m_mag: float, u0: float, B: np.nda
 
 
 def derived_rod_loss(rods: tuple, t: np.ndarray, H_rod: list[np.ndarray], period: float, step: float,
-                     arm: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Per-orbit loss [J] and axial impulse [N m s] of the rods driven through the derived field history.
+                     arm: dict[str, list[np.ndarray]] | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Per-orbit loss [J] and torque integrals of the rods driven through the derived field history.
 
     Each group's model (its own demagnetisation) is driven from its virgin state along ``H_rod[j](t)`` with its
     exact rate (a cubic spline of the samples) by :func:`magstab.numeric.loop_work.drive` at the run's step;
-    the loss of orbit ``k`` is ``V mu0 int H dM`` over it, summed over the groups; the axial impulse is
-    ``int V M (e x B_body) . a dt`` (``arm[j]`` the sampled ``(e x B_body) . a`` [T]), the rods' torque about the magnet
-    axis integrated over the orbit.
+    the loss of orbit ``k`` is ``V mu0 int H dM`` over it, summed over the groups; each named arm gives
+    ``int V M arm_j dt`` per orbit (``arm[name][j]`` sampled at ``t``: e.g. ``(e x B_body) . a`` [T], the rods' axial
+    impulse).
 
     Parameters
     ----------
@@ -169,8 +169,8 @@ def derived_rod_loss(rods: tuple, t: np.ndarray, H_rod: list[np.ndarray], period
         Orbit period [s].
     step : float
         Drive step [s].
-    arm : list of ndarray, optional
-        ``(e_j x B_body) . a`` [T] at ``t`` per group (None: impulse zero).
+    arm : dict of str -> list of ndarray, optional
+        Per name, one sampled arm per group (None: no integrals).
     """
     from scipy.interpolate import CubicSpline
 
@@ -178,16 +178,19 @@ def derived_rod_loss(rods: tuple, t: np.ndarray, H_rod: list[np.ndarray], period
 
     n_orb = int(math.floor(t[-1] / period + 1e-9))
     n_steps = int(round(n_orb * period / step))
-    loss, impulse = np.zeros(n_orb), np.zeros(n_orb)
+    arm = arm or {}
+    loss = np.zeros(n_orb)
+    integral = {name: np.zeros(n_orb) for name in arm}
     for j, (r, H) in enumerate(zip(rods, H_rod)):
         sp_ = CubicSpline(t, H)
         tt, HH, MM = drive(r.material, sp_, sp_.derivative(), n_steps * step, n_steps, N=r.N_d)
-        tau = r.volume_m3 * MM * (np.interp(tt, t, arm[j]) if arm is not None else 0.0)
+        tau = {name: r.volume_m3 * MM * np.interp(tt, t, a[j]) for name, a in arm.items()}
         for k in range(n_orb):
             sel = (tt >= k * period - 1e-9) & (tt <= (k + 1) * period + 1e-9)
             loss[k] += r.volume_m3 * cycle_work(HH[sel], MM[sel])
-            impulse[k] += float(np.trapezoid(tau[sel], tt[sel]))
-    return loss, impulse
+            for name in arm:
+                integral[name][k] += float(np.trapezoid(tau[name][sel], tt[sel]))
+    return loss, integral
 
 
 def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.2, orbits: int = 4,
@@ -231,20 +234,40 @@ def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.
         ``beta_rms_error_deg``, ``psi_rms_error_deg`` (whole run), the start and the premise's ratio
         ``Omega_b/omega_p``.
     """
+    raw = copy.deepcopy(case or LOCKED_CASE)
+    raw["rods"] = [{**r, "hysteresis": hysteresis} for r in raw["rods"]]
+    raw["run"] = {**raw.get("run", {}), "orbits": float(orbits)}
+    from magstab.validation.cases.config import config_from_dict
+
+    return {"hysteresis": hysteresis, **locked_cone_of(config_from_dict(raw, where="locked cone check"), rate_deg_s,
+                                                       orbits, every)}
+
+
+def locked_cone_of(cfg: Any, rate_deg_s: float, orbits: int, every: int = 2) -> dict[str, Any]:
+    """:func:`locked_cone_run` on a validated case (its rods as configured).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A passive case with a magnet on a symmetry axis and rods across it.
+    rate_deg_s : float
+        Rate of the ``s_rel = 0`` cone whose angle the start takes [deg/s].
+    orbits : int
+        Run length [orbits] (at least 2: the first is the rods' virgin orbit).
+    every : int
+        Steps between samples.
+    """
     from magstab.numeric.energy_ledger import (KINETIC, explicit_state, field_on_dipole_state, potential_output,
                                                work_state)
     from magstab.numeric.integrators import simulate
     from magstab.numeric.torques import Magnet, Rods
     from magstab.symbolic.constants import MU0
     from magstab.validation.cases.case_model import build_system, rods_for
-    from magstab.validation.cases.config import config_from_dict
     from magstab.validation.field_line_trap import field_at_start_Y, start_on_precession, symmetric_moments
     from magstab.validation.passive_energy import ledger_series, rods_intake
 
-    raw = copy.deepcopy(case or LOCKED_CASE)
-    raw["rods"] = [{**r, "hysteresis": hysteresis} for r in raw["rods"]]
-    raw["run"] = {**raw.get("run", {}), "orbits": float(orbits)}
-    cfg = config_from_dict(raw, where="locked cone check")
+    if int(orbits) < 2:
+        raise ValueError(f"orbits = {orbits!r}: allowed: >= 2 (the first orbit is the rods' virgin one)")
     system, _orbit, terms = build_system(cfg, energy_ledger=True)
     J = np.asarray(cfg.satellite.inertia, float)
     m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
@@ -310,13 +333,21 @@ def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.
     phi = phi0 - np.concatenate([[0.0], np.cumsum(0.5 * (rate_c[1:] + rate_c[:-1]) * np.diff(t))])
     ce = np.sqrt(1.0 - sin_eps**2)
     b_d = (ce[:, None] * c_b + sin_eps[:, None] * (np.cos(phi)[:, None] * e_a + np.sin(phi)[:, None] * e_b))
-    H_rod, H_sweep, arm = [], [], []
+    # the turning axis n = (c - cos(eps) b)/sin(eps) in the body, and ...turning_drain's factor per unit tau_turn
+    n_b = (c_b - ce[:, None] * b_d) / np.where(sin_eps > 1e-12, sin_eps, 1.0)[:, None]
+    drain_per_tau = _lambdified("field_line_trap.magnet_cone.turning_drain")(
+        H_field=H_f, Omega_b=Omega_b, tau_turn=1.0, B_mag=Bn, m_mag=m_mag, u_cone=u_d)
+    H_rod, H_sweep, arms = [], [], {"axial": [], "turn": [], "H_field": []}
     for r in rods:
         e = np.asarray(r.axis, float)
         H_rod.append(Bn * (b_d @ e) / MU0)
         H_sweep.append(Bn * (c_b @ e) / MU0)
-        arm.append(Bn * (np.cross(e, b_d) @ axis))
-    loss, impulse = derived_rod_loss(rods, t, H_rod, T, h, arm)
+        lever = Bn[:, None] * np.cross(e, b_d)  # torque per unit moment, body axes [T]
+        arms["axial"].append(lever @ axis)
+        arms["turn"].append(np.sum(lever * n_b, axis=1))
+        arms["H_field"].append(drain_per_tau * np.sum(lever * n_b, axis=1))
+    loss, integ = derived_rod_loss(rods, t, H_rod, T, h, arms)
+    impulse = integ["axial"]
     loss_sweep, _ = derived_rod_loss(rods, t, H_sweep, T, h)
     beta_d_full = np.degrees(np.arccos(np.clip(b_d @ axis, -1, 1)))
     series = ledger_series(system, x, y)
@@ -359,10 +390,17 @@ def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.
         "omega_ax_rate_deg_s_per_orbit": math.degrees(float(np.polyfit(t[win], wax_run[win], 1)[0] * T)),
         "omega_ax_rate_derived_deg_s_per_orbit": math.degrees(float(np.mean(impulse[1:])) / I_x),
         "H_field_change_per_orbit": float(np.polyfit(t[win], H_b[win], 1)[0] * T),
+        "H_field_change_derived_per_orbit": float(np.mean(integ["H_field"][1:])),
+        "tau_turn_mean_N_m": float(np.mean(integ["turn"][1:]) / T),
+        "energy_change_derived_per_orbit_J": float(np.mean(integ["H_field"][1:]) * np.mean(wp_d)),
         "orbits_in_window": n_w,
+        # the cone closes (beta -> 0) where H_field = I_x omega_ax: ...locked_lifetime with the derived drain per orbit
+        "lifetime_derived_orbits": _lifetime_orbits(H_f, I_x, w_ax, m_mag, float(np.mean(u_d)), float(np.mean(Bn)),
+                                                    float(np.mean(Omega_b)), float(np.mean(integ["H_field"][1:])), T),
+        "closed_at_orbit": next((q["orbit"] for q in rows if q["beta_max_deg"] < CLOSED_DEG), None),
         "energy_J": float(np.mean(E[win])),
     }
-    return {"hysteresis": hysteresis, "rows": rows, "summary": summary, "start_s_rel_deg_s": math.degrees(s0),
+    return {"rows": rows, "summary": summary, "start_s_rel_deg_s": math.degrees(s0), "rate_deg_s": rate_deg_s,
             "turning_over_lock": float(np.max(sin_eps)),
             "start_beta_deg": math.degrees(math.acos(u0)), "omega_p_deg_s": math.degrees(w_p0),
             "omega_ax_deg_s": math.degrees(w_ax), "H_field": H_f, "B0_T": B0,
@@ -371,6 +409,23 @@ def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.
             "Omega_b_over_omega_p": float(np.mean(Omega_b) / np.mean(wp_d)),
             "B_max_over_min": float(Bn.max() / Bn.min()), "_series": {"t": t, "psi": psi, "psi_d": psi_d,
                                                                        "beta": beta, "beta_d": beta_d}}
+
+
+#: The measured cone has closed when an orbit's largest magnet-to-field angle is below this [deg].
+CLOSED_DEG = 10.0
+
+
+def _lifetime_orbits(H_f: float, I_x: float, w_ax: float, m_mag: float, u: float, B: float, Omega_b: float,
+                     dH_per_orbit: float, T: float) -> float | None:
+    """``field_line_trap.magnet_cone.locked_lifetime`` [orbits] with the orbit means and the derived drain per orbit
+    (as the ``tau_turn`` whose ``...turning_drain`` it is); None where the drain does not shorten the cone."""
+    if not dH_per_orbit < 0:
+        return None
+    k = H_f * Omega_b / (m_mag * u * B)  # ...turning_drain per unit tau_turn
+    life = _registry("field_line_trap.magnet_cone.locked_lifetime", {
+        "H_field": H_f, "I_x": I_x, "omega_ax": w_ax, "m_mag": m_mag, "u_cone": u, "B_mag": B, "Omega_b": Omega_b,
+        "tau_turn": dH_per_orbit / T / k})
+    return life / T
 
 
 def _cone_axis_Y(b: np.ndarray, bdot: np.ndarray, H_f: float, m_mag: float, u: float, B: float) -> np.ndarray:

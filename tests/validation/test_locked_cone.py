@@ -63,7 +63,7 @@ def test_locked_cone_run_refuses_a_cone_that_cannot_follow_the_field() -> None:
     from magstab.validation.locked_cone import locked_cone_run
 
     with pytest.raises(ValueError, match="above what the cone follows"):
-        locked_cone_run("flatley-henretty", rate_deg_s=8.0, orbits=1)
+        locked_cone_run("flatley-henretty", rate_deg_s=8.0, orbits=2)
 
 
 @pytest.mark.slow
@@ -115,3 +115,35 @@ def test_locked_cone_rods_intake_against_the_derived_loss(measurement) -> None:
     measurement("locked_cone.omega_p_deg_s", r["omega_p_deg_s"], "the start's precession rate [deg/s]")
     assert abs(out["flatley-henretty"] - 1.0) <= 0.35
     assert out["limiting-loop"] < 1.0  # the recorded disagreement: the derived loss is too large for the limiting loop
+
+
+@pytest.mark.slow
+def test_locked_cone_lifetime_against_a_run_to_its_end(measurement) -> None:
+    """The 2U with limiting-loop rods started on the locked cone, 40 orbits: the cone closes (an orbit's largest
+    magnet-to-field angle below validation.locked_cone.CLOSED_DEG) within the run, and the derived lifetime
+    (...locked_lifetime with the derived drain of the momentum along the field line, ...turning_drain) is recorded
+    beside it. The derived drain is the one whose limiting-loop loss the 6-orbit test finds too large, so no
+    agreement is asserted: the test pins that the derived lifetime is the shorter (recorded, with the numbers, in
+    docs/findings-derived.md). flatley-henretty: the derived drain is recorded; its cone does not close in 40 orbits."""
+    from magstab.validation.locked_cone import locked_cone_run
+
+    ll = locked_cone_run("limiting-loop", orbits=40, every=10)
+    sm = ll["summary"]
+    measurement("locked_cone.limiting-loop.closed_at_orbit", float(sm["closed_at_orbit"]),
+                "2U, limiting loop: first orbit whose largest beta is below 10 deg")
+    measurement("locked_cone.limiting-loop.lifetime_derived_orbits", sm["lifetime_derived_orbits"],
+                "the same, ...locked_lifetime with the derived drain [orbits]")
+    measurement("locked_cone.limiting-loop.H_field_change_pct_per_orbit_40",
+                100 * sm["H_field_change_per_orbit"] / ll["H_field"], "orbits 2-40: slope of H_field [% of start/orbit]")
+    measurement("locked_cone.limiting-loop.H_field_change_derived_pct_per_orbit",
+                100 * sm["H_field_change_derived_per_orbit"] / ll["H_field"], "derived drain [% of start/orbit]")
+    fh = locked_cone_run("flatley-henretty", orbits=40, every=10)
+    sf = fh["summary"]
+    measurement("locked_cone.flatley-henretty.lifetime_derived_orbits", sf["lifetime_derived_orbits"],
+                "2U, flatley-henretty: ...locked_lifetime with the derived drain [orbits]")
+    measurement("locked_cone.flatley-henretty.H_field_change_pct_per_orbit_40",
+                100 * sf["H_field_change_per_orbit"] / fh["H_field"], "orbits 2-40: slope of H_field [% of start/orbit]")
+    measurement("locked_cone.flatley-henretty.H_field_change_derived_pct_per_orbit",
+                100 * sf["H_field_change_derived_per_orbit"] / fh["H_field"], "derived drain [% of start/orbit]")
+    assert sm["closed_at_orbit"] is not None and sf["closed_at_orbit"] is None
+    assert sm["lifetime_derived_orbits"] < sm["closed_at_orbit"]
