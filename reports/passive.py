@@ -473,6 +473,17 @@ def _transient_figure(cfg: Any, n: PassiveNumbers):
     return fig
 
 
+def _cone_table(cfg: Any) -> Table:
+    """The magnet cone a slowing member can be trapped on: the rods' lock time and the locked cone's lifetime
+    (:func:`magstab.validation.locked_cone.cone_rows`; "does not apply" with the reason outside its premises)."""
+    from magstab.validation.locked_cone import cone_rows
+
+    return Table(["the magnet cone about the field line (slow members)", "value", "source"], cone_rows(cfg),
+                 caption="A body symmetric about its magnet axis can turn about the field line with the magnet on a "
+                         "cone; the rods drain its relative spin in the lock time, and the field's turning then sets "
+                         "how long the locked cone lasts (docs/findings-derived.md, 'The locked cone along an orbit').")
+
+
 def _rods_section(cfg: Any, n: PassiveNumbers) -> Section:
     s = Section("Rod design checks")
     if not n.rods:
@@ -502,4 +513,5 @@ def _rods_section(cfg: Any, n: PassiveNumbers) -> Section:
                 "no rod positions). t_fin: munin.rods.t_fin with a parallelogram main loop of half-height "
                 "μ0 μ_r,app · 1.5 H0 (capped at B_s) and the initial rate of the config.",
     ))
+    s.add(_cone_table(cfg))
     return s

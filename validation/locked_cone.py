@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["LOCKED_CASE", "CLOSED_DEG", "adiabatic_history", "locked_start_spin", "locked_cone_run", "locked_cone_of",
+__all__ = ["LOCKED_CASE", "CLOSED_DEG", "CONE_SIN_EPS", "cone_numbers", "cone_rows", "adiabatic_history", "locked_start_spin", "locked_cone_run", "locked_cone_of",
            "locked_cone_table", "derived_rod_loss"]
 
 #: The 2U of docs/passive.md (rod_model_spread's design case) without its tumble: the start is set by
@@ -411,6 +411,10 @@ def locked_cone_of(cfg: Any, rate_deg_s: float, orbits: int, every: int = 2) -> 
                                                                        "beta": beta, "beta_d": beta_d}}
 
 
+#: The largest sin(eps) along the orbit of the cone whose numbers the report gives (cone_numbers): about the
+#: checked 2U start's (0.32).
+CONE_SIN_EPS = 0.3
+
 #: The measured cone has closed when an orbit's largest magnet-to-field angle is below this [deg].
 CLOSED_DEG = 10.0
 
@@ -511,3 +515,165 @@ def locked_cone_table(results: list[dict[str, Any]]) -> str:
                 f"{1e6 * r['rods_work_J']:.3g} | {1e6 * r['field_on_magnet_J']:.3g} | {1e6 * r['field_on_rods_J']:.3g} | "
                 f"{1e6 * r['energy_change_J']:.3g} | {r['omega_ax_deg_s']:.4g} |")
     return "\n".join(lines)
+
+
+def _orbit_field(cfg: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``|B|`` [T] and the field line's turning rate ``|d b_hat/dt|`` [rad/s] over one orbit of the case's model (both
+    attitude-independent), sampled every 10 s."""
+    from magstab.numeric.integrators import simulate
+    from magstab.validation.cases.case_model import build_system, initial_state_for
+
+    system, _orbit, terms = build_system(cfg)
+    x0 = initial_state_for(cfg, system, terms)
+    every = max(1, int(round(10.0 / cfg.run.step_s)))
+    tr = simulate(system, x0, t_end=cfg.orbit.period_s, dt=cfg.run.step_s, output_every=every)
+    idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
+    B_Y = np.einsum("nji,nj->ni", _dcm(np.asarray(tr.x)[:, 0:4]), np.asarray(tr.outputs)[:, idx])
+    Bn = np.linalg.norm(B_Y, axis=1)
+    Om = np.linalg.norm(np.gradient(B_Y / Bn[:, None], np.asarray(tr.t), axis=0), axis=1)
+    return Bn, Om
+
+
+def _rod_cone() -> Any:
+    """``field_line_trap.magnet_cone`` (cos beta of the s_rel = 0 cone) as a vectorised function."""
+    return _lambdified("field_line_trap.magnet_cone")
+
+
+def _bisect(f: Any, lo: float, hi: float, n: int = 80) -> float:
+    """Root of ``f`` in ``[lo, hi]`` (a sign change assumed)."""
+    f_lo = f(lo)
+    for _ in range(n):
+        mid = 0.5 * (lo + hi)
+        if (f(mid) > 0) == (f_lo > 0):
+            lo, f_lo = mid, f(mid)
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def cone_numbers(cfg: Any) -> dict[str, Any]:
+    """The magnet cone a slowing member of this passive case can be trapped on, its rod lock time and its lifetime.
+
+    ``applies`` False with ``reason`` outside the premises (no magnet, a body not symmetric about it, no rods or a
+    rod not across it, an oblate body, no rate band the cone holds).  Otherwise: the band of cone rates, from where
+    the cone opens (``field_line_trap.magnet_cone`` at ``cos beta = 1``) to where the magnet can no longer turn its
+    momentum with the field line (``...turning_lock``), along one orbit of the case's field (the cone open and
+    followed all along it); at the rate whose largest ``sin eps`` (``...turning_offset``) is :data:`CONE_SIN_EPS`:
+    the cone angle (at the orbit-mean ``|B|``), the rod lock
+    time from the start's spin about the magnet axis (``...rod_lock_time``, first order) and the locked cone's
+    lifetime (``...locked_lifetime`` with the derived drain of two orbits of :func:`locked_cone_of`; None where
+    the derived drain does not shorten the cone).
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A passive case.
+    """
+    from magstab.symbolic.constants import MU0
+    from magstab.validation.cases.case_model import rods_for
+    from magstab.validation.field_line_trap import symmetric_moments
+
+    def no(reason: str) -> dict[str, Any]:
+        return {"applies": False, "reason": reason}
+
+    if cfg.magnet is None:
+        return no("no magnet")
+    m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
+    m_mag = float(np.linalg.norm(m_vec))
+    axis = m_vec / m_mag
+    try:
+        I_x, I_t = symmetric_moments(np.asarray(cfg.satellite.inertia, float), axis)
+    except ValueError as exc:
+        return no(f"the cone is derived for a body symmetric about its magnet axis: {exc}")
+    rods = rods_for(cfg)
+    if not rods:
+        return no("no rods: nothing locks or drains the cone")
+    if any(abs(float(np.asarray(r.axis) @ axis)) > 1e-9 for r in rods):
+        return no("a rod is not across the magnet axis (the cone's rod field is derived for rods perpendicular to it)")
+    if not I_t > I_x:
+        return no(f"an oblate or spherical body (I_t = {I_t:g} <= I_x = {I_x:g} kg m^2) has no magnet cone")
+    Bt, Omt = _orbit_field(cfg)
+    B, Om = float(np.mean(Bt)), float(np.mean(Omt))
+
+    def u_of(w: float, b: float | np.ndarray = B) -> np.ndarray:
+        return _rod_cone()(B_mag=b, m_mag=m_mag, I_t=I_t, I_x=I_x, omega_c=w)
+
+    def sin_eps(w: float) -> float:
+        """The largest along the orbit, on the s_rel = 0 cone of each |B| (omega_ax = omega u, omega_p = omega)."""
+        u = u_of(w, Bt)
+        H_f = I_x * w * u * u + I_t * w * (1.0 - u * u)
+        return float(np.max(_turning_offset()(H_field=H_f, Omega_b=Omt, m_mag=m_mag, u_cone=u, B_mag=Bt)))
+
+    w_lo = _bisect(lambda w: float(np.max(u_of(w, Bt))) - 1.0, 1e-6, 10.0)  # the cone open all along the orbit
+    w_top = w_lo * 1.001
+    if sin_eps(w_top) >= 1.0:
+        return no("the cone cannot follow the field's turning at any rate (field_line_trap.magnet_cone.turning_lock)")
+    w_hi = _bisect(lambda w: sin_eps(w) - 1.0, w_top, 100.0 * w_lo)
+    # the numbers at a cone well inside the band: its largest sin(eps) along the orbit CONE_SIN_EPS
+    w_c = _bisect(lambda w: sin_eps(w) - CONE_SIN_EPS, w_top, w_hi) if sin_eps(w_top) < CONE_SIN_EPS else w_top
+    u = float(u_of(w_c))
+    w_ax0 = float(np.asarray(cfg.initial.rate_rad_s, float) @ axis)
+    # the precession at this cone with the start's axial spin (...magnet_cone.precession solved for omega_p)
+    a2, a1, a0 = I_t * u, -I_x * w_ax0, -m_mag * B
+    w_p = (-a1 + math.sqrt(a1 * a1 - 4 * a2 * a0)) / (2 * a2)
+    s0 = w_ax0 - w_p * u
+    from magstab.numeric.loop_work import sine_cycle_work
+
+    amp = _registry("field_line_trap.magnet_cone.rod_amplitude", {"B_mag": B, "u_cone": u, "mu_0": MU0})
+    VW = sum(r.volume_m3 * sine_cycle_work(r.material, amp, r.N_d) for r in rods)
+    lock = 0.0 if s0 == 0 else _registry("field_line_trap.magnet_cone.rod_lock_time", {
+        "V_rod": VW, "W_loop": 1.0, "s_rel": s0, "I_x": I_x, "I_t": I_t, "omega_p": w_p, "omega_ax": w_ax0,
+        "u_cone": u})
+    run = locked_cone_of(cfg, math.degrees(w_c), 2, every=max(1, int(round(10.0 / cfg.run.step_s))))
+    life = run["summary"]["lifetime_derived_orbits"]
+    T = cfg.orbit.period_s
+    return {"applies": True, "sin_eps": sin_eps(w_c), "band_deg_s": (math.degrees(w_lo), math.degrees(w_hi)), "rate_deg_s": math.degrees(w_c),
+            "beta_deg": math.degrees(math.acos(u)), "B_mean_T": B, "Omega_b_rad_s": Om,
+            "axial_spin_start_deg_s": math.degrees(w_ax0), "s_rel_start_deg_s": math.degrees(s0),
+            "lock_time_s": lock, "lifetime_orbits": life, "lifetime_s": None if life is None else life * T,
+            "orbit_period_s": T}
+
+
+def cone_rows(cfg: Any) -> list[list[str]]:
+    """Report rows of the magnet cone after lock (:func:`cone_numbers`) for a passive case.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A passive case.
+    """
+    from magstab.symbolic import measured
+    from magstab.validation.document import fmt
+
+    n = cone_numbers(cfg)
+    name = "magnet cone (trapped member): rod lock time, lifetime after lock"
+    if not n["applies"]:
+        return [[name, f"does not apply: {n['reason']}", "field_line_trap.magnet_cone.*"]]
+    lo, hi = n["band_deg_s"]
+    T = n["orbit_period_s"]
+    check = (f"checked on the 2U of docs/passive.md: the derived drain is "
+             f"{1 / measured.value('locked_cone.limiting-loop.intake_ratio'):.2g} x the full run's for limiting-loop "
+             f"rods (lifetime {measured.text('locked_cone.limiting-loop.lifetime_derived_orbits', '.3g')} orbits "
+             f"derived, the cone closes at orbit {measured.text('locked_cone.limiting-loop.closed_at_orbit', '.3g')}); "
+             "docs/findings-derived.md")
+    life = ("does not end at this order: the derived drain of the momentum along the field line does not shorten the "
+            "cone (field_line_trap.magnet_cone.locked_lifetime undefined)" if n["lifetime_s"] is None else
+            f"{fmt(n['lifetime_s'] / 86400)} days = {fmt(n['lifetime_orbits'])} orbits (first order)")
+    return [
+        ["magnet cone: rates a slowing member can be trapped at",
+         f"{fmt(lo)} to {fmt(hi)} deg/s (open and followed all along the orbit; ⟨|B|⟩ = {fmt(n['B_mean_T'] * 1e9)} nT, the field line "
+         f"turning at {fmt(n['Omega_b_rad_s'] * T / (2 * math.pi))} turns per orbit)",
+         "field_line_trap.magnet_cone (opens above sqrt(m |B| / (I_t - I_x))), ...turning_lock (above: the magnet "
+         "cannot turn its momentum with the field line)"],
+        [f"magnet cone at {fmt(n['rate_deg_s'])} deg/s (its largest lead sin(eps) along the orbit {fmt(n['sin_eps'])}, "
+         f"the target {CONE_SIN_EPS:g} or the band's bottom)",
+         f"beta = {fmt(n['beta_deg'])} deg",
+         "field_line_trap.magnet_cone"],
+        ["rod lock time (relative spin to 0)",
+         f"{fmt(n['lock_time_s'] / 3600)} h from s_rel = {fmt(n['s_rel_start_deg_s'])} deg/s (the start's spin about "
+         f"the magnet axis, {fmt(n['axial_spin_start_deg_s'])} deg/s, on this cone)",
+         "field_line_trap.magnet_cone.rod_lock_time, first order (checked in a frozen field: docs/findings-derived.md)"],
+        ["locked cone: lifetime after lock", life,
+         "field_line_trap.magnet_cone.locked_lifetime with ...turning_drain of the rods driven through the derived "
+         f"history (validation.locked_cone); {check}"],
+    ]

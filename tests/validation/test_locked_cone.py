@@ -147,3 +147,39 @@ def test_locked_cone_lifetime_against_a_run_to_its_end(measurement) -> None:
                 100 * sf["H_field_change_derived_per_orbit"] / fh["H_field"], "derived drain [% of start/orbit]")
     assert sm["closed_at_orbit"] is not None and sf["closed_at_orbit"] is None
     assert sm["lifetime_derived_orbits"] < sm["closed_at_orbit"]
+
+
+@pytest.mark.parametrize("change, reason", [
+    ({"satellite": {"inertia_kg_m2": [0.010, 0.012, 0.004]}}, "symmetric about its magnet axis"),
+    ({"satellite": {"inertia_kg_m2": [0.008, 0.008, 0.012]}}, "oblate"),
+    ({"rods": []}, "no rods"),
+])
+def test_cone_rows_do_not_apply_outside_the_premises(change: dict, reason: str) -> None:
+    import copy
+
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.locked_cone import LOCKED_CASE, cone_rows
+
+    raw = {**copy.deepcopy(LOCKED_CASE), **change}
+    rows = cone_rows(config_from_dict(raw))
+    assert len(rows) == 1 and rows[0][1].startswith("does not apply") and reason in rows[0][1]
+
+
+@pytest.mark.slow
+def test_cone_rows_of_the_2u_give_the_lock_time_and_the_lifetime() -> None:
+    """The report rows on the 2U (docs/passive.md's case, its 5 deg/s tumble as the start): the band of cone rates,
+    the rod lock time from the start's axial spin, and (limiting-loop rods) a finite first-order lifetime."""
+    import copy
+
+    from magstab.validation.cases.config import config_from_dict
+    from magstab.validation.locked_cone import cone_numbers
+    from magstab.validation.rod_model_spread import SPREAD_CASE
+
+    raw = copy.deepcopy(SPREAD_CASE)
+    for r in raw["rods"]:
+        r["hysteresis"] = "limiting-loop"
+    n = cone_numbers(config_from_dict(raw))
+    assert n["applies"]
+    lo, hi = n["band_deg_s"]
+    assert lo < n["rate_deg_s"] < hi and n["sin_eps"] < 1.0  # the target 0.3, or the band's bottom where it is above
+    assert n["lock_time_s"] > 0 and n["lifetime_s"] is not None and n["lifetime_s"] > 0
