@@ -46,6 +46,15 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
   and the power ``V_rod W_loop |s_rel| / (2 pi)`` (``...rod_power``; exactly ``s_rel tau_x``); the axial spin falls at
   a constant rate (``...rod_axial_spin_rate``), the momentum along B is kept, ``s_rel`` moves at ``...rod_lock_factor``
   times that rate along the steady precessions, and reaches 0 in the finite ``...rod_lock_time``.
+- ``field_line_trap.magnet_cone.locked_*``: the locked cone (``s_rel = 0``) along an orbit whose ``|B|`` changes
+  slowly follows the steady precession that the kept ``omega_ax`` and ``H_field`` define (``...locked_*_response``,
+  per ``d ln|B|``); on that family ``dE/d|B| = -m u`` (``...locked_energy_gradient``), so in a field of fixed
+  direction the rods' loss is paid by the orbiting field and the cone does not drain;
+- ``field_line_trap.magnet_cone.turning_*``: a turning field line needs the cone's axis to lead it by
+  ``sin eps = H_field Omega_b / (m u |B|)`` (``...turning_offset``; impossible above ``...turning_lock``), the field
+  then circles the cone axis in the body at the precession rate (``...turning_rod_amplitude``), and the rods' mean
+  torque about the turning axis drains ``H_field`` (``...turning_drain``, ``...turning_energy_drain``) until the cone
+  closes at ``H_field = I_x omega_ax`` (``...locked_lifetime``).
 
 Small parameters: ``Omega/omega`` (the cone angle) and ``m_max |B| / (J omega^2)`` (the change of the spin
 over one turn).

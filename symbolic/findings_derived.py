@@ -252,8 +252,90 @@ points: {_m(rc + 'flatley-henretty.40.power_endpoint_ratio', '.3g')}), outside t
 nutates over {_m(rc + 'flatley-henretty.40.beta_range_deg', '.2g')}° there (against
 {_m(rc + 'flatley-henretty.2.beta_range_deg', '.2g')}° with 2 rods) and the rods' stored energy swings with it, outside
 the premise of a state near the steady precession; its axial rate still agrees
-({_m(rc + 'flatley-henretty.40.axial_rate_ratio', '.4g')}). Not done: the lifetime of the 100-day 2U's stalled members
-(docs/passive.md) from these formulas, and the drain of the `s_rel = 0` cone by the nutation and the field's turning.
+({_m(rc + 'flatley-henretty.40.axial_rate_ratio', '.4g')}). What drains the `s_rel = 0` cone is the next paragraph.
+
+{_locked()}"""
+
+
+def _ratio(num: str, den: str) -> str:
+    """``num / den`` of two recorded measurements, two digits."""
+    try:
+        return f"{MEAS.value(num) / MEAS.value(den):.2g}"
+    except KeyError:
+        return "(not recorded)"
+
+
+def _locked() -> str:
+    """The locked cone along an orbit: adiabatic following, what pays the rods, the turning's drain, the lifetime."""
+    lc = "locked_cone."
+    fh, ll = lc + "flatley-henretty.", lc + "limiting-loop."
+    return f"""**The locked cone along an orbit: what the rods take after the lock, and the cone's lifetime.** Along a real
+orbit `|B|` and the field direction change (on the 2U of docs/passive.md, 600 km at 97.8°, `|B|` between the equator's and
+about twice that at the poles, twice per orbit, and the field line turning about twice per orbit). Premises, outside which nothing is claimed: the body
+symmetric about its magnet axis, rods across it, the orbit's changes slow against the precession and the nutation
+(adiabatic), the rods' torque small against the magnet's.
+
+- `|B|` alone (a field of fixed direction): the magnet keeps `omega_ax`, any dipole torque keeps the momentum along the
+  field line `H_field`, so the cone follows the steady precession those two define at each `|B|`:
+  `d omega_p/d ln|B|` = `{_expr('field_line_trap.magnet_cone.locked_precession_response')}`,
+  `d cos beta/d ln|B|` = `{_expr('field_line_trap.magnet_cone.locked_cone_response')}` and
+  `d s_rel/d ln|B|` = `{_expr('field_line_trap.magnet_cone.locked_spin_response')}` at `s_rel = 0`
+  (`...magnet_cone.locked_*_response`): the locked cone does not stay locked; `s_rel` swings with `ln|B|` and the field's
+  transverse part sweeps to and fro across the rods (on the 2U by more than a radian: not a small excursion, so the
+  rod models are driven through the derived history, `validation.locked_cone`, rather than given an amplitude). On that
+  family `dE/d|B|` = `{_expr('field_line_trap.magnet_cone.locked_energy_gradient')}` (`...locked_energy_gradient`):
+  the satellite's energy is a function of `(omega_ax, H_field, |B|)`, so in a field of fixed direction the rods' loss is
+  paid by the orbiting field, not by the satellite, and the locked cone does not drain at this order.
+- The field's turning at `Omega_b`: the momentum `H_field b_hat` must turn with the field line, which the magnet's torque
+  averaged over the precession, `m u (c x B)` (c the cone's axis), does when the cone's axis leads the field line by
+  `sin eps` = `{_expr('field_line_trap.magnet_cone.turning_offset')}` (`...turning_offset`); a cone that would need
+  more, `Omega_b` above `{_expr('field_line_trap.magnet_cone.turning_lock')}` (`...turning_lock`), does not follow the
+  field and the magnet swings through all angles (the 2U at 8 deg/s: the check refuses to start). In the body the
+  field line then circles the cone axis once per precession period, so each rod also sees a sinusoid of amplitude
+  `{_expr('field_line_trap.magnet_cone.turning_rod_amplitude')}` (`...turning_rod_amplitude`), many times per orbit.
+- The drain: the rods' torque is across `B`, but its mean component `tau_turn` about the turning axis tips the cone
+  along the turning, and then `dH_field/dt` = `{_expr('field_line_trap.magnet_cone.turning_drain')}`
+  (`...turning_drain`), the satellite's energy falling at `omega_p` times that (`dE/dH_field = omega_p`, checked;
+  `...turning_energy_drain`). The cone closes (`beta -> 0`, the magnet on the field line spinning about it) at
+  `H_field = I_x omega_ax`: the lifetime, to first order, `{_expr('field_line_trap.magnet_cone.locked_lifetime')}`
+  (`...locked_lifetime`).
+
+Check (`tests/validation/test_locked_cone.py`): the responses against Newton's solution of the steady precession at
+`|B| (1 +- h)` (central differences, 1e-6), and full runs of the 2U (`validation.locked_cone.LOCKED_CASE`: docs/passive.md's
+2U without its tumble, RK4 1 s) started on the locked cone at {_m(lc + 'start_beta_deg', '.3g')}° (the cone of 2.2 deg/s
+in the field at `t = 0`, precessing at {_m(lc + 'omega_p_deg_s', '.3g')} deg/s, the relative spin
+{_m(lc + 'start_s_rel_deg_s', '.3g')} deg/s whose derived orbit mean of `s_rel` is zero, the axis leading the field
+line by `eps`). The magnet-to-field angle over orbits 2-6 spans {_m(fh + 'beta_min_deg', '.3g')}-{_m(fh + 'beta_max_deg', '.3g')}°
+with flatley-henretty rods and {_m(ll + 'beta_min_deg', '.3g')}-{_m(ll + 'beta_max_deg', '.3g')}° with the limiting loop,
+against {_m(fh + 'beta_min_derived_deg', '.3g')}-{_m(fh + 'beta_max_derived_deg', '.3g')}° derived. The rods' intake per orbit (orbits 2-6,
+least-squares slope of the ledger's `int B.dm`; tolerance 35 %, fixed before the 6-orbit comparison but after a preview
+of the first three orbits of the same runs, which already showed the limiting loop's shortfall) is {_m(fh + 'intake_uJ_per_orbit', '.3g')} µJ against
+{_m(fh + 'intake_derived_uJ_per_orbit', '.3g')} µJ derived for flatley-henretty (ratio {_m(fh + 'intake_ratio', '.3g')},
+within it; the `|B|` sweep alone {_m(fh + 'intake_sweep_only_uJ_per_orbit', '.3g')} µJ) and {_m(ll + 'intake_uJ_per_orbit', '.3g')}
+against {_m(ll + 'intake_derived_uJ_per_orbit', '.3g')} µJ for the limiting loop (ratio {_m(ll + 'intake_ratio', '.3g')}:
+**the derivation over-predicts the limiting loop's loss, outside the tolerance, not asserted**; its measured swing of the
+angle is also narrower than derived: the rods' own torque, outside the premise, may damp part of the circling). The
+satellite's energy has no measurable trend with flatley-henretty rods ({_m(fh + 'energy_change_uJ_per_orbit', '.2g')} µJ
+per orbit against a swing of {_m(fh + 'energy_swing_uJ', '.2g')} µJ, `H_field` {_m(fh + 'H_field_change_pct_per_orbit', '.2g')} %
+per orbit), and falls at {_m(ll + 'energy_change_uJ_per_orbit', '.2g')} µJ per orbit with the limiting loop, `H_field` at
+{_m(ll + 'H_field_change_pct_per_orbit', '.2g')} % per orbit. The axial spin rises at first (orbit 1:
+{_m(fh + 'omega_ax_change_orbit1_deg_s', '.2g')} deg/s measured, {_m(fh + 'omega_ax_change_orbit1_derived_deg_s', '.2g')}
+deg/s from the driven rods' axial impulse, flatley-henretty) and then stops rising (orbit 6:
+{_m(fh + 'omega_ax_change_orbit6_deg_s', '.2g')} deg/s): the derived history holds `omega_ax`, so this feedback (the rods'
+spin-up against their drag on the drift it causes) is not in it.
+
+The lifetime, run to its end (40 orbits, `test_locked_cone_lifetime_against_a_run_to_its_end`): with limiting-loop rods the
+cone closes (an orbit's largest angle below 10°) at orbit {_m(ll + 'closed_at_orbit', '.3g')}, where `...locked_lifetime`
+with the derived drain at the start gives {_m(ll + 'lifetime_derived_orbits', '.3g')} orbits: **short by a factor of
+{_ratio(ll + 'closed_at_orbit', ll + 'lifetime_derived_orbits')}**, the same over-prediction as the loss (derived drain {_m(ll + 'H_field_change_derived_pct_per_orbit', '.2g')} % of
+`H_field` per orbit, measured over orbits 2-40 {_m(ll + 'H_field_change_pct_per_orbit_40', '.2g')} %). With
+flatley-henretty rods the cone does not close in 40 orbits; the derived drain
+({_m(fh + 'H_field_change_derived_pct_per_orbit', '.2g')} % per orbit, lifetime {_m(fh + 'lifetime_derived_orbits', '.3g')}
+orbits) and the measured ({_m(fh + 'H_field_change_pct_per_orbit_40', '.2g')} % per orbit over orbits 2-40) are both too
+small to compare: by the derivation a minor-loop rod's locked cone outlasts the runs by far, consistent with the slow
+members of the 2U's 100-day ensemble ending on a cone (docs/passive.md). The passive report gives, for a case that can enter the cone,
+the band of cone rates, the rod lock time and this first-order lifetime, with the check's numbers beside it
+(`validation.locked_cone.cone_rows`; "does not apply" with the reason outside the premises).
 """
 
 

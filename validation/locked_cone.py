@@ -1,19 +1,20 @@
-"""The locked magnet cone (``s_rel = 0`` on average) along an orbit whose ``|B|`` changes: derived against a full run.
+"""The locked magnet cone (``s_rel = 0`` on average) along an orbit: derived against full runs.
 
 After the rods have drained the relative spin (``field_line_trap.magnet_cone.rod_lock_time``) a body symmetric
 about its magnet axis precesses about the field line with the magnet on a cone.  Along a real orbit ``|B|``
-changes (by about 2 twice per orbit on a polar dipole orbit): the magnet keeps the axial spin ``omega_ax``
-(``...axial_spin_rate = 0``) and the momentum along the field line ``H_field`` (its torque is across ``B``), so the
-state follows the steady precession that those two and the instantaneous ``|B|`` define
-(``field_line_trap.magnet_cone.locked_*``: adiabatic, orbital rate << precession rate).  The relative spin then
-swings with ``|B|`` (``...locked_spin_response``), and the field's transverse part sweeps across the rods.
+changes: the magnet keeps the axial spin ``omega_ax`` (``...axial_spin_rate = 0``) and every dipole torque the
+momentum along the field line ``H_field``, so the cone follows the steady precession that those two and the
+instantaneous ``|B|`` define (``field_line_trap.magnet_cone.locked_*``: adiabatic), and the field's transverse part
+sweeps to and fro across the rods (``...locked_spin_response``).  The field line also turns: the cone's axis must
+lead it (``...turning_offset``; not possible above ``...turning_lock``), the field line then circles that axis in the
+body at the precession rate (``...turning_rod_amplitude``), and the rods' mean torque about the turning axis drains
+``H_field`` (``...turning_drain``) until the cone closes (``...locked_lifetime``).
 
-:func:`adiabatic_history` follows that steady precession along a sampled ``|B(t)|``; :func:`locked_cone_run` starts
-a full run of the 2U (:data:`LOCKED_CASE`) on the locked state (the orbit mean of the derived ``s_rel`` zero) and
-compares per orbit: the body-frame field's sweep across the rods and the magnet-to-field angle with the derived
-history, the rods' intake from the energy ledger with the loss of the same rod models driven through the derived
-field history (:func:`magstab.numeric.loop_work.drive`), and where the energy comes from (the satellite, or the
-orbiting field: ``field_line_trap.magnet_cone.locked_orbit_energy_change``).
+:func:`adiabatic_history` follows the steady precession along a sampled ``|B(t)|``; :func:`locked_cone_run` starts a
+full run of the 2U (:data:`LOCKED_CASE`) on the locked state and compares per orbit the magnet-to-field angle, the
+rods' intake (energy ledger) with the loss of the same rod models driven through the derived field history
+(:func:`magstab.numeric.loop_work.drive`), where the energy comes from (the satellite or the orbiting field), the
+axial spin's and ``H_field``'s changes, and the cone's lifetime; :func:`cone_rows` gives the passive report's rows.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["LOCKED_CASE", "CLOSED_DEG", "CONE_SIN_EPS", "cone_numbers", "cone_rows", "adiabatic_history", "locked_start_spin", "locked_cone_run", "locked_cone_of",
-           "locked_cone_table", "derived_rod_loss"]
+           "locked_cone_table", "locked_cone_markdown", "derived_rod_loss"]
 
 #: The 2U of docs/passive.md (rod_model_spread's design case) without its tumble: the start is set by
 #: :func:`locked_cone_run`.
@@ -198,14 +199,17 @@ def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.
     """Full run started on the locked cone; per orbit measured against the derived history.
 
     The start: the steady precession at the ``s_rel = 0`` cone's angle of ``rate_deg_s`` in the field at
-    ``t = 0``, with the relative spin :func:`locked_start_spin` (the derived orbit mean of ``s_rel`` zero).
-    Derived from the run's own ``|B(t)|`` (attitude-independent) by :func:`adiabatic_history`: the magnet-to-field
-    angle, the body-frame azimuth of the field about the magnet axis ``psi(t) = psi(0) - int s_rel dt`` and the field
-    along each rod ``|B| sin(beta) cos(psi - alpha_rod)/mu0``; the rods' loss per orbit by :func:`derived_rod_loss`.
+    ``t = 0``, with the relative spin :func:`locked_start_spin` (the derived orbit mean of ``s_rel`` zero), about a
+    cone axis that leads the field line by ``field_line_trap.magnet_cone.turning_offset``. Derived from the run's own
+    ``|B(t)|`` and field-line turning (both attitude-independent): the cone axis in the body by
+    :func:`adiabatic_history` (angle from the magnet axis, azimuth ``psi(0) - int s_rel dt``), the field line circling
+    it at the body's rate about it with radius ``eps``, the field along each rod, and from the rod models driven
+    through it (:func:`derived_rod_loss`) the loss, the axial impulse and the drain of ``H_field``
+    (``...turning_drain``) per orbit, with ``...locked_lifetime``.
     Measured: the same angles from the run, and from the energy ledger per orbit the rods' intake
     (``int B.dm``), the rods' torque work on the satellite, the orbiting field's work on the magnet and on the rods,
     and the change of the satellite's energy (kinetic + magnet's), with ``omega_ax`` and ``H_field`` at each orbit's
-    end.
+    end; ``summary`` has the least-squares rates over orbits 2..N.
 
     Parameters
     ----------
@@ -231,8 +235,9 @@ def locked_cone_run(hysteresis: str = "flatley-henretty", rate_deg_s: float = 2.
         ``rows`` (per orbit: ``intake_J``, ``intake_derived_J``, ``rods_work_J``, ``field_on_magnet_J``,
         ``field_on_rods_J``, ``energy_change_J``, ``omega_ax_deg_s``, ``H_field``, ``psi_sweep_deg`` and
         ``psi_sweep_derived_deg`` (range of the azimuth over the orbit), ``beta_range_deg`` and its derived),
-        ``beta_rms_error_deg``, ``psi_rms_error_deg`` (whole run), the start and the premise's ratio
-        ``Omega_b/omega_p``.
+        ``summary`` (orbits 2..N: measured and derived intake, energy, ``omega_ax`` and ``H_field`` rates, the derived
+        lifetime and the orbit the measured cone closes at), ``beta_rms_error_deg``, ``psi_rms_error_deg`` (whole
+        run), the start and the premise's ratio ``Omega_b/omega_p``.
     """
     raw = copy.deepcopy(case or LOCKED_CASE)
     raw["rods"] = [{**r, "hysteresis": hysteresis} for r in raw["rods"]]
@@ -677,3 +682,55 @@ def cone_rows(cfg: Any) -> list[list[str]]:
          "field_line_trap.magnet_cone.locked_lifetime with ...turning_drain of the rods driven through the derived "
          f"history (validation.locked_cone); {check}"],
     ]
+
+
+def locked_cone_markdown(orbits: int = 6, long_orbits: int = 40) -> str:
+    """The docs/passive.md block: the 2U on the locked cone, per orbit, and the cone's lifetime run to its end.
+
+    Parameters
+    ----------
+    orbits : int
+        Length of the per-orbit comparison [orbits].
+    long_orbits : int
+        Length of the lifetime runs [orbits].
+    """
+    from magstab.validation.document import fmt
+
+    models = ("flatley-henretty", "limiting-loop")
+    res = [locked_cone_run(m, orbits=orbits) for m in models]
+    r0 = res[0]
+    lines = [f"The 2U above without its tumble, started on the locked cone at {fmt(r0['start_beta_deg'])} deg (the cone "
+             f"of {fmt(r0['rate_deg_s'])} deg/s in the field at t = 0, precessing at {fmt(r0['omega_p_deg_s'])} deg/s, "
+             f"relative spin {fmt(r0['start_s_rel_deg_s'])} deg/s, the axis leading the field line), RK4 at 1 s; derived: "
+             "the steady precession the kept axial spin and momentum along the field define at each |B|, the field line "
+             "circling the cone axis by field_line_trap.magnet_cone.turning_offset, and the same rod model driven through "
+             "that field history (`python -m magstab.validation.locked_cone docs/passive.md`).", "",
+             locked_cone_table(res), ""]
+    for m, r in zip(models, res):
+        sm = r["summary"]
+        lines.append(f"- {m}, orbits 2-{orbits}: rods' intake {fmt(1e6 * sm['intake_per_orbit_J'])} uJ per orbit "
+                     f"against {fmt(1e6 * sm['intake_derived_per_orbit_J'])} uJ derived (ratio "
+                     f"{fmt(sm['intake_per_orbit_J'] / sm['intake_derived_per_orbit_J'])}); the satellite's energy "
+                     f"{fmt(1e6 * sm['energy_change_per_orbit_J'])} uJ per orbit (swing {fmt(1e6 * sm['energy_swing_J'])} uJ); "
+                     f"momentum along the field line {fmt(100 * sm['H_field_change_per_orbit'] / r['H_field'])} % per orbit "
+                     f"(derived {fmt(100 * sm['H_field_change_derived_per_orbit'] / r['H_field'])} %).")
+    for m in models:
+        lr = locked_cone_run(m, orbits=long_orbits, every=10)["summary"]
+        closed = lr["closed_at_orbit"]
+        life = lr["lifetime_derived_orbits"]
+        lines.append(f"- {m}, {long_orbits} orbits: the cone "
+                     + (f"closes (largest angle below {CLOSED_DEG:g} deg) at orbit {closed}" if closed is not None
+                        else "does not close")
+                     + "; derived lifetime (field_line_trap.magnet_cone.locked_lifetime) "
+                     + ("undefined (no drain)" if life is None else f"{fmt(life)} orbits") + ".")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":  # python -m magstab.validation.locked_cone docs/passive.md
+    import sys
+    from pathlib import Path
+
+    from magstab.numeric.loop_work import render_blocks
+
+    page = Path(sys.argv[1])
+    page.write_text(render_blocks(page.read_text(), {"locked-cone": locked_cone_markdown}))
