@@ -183,3 +183,16 @@ def test_cone_rows_of_the_2u_give_the_lock_time_and_the_lifetime() -> None:
     lo, hi = n["band_deg_s"]
     assert lo < n["rate_deg_s"] < hi and n["sin_eps"] < 1.0  # the target 0.3, or the band's bottom where it is above
     assert n["lock_time_s"] > 0 and n["lifetime_s"] is not None and n["lifetime_s"] > 0
+
+
+@pytest.mark.slow
+def test_the_locked_cone_block_of_docs_passive_is_current() -> None:
+    from pathlib import Path
+
+    from magstab.numeric.loop_work import render_blocks
+    from magstab.validation.locked_cone import locked_cone_markdown
+
+    page = Path(__file__).resolve().parents[2] / "docs" / "passive.md"
+    text = page.read_text()
+    assert render_blocks(text, {"locked-cone": locked_cone_markdown}) == text, \
+        "run: python -m magstab.validation.locked_cone docs/passive.md"
