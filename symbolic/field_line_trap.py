@@ -53,8 +53,9 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
 - ``field_line_trap.magnet_cone.turning_*``: a turning field line needs the cone's axis to lead it by
   ``sin eps = H_field Omega_b / (m u |B|)`` (``...turning_offset``; impossible above ``...turning_lock``), the field
   then circles the cone axis in the body at the precession rate (``...turning_rod_amplitude``), and the rods' mean
-  torque about the turning axis drains ``H_field`` (``...turning_drain``, ``...turning_energy_drain``) until the cone
-  closes at ``H_field = I_x omega_ax`` (``...locked_lifetime``).
+  torque about the turning axis drains ``H_field`` (``...turning_drain``, ``...turning_energy_drain``), which slows
+  the precession and narrows the cone (``...locked_drain_*_response``) until it closes at ``H_field = I_x omega_ax``
+  (``...locked_lifetime``).
 
 Small parameters: ``Omega/omega`` (the cone angle) and ``m_max |B| / (J omega^2)`` (the change of the spin
 over one turn).
@@ -500,6 +501,9 @@ def _locked_results() -> list[Result]:
     if sp.simplify(dEH - w_p) != 0:
         raise ArithmeticError(f"dE/dH_field = {dEH}, not omega_p")
     e_drain = sp.simplify(dEH * drain)
+    # what the drain does to the cone (at the lock): d omega_p/dH_field and d cos(beta)/dH_field at fixed omega_ax, |B|
+    drain_wp = sp.factor(sp.simplify(dF[dwp].subs(B_mag, mB).subs(lock)))
+    drain_u = sp.factor(sp.simplify(dF[du].subs(B_mag, mB).subs(lock)))
     # the cone closes (beta -> 0, the magnet on the field line spinning about it) where the momentum along B is the
     # axial one: the momentum relation at u = 1
     H_close = sp.solve(F2.subs(u, 1), H_f)[0]
@@ -550,6 +554,13 @@ def _locked_results() -> list[Result]:
             "dE/dt of the satellite (kinetic + the magnet's -m.B) from that drain: dE/dH_field = omega_p along the "
             "steady family at fixed omega_ax and |B| (checked in the derivation: the precession angle is conjugate to "
             "the momentum along B)."), assumptions=turn),
+        Result("field_line_trap.magnet_cone.locked_drain_precession_response", drain_wp, note=(
+            "d omega_p / d H_field of the locked cone at fixed omega_ax and |B| (the steady family): positive for a "
+            "prolate body, so the drain (...turning_drain < 0) slows the precession."), assumptions=turn),
+        Result("field_line_trap.magnet_cone.locked_drain_cone_response", drain_u, note=(
+            "d cos(beta) / d H_field at fixed omega_ax and |B|: negative for a prolate body, so as the drain takes "
+            "H_field the cone narrows (beta falls) until it closes on the field line at H_field = I_x omega_ax "
+            "(...locked_lifetime); it does not widen."), assumptions=turn),
         Result("field_line_trap.magnet_cone.locked_lifetime", life, note=(
             "Time for the locked cone to close (beta -> 0: the magnet on the field line, spinning about it at "
             "omega_ax; the momentum relation at u = 1 gives H_field = I_x omega_ax there) under ...turning_drain, to "

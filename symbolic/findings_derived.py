@@ -296,7 +296,11 @@ symmetric about its magnet axis, rods across it, the orbit's changes slow agains
 - The drain: the rods' torque is across `B`, but its mean component `tau_turn` about the turning axis tips the cone
   along the turning, and then `dH_field/dt` = `{_expr('field_line_trap.magnet_cone.turning_drain')}`
   (`...turning_drain`), the satellite's energy falling at `omega_p` times that (`dE/dH_field = omega_p`, checked;
-  `...turning_energy_drain`). The cone closes (`beta -> 0`, the magnet on the field line spinning about it) at
+  `...turning_energy_drain`). Along the family at fixed `omega_ax` and `|B|`, `d omega_p/dH_field` =
+  `{_expr('field_line_trap.magnet_cone.locked_drain_precession_response')}` and `d cos beta/dH_field` =
+  `{_expr('field_line_trap.magnet_cone.locked_drain_cone_response')}` at the lock (positive and negative for a prolate
+  body): the drain slows the precession and narrows the cone, it does not widen it. The cone closes (`beta -> 0`, the
+  magnet on the field line spinning about it) at
   `H_field = I_x omega_ax`: the lifetime, to first order, `{_expr('field_line_trap.magnet_cone.locked_lifetime')}`
   (`...locked_lifetime`).
 

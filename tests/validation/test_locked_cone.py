@@ -46,6 +46,32 @@ def test_locked_responses_are_the_numerical_following(beta_deg: float) -> None:
         _value("field_line_trap.magnet_cone.locked_energy_gradient", m_mag=M, u_cone=u), rel=1e-6)
 
 
+@pytest.mark.parametrize("beta_deg", [30.0, 55.0, 75.0])
+def test_the_drain_narrows_the_cone_as_the_numerical_following_does(beta_deg: float) -> None:
+    """Independent route: Newton at H_field (1 +- h), omega_ax and |B| held, against ...locked_drain_*_response; and a
+    drain all the way to H_field = I_x omega_ax closes the cone (cos beta -> 1)."""
+    u = math.cos(math.radians(beta_deg))
+    B = 3e-5
+    w_p = math.sqrt(M * B / ((I_T - I_X) * u))
+    w_ax = w_p * u
+    H_f = I_X * w_ax * u + I_T * w_p * (1 - u * u)
+    h = 1e-6 * H_f
+    out = [adiabatic_history(I_X, I_T, M, w_ax, H, np.array([B]), u, w_p) for H in (H_f - h, H_f + h)]
+    kw = {"omega_p": w_p, "u_cone": u, "I_x": I_X, "I_t": I_T}
+    d_wp = (out[1][1][0] - out[0][1][0]) / (2 * h)
+    d_u = (out[1][0][0] - out[0][0][0]) / (2 * h)
+    assert d_wp == pytest.approx(_value("field_line_trap.magnet_cone.locked_drain_precession_response", **kw), rel=1e-5)
+    assert d_u == pytest.approx(_value("field_line_trap.magnet_cone.locked_drain_cone_response", **kw), rel=1e-5)
+    assert d_wp > 0 > d_u
+    # follow the drain in small steps towards I_x omega_ax: cos beta rises towards 1
+    Hs = np.linspace(H_f, I_X * w_ax * (1 + 1e-3), 400)
+    uu, wp = u, w_p
+    for H in Hs:
+        uu_a, wp_a, _ = adiabatic_history(I_X, I_T, M, w_ax, float(H), np.array([B]), uu, wp)
+        uu, wp = float(uu_a[0]), float(wp_a[0])
+    assert uu > 0.99
+
+
 def test_turning_lock_is_where_the_offset_reaches_a_right_angle() -> None:
     kw = {"H_field": 4e-4, "m_mag": M, "u_cone": 0.6, "B_mag": 2.5e-5}
     lock = _value("field_line_trap.magnet_cone.turning_lock", **kw)
