@@ -317,8 +317,14 @@ of the first three orbits of the same runs, which already showed the limiting lo
 {_m(fh + 'intake_derived_uJ_per_orbit', '.3g')} µJ derived for flatley-henretty (ratio {_m(fh + 'intake_ratio', '.3g')},
 within it; the `|B|` sweep alone {_m(fh + 'intake_sweep_only_uJ_per_orbit', '.3g')} µJ) and {_m(ll + 'intake_uJ_per_orbit', '.3g')}
 against {_m(ll + 'intake_derived_uJ_per_orbit', '.3g')} µJ for the limiting loop (ratio {_m(ll + 'intake_ratio', '.3g')}:
-**the derivation over-predicts the limiting loop's loss, outside the tolerance, not asserted**; its measured swing of the
-angle is also narrower than derived: the rods' own torque, outside the premise, may damp part of the circling). The
+**the derivation over-predicts the limiting loop's loss, outside the tolerance, not asserted**). Where it is off: the
+circling itself. The part of the magnet-to-field angle that changes within a precession period has an amplitude of
+{_m(fh + 'circling_deg', '.3g')}° (flatley-henretty) and {_m(ll + 'circling_deg', '.3g')}° (limiting loop) against
+{_m(fh + 'circling_derived_deg', '.3g')}° in the derived history: the first-order lead overstates the circling by a
+factor of {_ratio(fh + 'circling_derived_deg', fh + 'circling_deg')} even where the rods hardly act, more with the limiting
+loop, whose loss is about linear in the amplitude. A likely cause, not derived: with the field off the cone's axis the
+magnet's torque about that axis makes the precession non-uniform, which shifts the magnet's mean direction at the same
+order as the lead (the balance above takes it as `u c`). The
 satellite's energy has no measurable trend with flatley-henretty rods ({_m(fh + 'energy_change_uJ_per_orbit', '.2g')} µJ
 per orbit against a swing of {_m(fh + 'energy_swing_uJ', '.2g')} µJ, `H_field` {_m(fh + 'H_field_change_pct_per_orbit', '.2g')} %
 per orbit), and falls at {_m(ll + 'energy_change_uJ_per_orbit', '.2g')} µJ per orbit with the limiting loop, `H_field` at

@@ -385,7 +385,15 @@ def locked_cone_of(cfg: Any, rate_deg_s: float, orbits: int, every: int = 2) -> 
                      "sin_eps_mean": float(np.mean(sin_eps[sel]))})
     win = t >= T  # orbits 2..N: the rods out of their virgin state
     n_w = orbits - 1
+    # the circling's size: the part of beta that changes within a precession period (beta minus its running mean over
+    # one period), its amplitude sqrt(2) x rms, measured and derived (the derived circling's radius is eps)
+    n_p = max(3, int(round(2 * math.pi / float(np.mean(wp_d)) / (t[1] - t[0]))))
+    fast_amp = []
+    for v in (beta, beta_d):
+        f = (v - np.convolve(v, np.ones(n_p) / n_p, mode="same"))[n_p:-n_p]
+        fast_amp.append(float(math.sqrt(2.0) * np.std(f[t[n_p:-n_p] >= T])))
     summary = {
+        "circling_amplitude_deg": fast_amp[0], "circling_amplitude_derived_deg": fast_amp[1],
         # the least-squares slope averages the rods' stored energy (which swings with the field) out
         "intake_per_orbit_J": float(np.polyfit(t[win], intake[win], 1)[0] * T),
         "intake_derived_per_orbit_J": float(np.mean(loss[1:])),

@@ -135,6 +135,10 @@ def test_locked_cone_rods_intake_against_the_derived_loss(measurement) -> None:
         measurement(key + "H_field_change_pct_per_orbit", 100 * sm["H_field_change_per_orbit"] / r["H_field"],
                     "orbits 2-6: slope of the momentum along the field line [% of the start per orbit]")
         measurement(key + "sin_eps_max", r["turning_over_lock"], "largest derived sin(eps) along the run")
+        measurement(key + "circling_deg", sm["circling_amplitude_deg"],
+                    "orbits 2-6: amplitude of beta's change within a precession period [deg]")
+        measurement(key + "circling_derived_deg", sm["circling_amplitude_derived_deg"],
+                    "the same of the derived history (the lead eps) [deg]")
         assert r["Omega_b_over_omega_p"] < 0.1  # the adiabatic premise holds on this case
     measurement("locked_cone.start_beta_deg", r["start_beta_deg"], "the start's cone angle [deg]")
     measurement("locked_cone.start_s_rel_deg_s", r["start_s_rel_deg_s"], "the start's relative spin [deg/s]")
