@@ -664,9 +664,9 @@ def cone_rows(cfg: Any) -> list[list[str]]:
         return [[name, f"does not apply: {n['reason']}", "field_line_trap.magnet_cone.*"]]
     lo, hi = n["band_deg_s"]
     T = n["orbit_period_s"]
-    check = (f"checked on the 2U of docs/passive.md: the derived drain is "
-             f"{1 / measured.value('locked_cone.limiting-loop.intake_ratio'):.2g} x the full run's for limiting-loop "
-             f"rods (lifetime {measured.text('locked_cone.limiting-loop.lifetime_derived_orbits', '.3g')} orbits "
+    check = (f"checked on the 2U of docs/passive.md: the derived rods' loss is "
+             f"{1 / measured.value('locked_cone.limiting-loop.intake_ratio'):.2g} x the full run's intake for "
+             f"limiting-loop rods (lifetime {measured.text('locked_cone.limiting-loop.lifetime_derived_orbits', '.3g')} orbits "
              f"derived, the cone closes at orbit {measured.text('locked_cone.limiting-loop.closed_at_orbit', '.3g')}); "
              "docs/findings-derived.md")
     life = ("does not end at this order: the derived drain of the momentum along the field line does not shorten the "
