@@ -77,52 +77,49 @@ def test_an_interrupted_piece_is_not_run_not_failed(tmp_path: Path, monkeypatch:
     assert not list(tmp_path.glob("derive-check-*.ok"))
 
 
+class _Done:
+    returncode, stdout, stderr = 0, "derive --check: 157 results in 9 groups match the committed artifacts", ""
+
+
+def _quick_job(folder: Path, lines: list[str], **kw) -> V.ValidationOutcome:
+    """A tiny validate job of one short scenario, no experiments, progress lines into ``lines``."""
+    return V.validate(folder, quick=kw.pop("quick", True), scenarios=["bdot-polar-75-direct"], run_orbits=0.05,
+                      experiments=[], pictures=False, workers=1, progress=lines.append, **kw)
+
+
 def test_a_job_whose_check_is_not_reused_runs_it_as_a_step_and_records_it(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     marker = tmp_path / "marker.ok"
     monkeypatch.setattr(V, "_derive_marker", lambda fp: marker)  # never the real cache's record
     monkeypatch.setattr(V, "_recorded_check", lambda t0: None)  # as if the committed record were stale
     calls: list[list[str]] = []
-
-    class Done:
-        returncode, stdout, stderr = 0, "derive --check: 157 results in 9 groups match the committed artifacts", ""
-
-    monkeypatch.setattr(V.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or Done())
+    monkeypatch.setattr(V.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or _Done())
     lines: list[str] = []
-    res = V.validate(tmp_path / "v", quick=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
-                     pictures=False, workers=1, progress=lines.append)
+    res = _quick_job(tmp_path / "v", lines)
     assert res.exit_code == 0 and res.failures == [] and len(calls) == 1 and calls[0][-2:] == ["derive", "--check"]
     import json
 
     dc = json.loads((tmp_path / "v" / "summary.json").read_text())["derive_check"]
     assert dc["ok"] and dc["pieces"] == 1 and "157 results" in dc["output"] and marker.is_file()
     assert any("derive --check of all groups: ok" in m for m in lines)
-    again = V.validate(tmp_path / "w", quick=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
-                       pictures=False, workers=1, progress=lines.append)
+    again = _quick_job(tmp_path / "w", lines)
     assert again.exit_code == 0 and len(calls) == 1  # --quick: the recorded check is reused
 
 
 def test_quick_trusts_the_committed_record_and_rederive_and_full_regenerate(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(V, "_derive_marker", lambda fp: tmp_path / "absent.ok")  # no machine marker
     calls: list[list[str]] = []
-
-    class Done:
-        returncode, stdout, stderr = 0, "derive --check: 157 results in 9 groups match the committed artifacts", ""
-
-    monkeypatch.setattr(V.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or Done())
+    monkeypatch.setattr(V.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or _Done())
     lines: list[str] = []
-    res = V.validate(tmp_path / "v", quick=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
-                     pictures=False, workers=1, progress=lines.append)
+    res = _quick_job(tmp_path / "v", lines)
     import json
 
     dc = json.loads((tmp_path / "v" / "summary.json").read_text())["derive_check"]
     assert res.exit_code == 0 and not [c for c in calls if "derive" in c] and dc["recorded"] and "magstab derive" in dc["output"]
     assert any("not regenerated" in m for m in lines)
-    V.validate(tmp_path / "w", quick=False, scenarios=["bdot-polar-75-direct"], run_orbits=0.05, experiments=[],
-               pictures=False, workers=1, progress=lines.append)
+    _quick_job(tmp_path / "w", lines, quick=False)
     derives = [c for c in calls if "derive" in c]  # (the full job may also compile: gcc runs through subprocess)
     assert derives and all(c[-2:] == ["derive", "--check"] for c in derives)  # --full: always regenerated
     n = len(derives)
-    V.validate(tmp_path / "x", quick=True, rederive=True, scenarios=["bdot-polar-75-direct"], run_orbits=0.05,
-               experiments=[], pictures=False, workers=1, progress=lines.append)
+    _quick_job(tmp_path / "x", lines, rederive=True)
     assert len([c for c in calls if "derive" in c]) == n + 1  # --quick --rederive: regenerated too
