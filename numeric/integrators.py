@@ -107,6 +107,21 @@ def samples_per_call(steps_per_sample: int) -> int:
     """
     return int(min(4096, max(SAMPLES_PER_CALL, -(-_MIN_STEPS_PER_CALL // steps_per_sample))))
 
+
+def _batch_samples_per_call(n_samples: int, steps_per_sample: int) -> int:
+    """Samples per compiled call of :func:`simulate_batch` for ``n_samples`` samples of
+    ``steps_per_sample`` steps: :func:`samples_per_call`, or, when the samples left over after the
+    whole calls would be more than :data:`SAMPLES_PER_CALL` (each of them a call of one sample,
+    ~0.1 ms of Python per call), the run split into equal calls (a compiled variant per run length,
+    compiled once; a long batch pays it back many times: 1,797 one-sample calls for a 10-orbit
+    run at six steps a sample otherwise).  The steps are the same either way: the same numbers."""
+    n = samples_per_call(steps_per_sample)
+    blocks, rest = divmod(n_samples, n)
+    if blocks and rest > SAMPLES_PER_CALL:
+        n = n_samples // (blocks + 1)
+    return n
+
+
 Method = Literal["rk4", "adaptive"]
 
 
@@ -898,21 +913,31 @@ def outputs_at(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray) -
         return np.zeros((0, fn.size1_out(0)))
     ny = fn.size1_out(0)
     n_blocks = -(-m // OUTPUTS_BLOCK)
-    T = np.empty(n_blocks * OUTPUTS_BLOCK)
-    X = np.empty((n_blocks * OUTPUTS_BLOCK, system.nx))  # row-major (n, nx) = casadi's nx x n
-    T[:m], X[:m] = t, x
-    T[m:], X[m:] = t[-1], x[-1]
+    whole = m // OUTPUTS_BLOCK
+    # whole blocks are read from the samples in place (row-major (n, nx) = casadi's nx x n); only
+    # the last, partial block is copied and padded with copies of the last sample
+    T = np.ascontiguousarray(t, dtype=float)
+    X = np.ascontiguousarray(x, dtype=float)
+    Tp = np.empty(OUTPUTS_BLOCK)
+    Xp = np.empty((OUTPUTS_BLOCK, system.nx))
     Y = np.empty((n_blocks * OUTPUTS_BLOCK, ny))
     buf, run = fn.buffer()
     pm = np.array(p, dtype=float).reshape(-1) if system.np else np.zeros(1)
     buf.set_arg(2, memoryview(pm))
     for b in range(n_blocks):
         sl = slice(b * OUTPUTS_BLOCK, (b + 1) * OUTPUTS_BLOCK)
-        buf.set_arg(0, memoryview(T[sl]))
-        buf.set_arg(1, memoryview(X[sl].reshape(-1)))
+        if b < whole:
+            tb, xb = T[sl], X[sl]
+        else:
+            k = m - b * OUTPUTS_BLOCK
+            Tp[:k], Xp[:k] = T[b * OUTPUTS_BLOCK:], X[b * OUTPUTS_BLOCK:]
+            Tp[k:], Xp[k:] = T[-1], X[-1]
+            tb, xb = Tp, Xp
+        buf.set_arg(0, memoryview(tb))
+        buf.set_arg(1, memoryview(xb.reshape(-1)))
         buf.set_res(0, memoryview(Y[sl].reshape(-1)))
         run()
-    return Y[:m].copy()
+    return Y[:m]  # a view: the padding rows are a block at most
 
 
 # --------------------------------------------------------------------------------------------
@@ -1325,7 +1350,7 @@ def simulate_batch(
         Zcur[:, 0] = times[n_done - 1]
         Zcur[~np.isnan(diverged_at), 1:] = np.nan  # a diverged member stays NaN
 
-    n_per_call = samples_per_call(grid.k)
+    n_per_call = _batch_samples_per_call(grid.n_samples_full, grid.k)
     n_blocks, n_rest = divmod(grid.n_samples_full, n_per_call)
     if n_blocks:
         f = runner(grid.k, n_per_call)

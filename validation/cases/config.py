@@ -1304,7 +1304,23 @@ def _analysis(t: Table, run: RunConfig, orbit: OrbitConfig) -> AnalysisConfig:
                           default_window="window_orbits" not in t.raw)
 
 
-def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | None = None) -> CaseConfig:
+def _same_toml(a: Any, b: Any) -> bool:
+    """Whether two parsed TOML values are the same document, types included (``1`` is not ``1.0``
+    nor ``true``: a validator may accept one and refuse the other; NaN is never the same)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same_toml(v, b[k]) for k, v in a.items())
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_same_toml(x, y) for x, y in zip(a, b))
+    return a == b
+
+
+_ABSENT = object()
+
+
+def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | None = None,
+                     like: tuple[Mapping[str, Any], "CaseConfig"] | None = None) -> CaseConfig:
     """Validate a parsed case (the dict :mod:`tomllib` returns) and resolve it.
 
     Parameters
@@ -1315,6 +1331,13 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         Prefix of error messages (the file name, for :func:`load_config`).
     path : str or None
         Recorded in the resolved config.
+    like : (mapping, CaseConfig), optional
+        A document already validated and its result (a sweep's base case): each table of ``raw``
+        that is the same as that document's (:func:`_same_toml`), together with every table its
+        reading depends on, gives that result's resolved table instead of being read again (the
+        readers are pure functions of those tables, so the result is the same); the other tables,
+        the cross-table checks and the step check run as without ``like``.  What a sweep of 10^4
+        members that differ in a few keys validates per member.
 
     Returns
     -------
@@ -1338,45 +1361,76 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
         if section not in raw:
             raise InputError(f"{where}missing table [{section}]")
 
-    sat = _satellite(top.table("satellite", ("inertia_kg_m2",)))
-    orbit = _orbit(top.table("orbit", ("altitude_km", "inclination_deg", "raan_deg", "u0_deg")))
+    base_raw, base = like if like is not None else ({}, None)
+
+    seen: dict[str, bool] = {}
+
+    def same(*sections: str) -> bool:
+        """Whether ``raw``'s tables ``sections`` are those of ``like``'s document."""
+        if base is None:
+            return False
+        for k in sections:
+            if k not in seen:
+                seen[k] = _same_toml(raw.get(k, _ABSENT), base_raw.get(k, _ABSENT))
+            if not seen[k]:
+                return False
+        return True
+
+    # each reader's tables: its own and those of the readers whose results it takes
+    d_control = ("control", "satellite", "orbit", "field")
+    d_run = ("run", "initial", "rods", "torques") + d_control
+    sat = base.satellite if same("satellite") else _satellite(top.table("satellite", ("inertia_kg_m2",)))
+    orbit = base.orbit if same("orbit") else _orbit(top.table("orbit", ("altitude_km", "inclination_deg", "raan_deg", "u0_deg")))
     from magstab.numeric.field import FIELD_MODELS
     from magstab.numeric.torques import CONTROL_LAWS
 
-    _choose_first(top, "field", "model", FIELD_MODELS)
-    fld = _field(top.table("field", field_keys()))
-    _choose_first(top, "control", "law", CONTROL_LAWS)
-    control = _control(top.table("control", control_keys()), sat, orbit, fld) if "control" in raw else None
-    magnet = (
-        _magnet(top.table("magnet", ("dipole_A_m2", "eta", "axis")), sat, orbit, fld) if "magnet" in raw else None
-    )
+    if same("field"):
+        fld = base.field
+    else:
+        _choose_first(top, "field", "model", FIELD_MODELS)
+        fld = _field(top.table("field", field_keys()))
+    if same(*d_control):
+        control = base.control
+    else:
+        _choose_first(top, "control", "law", CONTROL_LAWS)
+        control = _control(top.table("control", control_keys()), sat, orbit, fld) if "control" in raw else None
+    if same("magnet", "satellite", "orbit", "field"):
+        magnet = base.magnet
+    else:
+        magnet = (
+            _magnet(top.table("magnet", ("dipole_A_m2", "eta", "axis")), sat, orbit, fld) if "magnet" in raw else None
+        )
     rods_raw = raw.get("rods", [])
     if not isinstance(rods_raw, list):
         raise top.err("rods", rods_raw, "expected an array of tables [[rods]]")
-    rods = tuple(_rod(Table(r, f"rods[{j}]", _ROD_KEYS, where)) for j, r in enumerate(rods_raw))
+    rods = base.rods if same("rods") else tuple(_rod(Table(r, f"rods[{j}]", _ROD_KEYS, where)) for j, r in enumerate(rods_raw))
     torques_raw = raw.get("torques", [])
     if not isinstance(torques_raw, list):
         raise top.err("torques", torques_raw, "expected an array of tables [[torques]]")
-    torques = tuple(_torque(r, f"torques[{j}]", where) for j, r in enumerate(torques_raw))
+    torques = base.torques if same("torques") else tuple(_torque(r, f"torques[{j}]", where) for j, r in enumerate(torques_raw))
     if control is not None and (magnet is not None or rods):
         raise InputError(f"{where}a case is either active ([control]) or passive ([magnet], [[rods]]), not both")
     if control is None and magnet is None and not rods:
         raise InputError(f"{where}no attitude control: add [control] (active -Bdot) or [magnet] / [[rods]] (passive)")
     if fld.part.active_only is not None and control is None:
         raise InputError(f"{where}field.model = {fld.model!r}: {fld.part.active_only}")
-    magnetometer, torquers = _sensor_tables(top, raw, control, where)
-    gg = top.table("gravity_gradient", ("enabled",)).boolean("enabled", False)
+    if same("magnetometer", "torquers", *d_control):
+        magnetometer, torquers = base.magnetometer, base.torquers
+    else:
+        magnetometer, torquers = _sensor_tables(top, raw, control, where)
+    gg = base.gravity_gradient if same("gravity_gradient") else \
+        top.table("gravity_gradient", ("enabled",)).boolean("enabled", False)
     if "detumble" in raw and control is None:
         raise InputError(f"{where}[detumble]: the detumble criterion is for active cases ([control]); "
                          "a passive case's answers are its field acquisition")
-    detumble = DetumbleCriterion.from_config(top.table("detumble", [k.name for k in DetumbleCriterion.KEYS])
-                                             .read_all(DetumbleCriterion.KEYS))
-    initial = _initial(
+    detumble = base.detumble if same("detumble") else DetumbleCriterion.from_config(
+        top.table("detumble", [k.name for k in DetumbleCriterion.KEYS]).read_all(DetumbleCriterion.KEYS))
+    initial = base.initial if same("initial", "orbit") else _initial(
         top.table("initial", ("frame", "attitude_deg", "quaternion_wxyz", "rate_orbital", "rate_deg_s", "mode")), orbit
     )
     _check_periodic_start(where, initial, rods, fld)
     smooth, why_not = _smoothness(rods, control, torques)
-    run = _run(
+    run = base.run if same(*d_run) else _run(
         top.table("run", ("orbits", "step_s", "integrator", "rtol", "atol", "log_every", "log_every_s", "check_step")),
         orbit,
         initial,
@@ -1385,7 +1439,7 @@ def config_from_dict(raw: Mapping[str, Any], *, where: str = "", path: str | Non
     )
     if control is not None:
         _check_sampling(where, control, run, magnetometer)
-    analysis = _analysis(top.table("analysis", ("window_orbits",)), run, orbit)
+    analysis = base.analysis if same("analysis", *d_run) else _analysis(top.table("analysis", ("window_orbits",)), run, orbit)
     cfg = CaseConfig(
         name=name,
         description=top.string("description", ""),

@@ -236,12 +236,53 @@ def _member_series(members: list[tuple]) -> list[tuple[np.ndarray, dict[str, np.
             y = outputs_at(model, t, x, p0)
         else:
             y = np.concatenate([outputs_at(model, members[k][2], members[k][3], members[k][4]) for k in stack])
-        series = case_series(cfg, system, t, x, y, w0, names=RESULT_SERIES)[0]  # what the table reads
         edges = np.cumsum([0] + [members[k][2].size for k in stack])
+        # the table reads the pointing series at every sample (the settling time) and the others
+        # on the analysis window and the last orbit only: those are computed on the rows from
+        # the earlier of the two to the member's end (elementwise formulas: each value is the one
+        # of the whole series), NaN before them (never read: the window's statistics skip
+        # non-finite samples, and no window sample is NaN for that reason)
+        point = _pointing_series(cfg)
+        others = tuple(n for n in RESULT_SERIES if n != point)
+        whole = case_series(cfg, system, t, x, y, w0, names=(point,))[0] if point is not None else {}
         for j, k in enumerate(stack):
-            sl = slice(edges[j], edges[j + 1])
-            out[k] = (y[sl], {name: v[sl] for name, v in series.items()})
+            a, b = edges[j], edges[j + 1]
+            lo = a + _tail_start(members[k][0], members[k][2])
+            tail = case_series(cfg, system, t[lo:b], x[lo:b], y[lo:b], w0, names=others)[0]
+            series = {}
+            for name in RESULT_SERIES:
+                if name in whole:
+                    series[name] = whole[name][a:b]
+                elif name in tail:
+                    v = np.full(b - a, np.nan)
+                    v[lo - a:] = tail[name]
+                    series[name] = v
+            out[k] = (y[a:b], series)
     return out
+
+
+def _tail_start(cfg: CaseConfig, t: np.ndarray) -> int:
+    """The first sample of a member that the table reads a series other than the pointing at:
+    the analysis window's start or the last orbit's (:func:`_fill`, :func:`_detumble_answers`),
+    whichever is earlier."""
+    if t.size == 0:
+        return 0
+    lo = min(cfg.analysis.window_s[0] - 1e-9, t[-1] - cfg.orbit.period_s)
+    return int(np.searchsorted(t, lo, side="left"))
+
+
+def _pointing_series(cfg: CaseConfig) -> str | None:
+    """The series a member's settling time is taken on (None: a case without one): the magnet to
+    the field with a magnet; for an active case the max-inertia axis to the orbit normal, or the
+    spin axis to it when the largest moment is repeated."""
+    from magstab.numeric.inertia import principal_axes
+
+    if cfg.magnet is not None:
+        return "magnet_axis_to_field_deg"
+    if cfg.control is None:
+        return None
+    unique_axis = principal_axes(cfg.satellite.inertia).max_axis is not None
+    return "max_axis_to_orbit_normal_deg" if unique_axis else "spin_axis_to_orbit_normal_deg"
 
 
 #: outputs Function id -> (that Function, the model whose compiled map evaluates it), for
@@ -325,12 +366,7 @@ def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: n
             for k in ("mean", "min", "max"):
                 row[f"{s}.{k}"] = st[k]
             row["window_samples"] = max(row["window_samples"], st["count"])
-    from magstab.numeric.inertia import principal_axes
-
-    unique_axis = principal_axes(cfg.satellite.inertia).max_axis is not None
-    pointing = "magnet_axis_to_field_deg" if cfg.magnet is not None else (
-        ("max_axis_to_orbit_normal_deg" if unique_axis else "spin_axis_to_orbit_normal_deg")
-        if cfg.control is not None else None)
+    pointing = _pointing_series(cfg)
     if pointing is not None:
         ts = settling_time(t, series[pointing], settle_deg, cfg.detumble.hold_orbits * cfg.orbit.period_s)
         row["settling_time_s"] = ts

@@ -219,14 +219,20 @@ def _plain_copy(obj: Any) -> Any:
     return copy.deepcopy(obj) if not isinstance(obj, (str, int, float, bool, type(None))) else obj
 
 
+def _masked(v: Vary, like: tuple[str, ...]) -> bool:
+    """Whether the varied key ``v`` is one the models take as a parameter or initial state
+    (masked out of the batch key)."""
+    text = key_text(v.path)
+    return any(text == p or (p.endswith(".") and text.startswith(p)) or text.startswith(p + "[") for p in like)
+
+
 def _batch_key(raw: Mapping[str, Any], varies: Sequence[Vary], like: tuple[str, ...] | None = None) -> str:
     masked = _plain_copy(dict(raw))
     like = _parameter_like() if like is None else like
     if isinstance(masked.get("magnetometer"), dict):
         masked["magnetometer"] = {k: v for k, v in masked["magnetometer"].items() if k != "seed"}
     for v in varies:
-        text = key_text(v.path)
-        if any(text == p or (p.endswith(".") and text.startswith(p)) or text.startswith(p + "[") for p in like):
+        if _masked(v, like):
             node: Any = masked
             try:
                 for p in v.path[:-1]:
@@ -322,6 +328,7 @@ def plan_sweep(
 
     cases: list[dict] = []
     configs: list = []
+    base_cfg = config_from_dict(raw, where="")  # ``cfg`` records its path; the members' configs do not
     for rid, row in enumerate(values):
         c = _plain_copy(raw)
         for v in varies:
@@ -335,7 +342,8 @@ def plan_sweep(
         if isinstance(c.get("magnetometer"), dict) and not any(key_text(v.path) == "magnetometer.seed" for v in varies):
             c["magnetometer"]["seed"] = member_seed(seed, rid)
         try:
-            configs.append(config_from_dict(c, where=""))
+            # the tables no varied key touches are the base case's, read once (``like``)
+            configs.append(config_from_dict(c, where="", like=(raw, base_cfg)))
         except InputError as exc:
             setting = ", ".join(f"{k} = {val!r}" for k, val in row.items())
             raise InputError(f"--vary: run {rid} ({setting}) makes the case invalid: {exc}") from None
@@ -346,8 +354,13 @@ def plan_sweep(
         batch_size = checked_int("--batch-size", batch_size, 1)
     groups: dict[str, list[int]] = {}
     like = _parameter_like()
-    for rid, c in enumerate(cases):
-        groups.setdefault(_batch_key(c, varies, like), []).append(rid)
+    if all(_masked(v, like) for v in varies):
+        # every varied key is masked out of the batch key (and the magnetometer's seed always is):
+        # the members differ only where the key masks them, so they have one key, one group
+        groups[_batch_key(cases[0], varies, like)] = list(range(len(cases)))
+    else:
+        for rid, c in enumerate(cases):
+            groups.setdefault(_batch_key(c, varies, like), []).append(rid)
     batches: list[list[int]] = []
     for ids in groups.values():
         size = batch_size or max(1, min(256, math.ceil(len(ids) / (4 * workers))))

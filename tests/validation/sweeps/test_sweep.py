@@ -499,5 +499,7 @@ def test_table_columns_unchanged_by_the_lean_judging(tmp_path, monkeypatch, scen
     monkeypatch.setattr(S, "case_series", every_series)
     monkeypatch.setattr(B, "SERIES_STACK_SAMPLES", 1)  # one member per judging pass
     plain = run_batch(batch_task(plan, 0))
-    assert len(seen) == plan.n_runs and all(n is not None for n in seen)
+    # one member per judging pass: its pointing series over every sample, the others over the
+    # window and the last orbit (two calls, each of a subset of the series)
+    assert len(seen) == 2 * plan.n_runs and all(n is not None for n in seen)
     _rows_equal(lean, plain)
