@@ -50,6 +50,26 @@ class Case:
 
     raw: dict[str, Any]
     config: Any = field(repr=False)
+    _digest: str = field(init=False, repr=False, compare=False, default="")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_digest", self.content_digest())
+
+    def content_digest(self) -> str:
+        """SHA-256 of :attr:`raw` (its tables as sorted JSON): the case's content identity.
+
+        ``config`` was validated from :attr:`raw` as it was when the Case was made; a Case whose
+        digest has changed since (its ``raw`` edited in place) is validated again where it is used.
+        """
+        import hashlib
+        import json
+
+        return hashlib.sha256(json.dumps(self.raw, sort_keys=True, default=repr).encode()).hexdigest()
+
+    def validated(self) -> "Case":
+        """This case, or, when its :attr:`raw` was edited in place since it was made, the case
+        :func:`build` validates from it (an InputError when the edit made it invalid)."""
+        return self if self.content_digest() == self._digest else build(self.raw)
 
     @property
     def name(self) -> str:
@@ -425,17 +445,12 @@ def sweep(case: Case | str | Path, vary: list[str] | tuple[str, ...], out_dir: A
     from magstab.validation.sweeps.plan import plan_sweep
     from magstab.validation.sweeps.run import print_progress, run_sweep
 
-    c = case if isinstance(case, Case) else load(case)
+    c = (case if isinstance(case, Case) else load(case)).validated()
     kw = dict(runs=runs, seed=seed, sampler=sampler, settle_deg=settle_deg, batch_size=batch_size, workers=workers)
+    # the case as it is in memory (its content identity decides, not the file it came from, which
+    # may have been edited since): its source is that file, or its name for a case built in memory
     path = getattr(c.config, "path", None)
-    if path is not None and Path(path).is_file() and tomllib.loads(Path(path).read_text(encoding="utf-8")) == c.raw:
-        plan = plan_sweep(path, list(vary), **kw)
-    else:
-        # a case changed in memory: the plan reads a file, so it gets the case's own TOML (named for the case)
-        with tempfile.TemporaryDirectory(prefix="magstab-sweep-") as tmp:
-            f = Path(tmp) / f"{c.name}.toml"
-            f.write_text(c.to_toml(), encoding="utf-8")
-            plan = plan_sweep(f, list(vary), **kw)
+    plan = plan_sweep(path if path is not None else c.name, list(vary), base=(c.raw, c.config), **kw)
     res = run_sweep(plan, out_dir, resume=resume, force=force, scheduler=scheduler, workers=workers, report=report,
                     progress=print_progress if progress else None,
                     on_start=(lambda: on_start(plan)) if on_start is not None else None)

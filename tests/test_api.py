@@ -89,3 +89,35 @@ def test_sweep_of_a_case_changed_in_memory(tmp_path: Path) -> None:
     assert np.array_equal(other["initial.rate_orbital[0]"], df["initial.rate_orbital[0]"])
     num = [c for c in df.columns if c.startswith("spin_rate") and df[c].dtype.kind == "f"]
     assert num and not np.allclose(other[num].to_numpy(), df[num].to_numpy(), equal_nan=True)
+
+
+def test_sweep_takes_the_case_by_its_content_not_its_file(tmp_path: Path) -> None:
+    """magstab.sweep plans from the Case itself: a file edited on disk after ``load`` is not re-read,
+    and a Case whose ``raw`` is edited in place is validated again (its content digest changed)."""
+    from magstab.validation.cases.config import scenario_paths
+    from magstab.validation.sweeps.plan import plan_sweep
+
+    f = tmp_path / "c.toml"
+    f.write_text(scenario_paths()["bdot-polar-75-direct"].read_text().replace("orbits = 40.0", "orbits = 0.2")
+                 .replace("window_orbits = [20.0, 40.0]", "window_orbits = [0.1, 0.2]"))
+    case = magstab.load(f)
+    vary = ["initial.rate_orbital[0]=uniform:1.0:1.2"]
+    from_file = plan_sweep(f, vary, runs=3, seed=2)
+    from_case = plan_sweep(f, vary, runs=3, seed=2, base=(case.raw, case.config))
+    assert from_case.digest() == from_file.digest() and from_case.cases == from_file.cases
+    assert from_case.configs == from_file.configs and from_case.source == from_file.source
+    f.write_text(f.read_text().replace("gain = 5e5", "gain = 1e5"))  # edited after the load: not what is swept
+    a = magstab.sweep(case, vary, tmp_path / "a", runs=3, seed=2, workers=1, report=False, progress=False).frame()
+    assert np.array_equal(a["run_id"], [0, 1, 2])
+    case.raw["control"]["gain"] = 2.5e5  # edited in place: validated again, swept as edited
+    assert case.validated() is not case and case.validated().config.control.gain == 2.5e5
+    b = magstab.sweep(case, vary, tmp_path / "b", runs=3, seed=2, workers=1, report=False, progress=False).frame()
+    want = magstab.sweep(magstab.load("bdot-polar-75-direct").with_values(
+        {"run.orbits": 0.2, "analysis.window_orbits": [0.1, 0.2], "control.gain": 2.5e5}), vary, tmp_path / "w",
+        runs=3, seed=2, workers=1, report=False, progress=False).frame()
+    num = [c for c in b.columns if b[c].dtype.kind == "f"]
+    assert np.array_equal(b[num].to_numpy(), want[num].to_numpy(), equal_nan=True)
+    assert not np.allclose(a[num].to_numpy(), b[num].to_numpy(), equal_nan=True)
+    case.raw["control"]["gain"] = -1.0
+    with pytest.raises(InputError, match="control.gain"):
+        magstab.sweep(case, vary, tmp_path / "c", runs=3, seed=2, workers=1, report=False, progress=False)

@@ -253,6 +253,7 @@ def plan_sweep(
     settle_deg: float = 10.0,
     batch_size: int | None = None,
     workers: int | None = None,
+    base: tuple[Mapping[str, Any], Any] | None = None,
 ) -> SweepPlan:
     """Parse the specs, draw the values, validate every varied case and split them into batches.
 
@@ -276,6 +277,10 @@ def plan_sweep(
         Most runs per batch (default: about four batches per worker per model, at most 256).
     workers : int, optional
         Workers the batches are sized for (default: the cores of this machine).
+    base : (dict, CaseConfig), optional
+        The case already read and validated (its parsed tables and the config that validating
+        them gave, e.g. a :class:`magstab.Case`'s ``raw`` and ``config``): it is swept as it is,
+        and ``case`` only names its source (the file, or the case's name for one built in memory).
 
     Returns
     -------
@@ -286,8 +291,13 @@ def plan_sweep(
     InputError
         For any bad spec, argument or varied case.
     """
-    cfg = load_config(case)
-    raw = tomllib.loads(Path(cfg.path).read_text(encoding="utf-8"))
+    if base is None:
+        cfg = load_config(case)
+        raw = tomllib.loads(Path(cfg.path).read_text(encoding="utf-8"))
+        source = str(cfg.path)
+    else:
+        raw, cfg = _plain_copy(dict(base[0])), base[1]
+        source = str(case)
     if not vary:
         raise InputError("--vary: give at least one KEY=SPEC (e.g. --vary control.gain=linspace:1e5:1e6:5)")
     if sampler not in SAMPLERS:
@@ -328,7 +338,7 @@ def plan_sweep(
 
     cases: list[dict] = []
     configs: list = []
-    base_cfg = config_from_dict(raw, where="")  # ``cfg`` records its path; the members' configs do not
+    base_cfg = config_from_dict(raw, where="", like=(raw, cfg))  # ``cfg`` may record a path; the members' do not
     for rid, row in enumerate(values):
         c = _plain_copy(raw)
         for v in varies:
@@ -366,5 +376,5 @@ def plan_sweep(
         size = batch_size or max(1, min(256, math.ceil(len(ids) / (4 * workers))))
         batches += [ids[i : i + size] for i in range(0, len(ids), size)]
     batches.sort(key=lambda b: b[0])
-    return SweepPlan(cfg.name, str(cfg.path), raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches,
+    return SweepPlan(cfg.name, source, raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches,
                      tuple(configs))
