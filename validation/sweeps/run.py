@@ -55,8 +55,8 @@ from magstab.validation.sweeps.store import (
     write_part,
 )
 
-__all__ = ["LEAN_DASK_WORKER_CONFIG", "SCHEDULER_TIMEOUT_S", "SweepProgress", "SweepResult", "batch_task", "failed_rows", "print_progress",
-           "run_sweep"]
+__all__ = ["LEAN_DASK_WORKER_CONFIG", "SCHEDULER_TIMEOUT_S", "SweepProgress", "SweepResult", "batch_task", "failed_rows",
+           "manifest_bytes", "print_progress", "run_sweep"]
 
 #: Seconds to wait for a Dask scheduler to answer before ``--scheduler`` is an input error.
 SCHEDULER_TIMEOUT_S = 10
@@ -78,6 +78,36 @@ LEAN_DASK_WORKER_CONFIG: dict[str, object] = {
 
 # --------------------------------------------------------------------------------------------
 # execution
+
+
+#: id of a manifest's definition -> (that definition, its JSON at the manifest's depth), for
+#: :func:`manifest_bytes`.
+_DEFINITION_TEXT: dict[int, tuple[Any, str]] = {}
+
+
+def manifest_bytes(man: Mapping[str, Any]) -> bytes:
+    """``json.dumps(man, indent=1, allow_nan=True, default=str)``, encoded, byte for byte, with
+    ``man["definition"]`` (every member's values and the batches: ~4 MB of JSON for 10^4 members)
+    serialised once per sweep instead of at every finished batch, when the manifest is rewritten.
+
+    Parameters
+    ----------
+    man : mapping
+        The manifest (its ``definition`` is not changed while a sweep runs).
+    """
+    kw = dict(indent=1, allow_nan=True, default=str)
+    d = man.get("definition")
+    if not isinstance(d, dict):
+        return json.dumps(man, **kw).encode()
+    hit = _DEFINITION_TEXT.get(id(d))
+    if hit is None or hit[0] is not d:
+        _DEFINITION_TEXT.clear()
+        # at depth 1 of the manifest every line after the first is indented by one more space
+        hit = (d, json.dumps(d, **kw).replace("\n", "\n "))
+        _DEFINITION_TEXT[id(d)] = hit
+    token = "magstab-definition-" + os.urandom(8).hex()
+    text = json.dumps({k: (token if k == "definition" else v) for k, v in man.items()}, **kw)
+    return text.replace(json.dumps(token), hit[1], 1).encode()
 
 
 @dataclass(frozen=True)
@@ -337,7 +367,7 @@ def run_sweep(
         (out / PARTS_DIR).mkdir(parents=True, exist_ok=True)
         man = {"format": SWEEP_FORMAT, "digest": digest, "base_case": plan.base_name, "source": plan.source,
                "definition": plan.definition(), "parts": {}, "sessions": []}
-        write_atomic(out / MANIFEST, json.dumps(man, indent=1, allow_nan=True, default=str).encode())
+        write_atomic(out / MANIFEST, manifest_bytes(man))
         folder.record([MANIFEST])
     # a part named in the manifest is finished; a part file the manifest does not name (written
     # just before an interruption) is simply rewritten
@@ -357,7 +387,7 @@ def run_sweep(
         nonlocal done, not_ok, n_session
         name = write_part(out, b, results_table(plan, rows))
         man["parts"][str(b)] = name
-        write_atomic(out / MANIFEST, json.dumps(man, indent=1, allow_nan=True, default=str).encode())
+        write_atomic(out / MANIFEST, manifest_bytes(man))
         folder.record([f"{PARTS_DIR}/{name}"])
         done += len(rows)
         n_session += len(rows)
@@ -378,7 +408,7 @@ def run_sweep(
         client.close()
     elapsed = time.perf_counter() - t0
     man["sessions"].append({"runs": n_session, "elapsed_s": elapsed, "scheduler": scheduler or f"local:{workers}"})
-    write_atomic(out / MANIFEST, json.dumps(man, indent=1, allow_nan=True, default=str).encode())
+    write_atomic(out / MANIFEST, manifest_bytes(man))
 
     import pyarrow.csv as pcsv
     import pyarrow.parquet as pq

@@ -503,3 +503,21 @@ def test_table_columns_unchanged_by_the_lean_judging(tmp_path, monkeypatch, scen
     # window and the last orbit (two calls, each of a subset of the series)
     assert len(seen) == 2 * plan.n_runs and all(n is not None for n in seen)
     _rows_equal(lean, plain)
+
+
+def test_manifest_bytes_are_json_dumps(tmp_path):
+    """The manifest written with the definition serialised once is byte for byte ``json.dumps``."""
+    import json
+
+    from magstab.validation.sweeps.run import manifest_bytes
+
+    plan = plan_sweep(short_case(tmp_path), ["control.gain=[2e5, 4e5]", "initial.rate_orbital[0]=normal:1.1:0.3"],
+                      runs=3, seed=1, batch_size=2)
+    d = plan.definition()
+    d["case"]["notes"] = ["a line\nand another", "tab\there", float("nan"), "quote \" and \\ backslash"]
+    man = {"format": 2, "digest": plan.digest(), "definition": d, "parts": {"0": "batch-00000.parquet"},
+           "sessions": [{"runs": 2, "elapsed_s": float("inf")}]}
+    for _ in range(2):  # the second call reuses the definition's text
+        assert manifest_bytes(man) == json.dumps(man, indent=1, allow_nan=True, default=str).encode()
+        man["parts"]["1"] = "batch-00001.parquet"
+    assert manifest_bytes({"format": 1}) == json.dumps({"format": 1}, indent=1).encode()
