@@ -339,6 +339,12 @@ def param_values(cfg: CaseConfig) -> dict[str, float]:
     return {k: float(v) for k, v in vals.items()}
 
 
+#: The parts of a resolved case (:meth:`CaseConfig.to_dict` keys) :func:`model_key` leaves out: the
+#: key is a function of the others only.
+MODEL_KEY_IGNORES: tuple[str, ...] = ("name", "description", "source", "notes", "path", "derived", "satellite", "orbit",
+                                      "initial", "run", "analysis", "detumble")
+
+
 def model_key(cfg: CaseConfig) -> str:
     """The resolved case without the values :func:`param_values` carries (and without what the
     model never sees: names, notes, run and analysis settings, the initial state).
@@ -348,8 +354,7 @@ def model_key(cfg: CaseConfig) -> str:
     cfg : CaseConfig
     """
     d = cfg.to_dict()
-    for k in ("name", "description", "source", "notes", "path", "derived", "satellite", "orbit", "initial", "run", "analysis",
-              "detumble"):
+    for k in MODEL_KEY_IGNORES:
         d.pop(k, None)
     c = d["control"]
     if c is not None:

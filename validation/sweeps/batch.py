@@ -374,6 +374,23 @@ def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: n
     _detumble_answers(row, cfg, system, t, x, y, series)
 
 
+def _model_key(cfg: CaseConfig, memo: dict) -> str:
+    """:func:`~magstab.validation.cases.case_model.model_key` of ``cfg``, computed once for members
+    whose parts that the key reads are the same objects (a plan's members share the base case's
+    resolved tables that no varied key touches, and a task's pickle keeps them shared): ~1 ms of
+    ``to_dict`` per member otherwise."""
+    from dataclasses import fields
+
+    from magstab.validation.cases.case_model import MODEL_KEY_IGNORES, model_key
+
+    parts = tuple(getattr(cfg, f.name) for f in fields(cfg) if f.name not in MODEL_KEY_IGNORES)
+    k = tuple(map(id, parts))
+    hit = memo.get(k)
+    if hit is None:
+        hit = memo[k] = (parts, model_key(cfg))  # the parts kept alive: their ids stay theirs
+    return hit[1]
+
+
 def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Run one batch; every run gives one row, whatever happens to the others.
 
@@ -402,12 +419,13 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
     ready: dict[tuple, list] = {}
     reps: dict[str, case_model.ReusableModel] = {}
     memo: dict = {}
+    keys: dict = {}
     configs = task.get("configs") or [None] * len(task["runs"])
     for (rid, values, raw), given in zip(task["runs"], configs):
         rows[rid] = result_row(rid, values, "ok", "")
         try:
             cfg = config_from_dict(raw) if given is None else given  # the plan's validated case
-            mkey = case_model.model_key(cfg)
+            mkey = _model_key(cfg, keys)
             rep = reps.get(mkey)
             system = case_model.reuse(rep, cfg) if (rep is not None and reuse) else None
             if system is not None:
