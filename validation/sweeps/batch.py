@@ -357,15 +357,17 @@ def _fill_rows(rows: Mapping[int, dict], done: list[tuple], settle_deg: float) -
 
 def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: np.ndarray,
           series: Mapping[str, np.ndarray], settle_deg: float) -> None:
-    from magstab.validation.runs.simulate import window_statistics
-
     window = cfg.analysis.window_s
+    # what window_statistics gives for count, mean, min and max (the same selection of the same
+    # samples, the same reductions), with the window's mask taken once and without the std and
+    # rms the table does not hold
+    in_window = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
     for s in RESULT_SERIES:
         if s in series:
-            st = window_statistics(t, series[s], window)
-            for k in ("mean", "min", "max"):
-                row[f"{s}.{k}"] = st[k]
-            row["window_samples"] = max(row["window_samples"], st["count"])
+            v = series[s][in_window & np.isfinite(series[s])]
+            if v.size:
+                row[f"{s}.mean"], row[f"{s}.min"], row[f"{s}.max"] = float(v.mean()), float(v.min()), float(v.max())
+            row["window_samples"] = max(row["window_samples"], int(v.size))
     pointing = _pointing_series(cfg)
     if pointing is not None:
         ts = settling_time(t, series[pointing], settle_deg, cfg.detumble.hold_orbits * cfg.orbit.period_s)
