@@ -554,3 +554,45 @@ def test_apparent_preset_warns_for_another_rod_size() -> None:
     raw["rods"][1]["length_m"] = 0.07
     (w,) = unit_warnings(config_from_dict(raw))
     assert w.startswith("rods[1]") and "95 mm x 1 mm" in w and "70 mm" in w
+
+
+def test_validation_like_a_base_case_equals_a_full_validation():
+    """``config_from_dict(raw, like=(base_raw, base_cfg))`` (a sweep's members) gives the config of a
+    full validation, reading again every table that differs (types included) and every table whose
+    reading depends on one that differs, with the same error for a refused value."""
+    import copy
+    import tomllib
+
+    from magstab.errors import InputError
+    from magstab.validation.cases.config import config_from_dict, scenario_paths
+
+    for name in ("bdot-polar-75-direct", "cubesat-3u-bcross", "munin-5.3-earth-rotation"):
+        base_raw = tomllib.loads(scenario_paths()[name].read_text())
+        base = config_from_dict(base_raw)
+        edits = [("initial", "rate_orbital", [0.5, 0.2, 0.1]), ("orbit", "altitude_km", 600.0),
+                 ("satellite", "inertia_kg_m2", [1.0, 1.5, 2.5]), ("run", "orbits", 0.5)]
+        for table, key, value in edits:
+            raw = copy.deepcopy(base_raw)
+            if table == "initial" and "rate_deg_s" in raw["initial"]:
+                raw["initial"].pop("rate_deg_s")
+            raw[table][key] = value
+            if table == "run":
+                raw.setdefault("analysis", {})["window_orbits"] = [0.25, 0.5]
+            got = config_from_dict(raw, like=(base_raw, base))
+            assert got == config_from_dict(raw), (name, key)
+            if table == "initial":  # the tables the edit does not reach are the base's own
+                assert got.satellite is base.satellite and got.field is base.field and got.initial is not base.initial
+        assert config_from_dict(copy.deepcopy(base_raw), like=(base_raw, base)) == base
+    # an integer where the base has a float (or the reverse) is a different table: read again
+    raw = tomllib.loads(scenario_paths()["bdot-polar-75-direct"].read_text())
+    base = config_from_dict(raw)
+    other = copy.deepcopy(raw)
+    other["run"]["orbits"] = 40
+    assert config_from_dict(other, like=(raw, base)) == config_from_dict(other)
+    bad = copy.deepcopy(raw)
+    bad["orbit"]["altitude_km"] = -5.0
+    with pytest.raises(InputError) as full:
+        config_from_dict(bad)
+    with pytest.raises(InputError) as like:
+        config_from_dict(bad, like=(raw, base))
+    assert str(like.value) == str(full.value)
