@@ -108,20 +108,6 @@ def samples_per_call(steps_per_sample: int) -> int:
     return int(min(4096, max(SAMPLES_PER_CALL, -(-_MIN_STEPS_PER_CALL // steps_per_sample))))
 
 
-def _batch_samples_per_call(n_samples: int, steps_per_sample: int) -> int:
-    """Samples per compiled call of :func:`simulate_batch` for ``n_samples`` samples of
-    ``steps_per_sample`` steps: :func:`samples_per_call`, or, when the samples left over after the
-    whole calls would be more than :data:`SAMPLES_PER_CALL` (each of them a call of one sample,
-    ~0.1 ms of Python per call), the run split into equal calls (a compiled variant per run length,
-    compiled once; a long batch pays it back many times: 1,797 one-sample calls for a 10-orbit
-    run at six steps a sample otherwise).  The steps are the same either way: the same numbers."""
-    n = samples_per_call(steps_per_sample)
-    blocks, rest = divmod(n_samples, n)
-    if blocks and rest > SAMPLES_PER_CALL:
-        n = n_samples // (blocks + 1)
-    return n
-
-
 Method = Literal["rk4", "adaptive"]
 
 
@@ -1350,12 +1336,22 @@ def simulate_batch(
         Zcur[:, 0] = times[n_done - 1]
         Zcur[~np.isnan(diverged_at), 1:] = np.nan  # a diverged member stays NaN
 
-    n_per_call = _batch_samples_per_call(grid.n_samples_full, grid.k)
+    n_per_call = samples_per_call(grid.k)
     n_blocks, n_rest = divmod(grid.n_samples_full, n_per_call)
     if n_blocks:
         f = runner(grid.k, n_per_call)
         C = np.empty((nb, n_per_call, nz))
         for _ in range(n_blocks):
+            f(Zcur, grid.dt, C)
+            take(C)
+    if n_blocks and n_rest > SAMPLES_PER_CALL:
+        # the samples left after a long run's whole calls in calls of SAMPLES_PER_CALL samples, not
+        # one sample a call (~0.1 ms of Python each: 1,774 calls for a 10-orbit run at six steps a
+        # sample); one more compiled variant per steps-per-sample, whatever the run's length
+        n_mid, n_rest = divmod(n_rest, SAMPLES_PER_CALL)
+        f = runner(grid.k, SAMPLES_PER_CALL)
+        C = np.empty((nb, SAMPLES_PER_CALL, nz))
+        for _ in range(n_mid):
             f(Zcur, grid.dt, C)
             take(C)
     if n_rest:
