@@ -221,7 +221,9 @@ def _member_series(members: list[tuple]) -> list[tuple[np.ndarray, dict[str, np.
     Members are judged in stacks (:func:`_stacks`): the outputs are a map over samples and the
     series pointwise functions of each sample (angles, norms, rates), so a stack gives each member
     exactly the numbers of its own call; a stack whose members share the parameter vector (a
-    Monte Carlo over the initial state) evaluates its outputs in one pass.
+    Monte Carlo over the initial state) evaluates its outputs in one pass.  The pointing series
+    (:func:`_pointing_series`) is computed at every sample, the others from :func:`_tail_start`
+    on (NaN before: rows the table never reads).
     """
     from magstab.numeric.integrators import outputs_at
     from magstab.validation.runs.simulate import case_series
