@@ -107,6 +107,7 @@ def samples_per_call(steps_per_sample: int) -> int:
     """
     return int(min(4096, max(SAMPLES_PER_CALL, -(-_MIN_STEPS_PER_CALL // steps_per_sample))))
 
+
 Method = Literal["rk4", "adaptive"]
 
 
@@ -898,21 +899,31 @@ def outputs_at(system: OdeSystem, t: np.ndarray, x: np.ndarray, p: np.ndarray) -
         return np.zeros((0, fn.size1_out(0)))
     ny = fn.size1_out(0)
     n_blocks = -(-m // OUTPUTS_BLOCK)
-    T = np.empty(n_blocks * OUTPUTS_BLOCK)
-    X = np.empty((n_blocks * OUTPUTS_BLOCK, system.nx))  # row-major (n, nx) = casadi's nx x n
-    T[:m], X[:m] = t, x
-    T[m:], X[m:] = t[-1], x[-1]
+    whole = m // OUTPUTS_BLOCK
+    # whole blocks are read from the samples in place (row-major (n, nx) = casadi's nx x n); only
+    # the last, partial block is copied and padded with copies of the last sample
+    T = np.ascontiguousarray(t, dtype=float)
+    X = np.ascontiguousarray(x, dtype=float)
+    Tp = np.empty(OUTPUTS_BLOCK)
+    Xp = np.empty((OUTPUTS_BLOCK, system.nx))
     Y = np.empty((n_blocks * OUTPUTS_BLOCK, ny))
     buf, run = fn.buffer()
     pm = np.array(p, dtype=float).reshape(-1) if system.np else np.zeros(1)
     buf.set_arg(2, memoryview(pm))
     for b in range(n_blocks):
         sl = slice(b * OUTPUTS_BLOCK, (b + 1) * OUTPUTS_BLOCK)
-        buf.set_arg(0, memoryview(T[sl]))
-        buf.set_arg(1, memoryview(X[sl].reshape(-1)))
+        if b < whole:
+            tb, xb = T[sl], X[sl]
+        else:
+            k = m - b * OUTPUTS_BLOCK
+            Tp[:k], Xp[:k] = T[b * OUTPUTS_BLOCK:], X[b * OUTPUTS_BLOCK:]
+            Tp[k:], Xp[k:] = T[-1], X[-1]
+            tb, xb = Tp, Xp
+        buf.set_arg(0, memoryview(tb))
+        buf.set_arg(1, memoryview(xb.reshape(-1)))
         buf.set_res(0, memoryview(Y[sl].reshape(-1)))
         run()
-    return Y[:m].copy()
+    return Y[:m]  # a view: the padding rows are a block at most
 
 
 # --------------------------------------------------------------------------------------------
@@ -1331,6 +1342,16 @@ def simulate_batch(
         f = runner(grid.k, n_per_call)
         C = np.empty((nb, n_per_call, nz))
         for _ in range(n_blocks):
+            f(Zcur, grid.dt, C)
+            take(C)
+    if n_blocks and n_rest > SAMPLES_PER_CALL:
+        # the samples left after a long run's whole calls in calls of SAMPLES_PER_CALL samples, not
+        # one sample a call (~0.1 ms of Python each: 1,774 calls for a 10-orbit run at six steps a
+        # sample); one more compiled variant per steps-per-sample, whatever the run's length
+        n_mid, n_rest = divmod(n_rest, SAMPLES_PER_CALL)
+        f = runner(grid.k, SAMPLES_PER_CALL)
+        C = np.empty((nb, SAMPLES_PER_CALL, nz))
+        for _ in range(n_mid):
             f(Zcur, grid.dt, C)
             take(C)
     if n_rest:

@@ -221,7 +221,9 @@ def _member_series(members: list[tuple]) -> list[tuple[np.ndarray, dict[str, np.
     Members are judged in stacks (:func:`_stacks`): the outputs are a map over samples and the
     series pointwise functions of each sample (angles, norms, rates), so a stack gives each member
     exactly the numbers of its own call; a stack whose members share the parameter vector (a
-    Monte Carlo over the initial state) evaluates its outputs in one pass.
+    Monte Carlo over the initial state) evaluates its outputs in one pass.  The pointing series
+    (:func:`_pointing_series`) is computed at every sample, the others from :func:`_tail_start`
+    on (NaN before: rows the table never reads).
     """
     from magstab.numeric.integrators import outputs_at
     from magstab.validation.runs.simulate import case_series
@@ -236,12 +238,53 @@ def _member_series(members: list[tuple]) -> list[tuple[np.ndarray, dict[str, np.
             y = outputs_at(model, t, x, p0)
         else:
             y = np.concatenate([outputs_at(model, members[k][2], members[k][3], members[k][4]) for k in stack])
-        series = case_series(cfg, system, t, x, y, w0, names=RESULT_SERIES)[0]  # what the table reads
         edges = np.cumsum([0] + [members[k][2].size for k in stack])
+        # the table reads the pointing series at every sample (the settling time) and the others
+        # on the analysis window and the last orbit only: those are computed on the rows from
+        # the earlier of the two to the member's end (elementwise formulas: each value is the one
+        # of the whole series), NaN before them (never read: the window's statistics skip
+        # non-finite samples, and no window sample is NaN for that reason)
+        point = _pointing_series(cfg)
+        others = tuple(n for n in RESULT_SERIES if n != point)
+        whole = case_series(cfg, system, t, x, y, w0, names=(point,))[0] if point is not None else {}
         for j, k in enumerate(stack):
-            sl = slice(edges[j], edges[j + 1])
-            out[k] = (y[sl], {name: v[sl] for name, v in series.items()})
+            a, b = edges[j], edges[j + 1]
+            lo = a + _tail_start(members[k][0], members[k][2])
+            tail = case_series(cfg, system, t[lo:b], x[lo:b], y[lo:b], w0, names=others)[0]
+            series = {}
+            for name in RESULT_SERIES:
+                if name in whole:
+                    series[name] = whole[name][a:b]
+                elif name in tail:
+                    v = np.full(b - a, np.nan)
+                    v[lo - a:] = tail[name]
+                    series[name] = v
+            out[k] = (y[a:b], series)
     return out
+
+
+def _tail_start(cfg: CaseConfig, t: np.ndarray) -> int:
+    """The first sample of a member that the table reads a series other than the pointing at:
+    the analysis window's start or the last orbit's (:func:`_fill`, :func:`_detumble_answers`),
+    whichever is earlier."""
+    if t.size == 0:
+        return 0
+    lo = min(cfg.analysis.window_s[0] - 1e-9, t[-1] - cfg.orbit.period_s)
+    return int(np.searchsorted(t, lo, side="left"))
+
+
+def _pointing_series(cfg: CaseConfig) -> str | None:
+    """The series a member's settling time is taken on (None: a case without one): the magnet to
+    the field with a magnet; for an active case the max-inertia axis to the orbit normal, or the
+    spin axis to it when the largest moment is repeated."""
+    from magstab.numeric.inertia import principal_axes
+
+    if cfg.magnet is not None:
+        return "magnet_axis_to_field_deg"
+    if cfg.control is None:
+        return None
+    unique_axis = principal_axes(cfg.satellite.inertia).max_axis is not None
+    return "max_axis_to_orbit_normal_deg" if unique_axis else "spin_axis_to_orbit_normal_deg"
 
 
 #: outputs Function id -> (that Function, the model whose compiled map evaluates it), for
@@ -316,26 +359,40 @@ def _fill_rows(rows: Mapping[int, dict], done: list[tuple], settle_deg: float) -
 
 def _fill(row: dict, cfg: CaseConfig, system, t: np.ndarray, x: np.ndarray, y: np.ndarray,
           series: Mapping[str, np.ndarray], settle_deg: float) -> None:
-    from magstab.validation.runs.simulate import window_statistics
-
     window = cfg.analysis.window_s
+    # what window_statistics gives for count, mean, min and max (the same selection of the same
+    # samples, the same reductions), with the window's mask taken once and without the std and
+    # rms the table does not hold
+    in_window = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
     for s in RESULT_SERIES:
         if s in series:
-            st = window_statistics(t, series[s], window)
-            for k in ("mean", "min", "max"):
-                row[f"{s}.{k}"] = st[k]
-            row["window_samples"] = max(row["window_samples"], st["count"])
-    from magstab.numeric.inertia import principal_axes
-
-    unique_axis = principal_axes(cfg.satellite.inertia).max_axis is not None
-    pointing = "magnet_axis_to_field_deg" if cfg.magnet is not None else (
-        ("max_axis_to_orbit_normal_deg" if unique_axis else "spin_axis_to_orbit_normal_deg")
-        if cfg.control is not None else None)
+            v = series[s][in_window & np.isfinite(series[s])]
+            if v.size:
+                row[f"{s}.mean"], row[f"{s}.min"], row[f"{s}.max"] = float(v.mean()), float(v.min()), float(v.max())
+            row["window_samples"] = max(row["window_samples"], int(v.size))
+    pointing = _pointing_series(cfg)
     if pointing is not None:
         ts = settling_time(t, series[pointing], settle_deg, cfg.detumble.hold_orbits * cfg.orbit.period_s)
         row["settling_time_s"] = ts
         row["settling_time_orbits"] = ts / cfg.orbit.period_s
     _detumble_answers(row, cfg, system, t, x, y, series)
+
+
+def _model_key(cfg: CaseConfig, memo: dict) -> str:
+    """:func:`~magstab.validation.cases.case_model.model_key` of ``cfg``, computed once for members
+    whose parts that the key reads are the same objects (a plan's members share the base case's
+    resolved tables that no varied key touches, and a task's pickle keeps them shared): ~1 ms of
+    ``to_dict`` per member otherwise."""
+    from dataclasses import fields
+
+    from magstab.validation.cases.case_model import MODEL_KEY_IGNORES, model_key
+
+    parts = tuple(getattr(cfg, f.name) for f in fields(cfg) if f.name not in MODEL_KEY_IGNORES)
+    k = tuple(map(id, parts))
+    hit = memo.get(k)
+    if hit is None:
+        hit = memo[k] = (parts, model_key(cfg))  # the parts kept alive: their ids stay theirs
+    return hit[1]
 
 
 def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -366,12 +423,13 @@ def run_batch(task: Mapping[str, Any]) -> list[dict[str, Any]]:
     ready: dict[tuple, list] = {}
     reps: dict[str, case_model.ReusableModel] = {}
     memo: dict = {}
+    keys: dict = {}
     configs = task.get("configs") or [None] * len(task["runs"])
     for (rid, values, raw), given in zip(task["runs"], configs):
         rows[rid] = result_row(rid, values, "ok", "")
         try:
             cfg = config_from_dict(raw) if given is None else given  # the plan's validated case
-            mkey = case_model.model_key(cfg)
+            mkey = _model_key(cfg, keys)
             rep = reps.get(mkey)
             system = case_model.reuse(rep, cfg) if (rep is not None and reuse) else None
             if system is not None:

@@ -219,14 +219,20 @@ def _plain_copy(obj: Any) -> Any:
     return copy.deepcopy(obj) if not isinstance(obj, (str, int, float, bool, type(None))) else obj
 
 
+def _masked(v: Vary, like: tuple[str, ...]) -> bool:
+    """Whether the varied key ``v`` is one the models take as a parameter or initial state
+    (masked out of the batch key)."""
+    text = key_text(v.path)
+    return any(text == p or (p.endswith(".") and text.startswith(p)) or text.startswith(p + "[") for p in like)
+
+
 def _batch_key(raw: Mapping[str, Any], varies: Sequence[Vary], like: tuple[str, ...] | None = None) -> str:
     masked = _plain_copy(dict(raw))
     like = _parameter_like() if like is None else like
     if isinstance(masked.get("magnetometer"), dict):
         masked["magnetometer"] = {k: v for k, v in masked["magnetometer"].items() if k != "seed"}
     for v in varies:
-        text = key_text(v.path)
-        if any(text == p or (p.endswith(".") and text.startswith(p)) or text.startswith(p + "[") for p in like):
+        if _masked(v, like):
             node: Any = masked
             try:
                 for p in v.path[:-1]:
@@ -247,6 +253,7 @@ def plan_sweep(
     settle_deg: float = 10.0,
     batch_size: int | None = None,
     workers: int | None = None,
+    base: tuple[Mapping[str, Any], Any] | None = None,
 ) -> SweepPlan:
     """Parse the specs, draw the values, validate every varied case and split them into batches.
 
@@ -270,6 +277,10 @@ def plan_sweep(
         Most runs per batch (default: about four batches per worker per model, at most 256).
     workers : int, optional
         Workers the batches are sized for (default: the cores of this machine).
+    base : (dict, CaseConfig), optional
+        The case already read and validated (its parsed tables and the config that validating
+        them gave, e.g. a :class:`magstab.Case`'s ``raw`` and ``config``): it is swept as it is,
+        and ``case`` only names its source (the file, or the case's name for one built in memory).
 
     Returns
     -------
@@ -280,8 +291,13 @@ def plan_sweep(
     InputError
         For any bad spec, argument or varied case.
     """
-    cfg = load_config(case)
-    raw = tomllib.loads(Path(cfg.path).read_text(encoding="utf-8"))
+    if base is None:
+        cfg = load_config(case)
+        raw = tomllib.loads(Path(cfg.path).read_text(encoding="utf-8"))
+        source = str(cfg.path)
+    else:
+        raw, cfg = _plain_copy(dict(base[0])), base[1]
+        source = str(case)
     if not vary:
         raise InputError("--vary: give at least one KEY=SPEC (e.g. --vary control.gain=linspace:1e5:1e6:5)")
     if sampler not in SAMPLERS:
@@ -322,6 +338,7 @@ def plan_sweep(
 
     cases: list[dict] = []
     configs: list = []
+    base_cfg = config_from_dict(raw, where="", like=(raw, cfg))  # ``cfg`` may record a path; the members' do not
     for rid, row in enumerate(values):
         c = _plain_copy(raw)
         for v in varies:
@@ -335,7 +352,8 @@ def plan_sweep(
         if isinstance(c.get("magnetometer"), dict) and not any(key_text(v.path) == "magnetometer.seed" for v in varies):
             c["magnetometer"]["seed"] = member_seed(seed, rid)
         try:
-            configs.append(config_from_dict(c, where=""))
+            # the tables no varied key touches are the base case's, read once (``like``)
+            configs.append(config_from_dict(c, where="", like=(raw, base_cfg)))
         except InputError as exc:
             setting = ", ".join(f"{k} = {val!r}" for k, val in row.items())
             raise InputError(f"--vary: run {rid} ({setting}) makes the case invalid: {exc}") from None
@@ -346,12 +364,17 @@ def plan_sweep(
         batch_size = checked_int("--batch-size", batch_size, 1)
     groups: dict[str, list[int]] = {}
     like = _parameter_like()
-    for rid, c in enumerate(cases):
-        groups.setdefault(_batch_key(c, varies, like), []).append(rid)
+    if all(_masked(v, like) for v in varies):
+        # every varied key is masked out of the batch key (and the magnetometer's seed always is):
+        # the members differ only where the key masks them, so they have one key, one group
+        groups[_batch_key(cases[0], varies, like)] = list(range(len(cases)))
+    else:
+        for rid, c in enumerate(cases):
+            groups.setdefault(_batch_key(c, varies, like), []).append(rid)
     batches: list[list[int]] = []
     for ids in groups.values():
         size = batch_size or max(1, min(256, math.ceil(len(ids) / (4 * workers))))
         batches += [ids[i : i + size] for i in range(0, len(ids), size)]
     batches.sort(key=lambda b: b[0])
-    return SweepPlan(cfg.name, str(cfg.path), raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches,
+    return SweepPlan(cfg.name, source, raw, varies, runs, seed, sampler, float(settle_deg), values, cases, batches,
                      tuple(configs))
