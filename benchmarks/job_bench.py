@@ -233,6 +233,9 @@ def sweep_targets(row: dict) -> dict:
     return {
         "local": {"value": loc["wall_s"], "target": f"<= {TARGET_S:g} s for {TARGET_MEMBERS:,} members",
                   "met": (loc["wall_s"] <= TARGET_S and loc["returncode"] == 0) if full else None},
+        # the "no slower than that" read both ways: than the 120 s, and than the local run
+        "dask": {"value": dk["wall_s"], "target": f"<= {TARGET_S:g} s for {TARGET_MEMBERS:,} members on Dask",
+                 "met": (dk["wall_s"] <= TARGET_S and dk["returncode"] == 0) if full else None},
         "dask no slower": {"value": dk["wall_s"] / loc["wall_s"], "target": "<= 1 (dask / local)",
                            "met": dk["wall_s"] <= loc["wall_s"] and dk["returncode"] == 0},
     }

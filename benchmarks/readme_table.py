@@ -192,6 +192,10 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
                      f"2 local processes | " + (f"{loc['wall_s']:.0f} s | {'yes' if loc['wall_s'] <= 120 else 'no'} |" if full else
                      f"not run at 10,000; {sw['members']:,} members took {loc['wall_s']:.0f} s wall, {loc['cpu_s']:.0f} s CPU: "
                      f"{proj:.0f} s projected on 2 free cores | {'no' if proj > 120 else 'not measured'} |"))
+        if "dask" in sw["targets"]:
+            met = sw["targets"]["dask"]["met"]
+            lines.append(f"| the same sweep on a Dask LocalCluster of 2 workers <= 120 s | {dk['wall_s']:.0f} s | "
+                         f"{'yes' if met else ('no' if met is False else 'not measured')} |")
         lines.append(f"| the same sweep on a Dask LocalCluster of 2 workers no slower: dask / local | "
                      f"{sw['targets']['dask no slower']['value']:.2f} | {'yes' if sw['targets']['dask no slower']['met'] else 'no'} |")
     if v:
