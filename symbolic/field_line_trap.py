@@ -55,7 +55,10 @@ the rotational part).  Derived here (sympy), averaged over the fast spin:
   then circles the cone axis in the body at the precession rate (``...turning_rod_amplitude``), and the rods' mean
   torque about the turning axis drains ``H_field`` (``...turning_drain``, ``...turning_energy_drain``), which slows
   the precession and narrows the cone (``...locked_drain_*_response``) until it closes at ``H_field = I_x omega_ax``
-  (``...locked_lifetime``).
+  (``...locked_lifetime``);
+- ``field_line_trap.magnet_cone.turning_swing_factor``: the rigid body linearised about the locked precession and
+  forced at ``omega_p`` by the turning (below the nutation, ``...locked_nutation_rate``): the magnet-to-field angle
+  swings by this factor (below 1) times ``eps``, not by the uniform picture's ``eps``.
 
 Small parameters: ``Omega/omega`` (the cone angle) and ``m_max |B| / (J omega^2)`` (the change of the spin
 over one turn).
@@ -336,7 +339,86 @@ def _magnet_results() -> list[Result]:
             "|dB/dt| in body axes on that relative equilibrium: zero. The field is fixed in the body, so the rods see a "
             "steady field and lose no hysteresis energy at this order (with a relative spin s_rel the field turns in "
             "the body at s_rel: field_line_trap.magnet_cone.spin_field_rate)."), assumptions=small),
-    ] + _top_results() + _rod_results() + _locked_results()
+    ] + _top_results() + _rod_results() + _locked_results() + _swing_results()
+
+
+def _swing_results() -> list[Result]:
+    """The forced response of the locked cone to the field line's turning: the magnet-to-field angle's swing.
+
+    ``...turning_offset`` takes the precession about the leading cone axis as uniform, so the magnet-to-field angle
+    swings by ``+-eps`` per precession period.  Here the rigid body itself: Euler's equations with the magnet's torque
+    and the field direction in body axes, ``J w' + w x J w = m |B| (x x b)``, ``b' = -w x b + Omega_b (n x b)`` (``n``
+    the turning axis, inertial: ``n' = -w x n`` in the body), linearised about the locked steady precession about the
+    field line (``w = omega_p b0``, ``b0`` fixed in the body, ``s_rel = 0``) to first order in ``Omega_b``.  In the body
+    ``n`` circles ``b0`` at ``-omega_p``, so the forcing is at the precession rate; the periodic response's
+    magnet-to-field angle, against the uniform picture's ``eps cos``, is the factor.
+    """
+    I_x, I_t, m_mag, _w_c = magnet_cone
+    w_p, _w_ax, _s, u, _E, H_f = magnet_top[:6]
+    mB = (I_t - I_x) * w_p**2 * u  # m |B| on the s_rel = 0 cone (field_line_trap.magnet_cone)
+    sb = sp.sqrt(1 - u**2)
+    Jm = sp.diag(I_x, I_t, I_t)
+    x = sp.Matrix([1, 0, 0])  # the magnet (symmetry) axis
+    b0 = sp.Matrix([u, sb, 0])  # the field line in the body on the steady precession
+    w0 = w_p * b0
+    if sp.simplify(w0.cross(Jm * w0) - mB * x.cross(b0)) != sp.zeros(3, 1):
+        raise ArithmeticError("swing: w_p b0 is not a steady precession with m |B| of the cone")
+
+    def X(a: sp.Matrix) -> sp.Matrix:
+        return sp.Matrix([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+    # state (dw, db): J dw' = -dw x J w0 - w0 x J dw + m|B| x x db;  db' = b0 x dw - w0 x db + forcing
+    A = sp.zeros(6, 6)
+    A[:3, :3] = Jm.inv() * (X(Jm * w0) - X(w0) * Jm)
+    A[:3, 3:] = Jm.inv() * (mB * X(x))
+    A[3:, :3] = X(b0)
+    A[3:, 3:] = -X(w0)
+    lam = sp.Symbol("lambda_n")
+    charp = sp.factor(sp.simplify((lam * sp.eye(6) - A).det()))
+    nut = [r for r in sp.solve(charp, lam) if r != 0]
+    if len(nut) != 2:
+        raise ArithmeticError(f"swing: the free modes about the locked cone are not one nutation pair: {nut}")
+    nut_rate = sp.factor(sp.simplify(sp.sqrt(sp.expand(-nut[0] ** 2))))
+    # the forcing: n(t) = Re(N e^{i w_p t}) in the body with N = e1 + i b0 x e1 (e1 across b0 and the magnet)
+    e1 = sp.Matrix([0, 0, 1])
+    N = e1 + sp.I * b0.cross(e1)
+    if sp.simplify(sp.I * w_p * N - (-w0.cross(N))) != sp.zeros(3, 1):
+        raise ArithmeticError("swing: N e^{i w_p t} is not the turning axis carried by the body")
+    F = sp.Matrix.vstack(sp.zeros(3, 1), Omega_b * N.cross(b0))
+    Y = (sp.I * w_p * sp.eye(6) - A).LUsolve(F).applyfunc(sp.simplify)
+    if sp.simplify(sp.I * w_p * Y - A * Y - F) != sp.zeros(6, 1) or sp.simplify(b0.dot(Y[3:, 0])) != 0:
+        raise ArithmeticError("swing: the periodic response does not solve the linearised equations")
+    d_theta = sp.simplify(-Y[3] / sb)  # d(cos theta) = x . db
+    # the uniform picture: the magnet uniform about c = b + eps n, so d theta = eps (x . n)/sin(beta) = Re(i eps e^..)
+    sin_eps = H_f * Omega_b / (m_mag * u * (mB / m_mag))
+    H_lock = w_p * (I_x * u**2 + I_t * (1 - u**2))  # H_field on the s_rel = 0 cone
+    uniform = sp.simplify(sp.I * sin_eps.subs(H_f, H_lock) * x.dot(N) / (sp.I * sb))
+    factor = sp.factor(sp.simplify(d_theta / uniform))
+    if not sp.simplify(sp.im(factor.subs({I_x: 1, I_t: 3, u: sp.Rational(1, 2)}))) == 0:
+        raise ArithmeticError(f"swing: the response is not in phase with the uniform picture: {factor}")
+    near = sp.simplify(factor - (1 - I_t * (I_t - I_x) * (1 - u**2)
+                                 / ((3 * I_t - I_x) * (I_t * (1 - u**2) + I_x * u**2))))
+    if near != 0:
+        raise ArithmeticError(f"swing: factor {factor} not in its reduced form")
+    detune = sp.factor(sp.simplify(nut_rate**2 - w_p**2))
+    prem = ("symmetric body (I_x about the magnet axis, I_t across), magnet on the axis; no rods",
+            "the locked cone (s_rel = 0), |B| fixed, the field line turning at Omega_b about a fixed axis, first order "
+            "in Omega_b/omega_p (eps small); the periodic (forced) response, no free nutation")
+    return [
+        Result("field_line_trap.magnet_cone.locked_nutation_rate", nut_rate, note=(
+            "Frequency of the free nutation about the locked cone seen from the frame precessing with it (the "
+            "non-zero eigenvalues of Euler's equations linearised about the s_rel = 0 steady precession are "
+            "+-i times this). It exceeds omega_p (its square minus omega_p^2 is "
+            f"{sp.sstr(detune)}): the forcing by the turning at omega_p is never resonant on a prolate body."),
+            assumptions=prem),
+        Result("field_line_trap.magnet_cone.turning_swing_factor", factor, note=(
+            "Amplitude of the magnet-to-field angle's swing per precession period on a turning field line, as a "
+            "multiple of eps (...turning_offset): the periodic response of the linearised rigid body, forced at "
+            "omega_p by the turning (below ...locked_nutation_rate, hence in phase with the uniform picture). "
+            "Equal to 1 - I_t (I_t - I_x) sin^2(beta) / ((3 I_t - I_x)(I_t sin^2(beta) + I_x cos^2(beta))): below 1, "
+            "so the uniform precession about the leading axis overstates the circling the rods see."),
+            assumptions=prem),
+    ]
 
 
 def _rod_results() -> list[Result]:

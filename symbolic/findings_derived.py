@@ -322,9 +322,17 @@ circling itself. The part of the magnet-to-field angle that changes within a pre
 {_m(fh + 'circling_deg', '.3g')}° (flatley-henretty) and {_m(ll + 'circling_deg', '.3g')}° (limiting loop) against
 {_m(fh + 'circling_derived_deg', '.3g')}° in the derived history: the first-order lead overstates the circling by a
 factor of {_ratio(fh + 'circling_derived_deg', fh + 'circling_deg')} even where the rods hardly act, more with the limiting
-loop, whose loss is about linear in the amplitude. A likely cause, not derived: with the field off the cone's axis the
-magnet's torque about that axis makes the precession non-uniform, which shifts the magnet's mean direction at the same
-order as the lead (the balance above takes it as `u c`). The
+loop, whose loss is about linear in the amplitude. Part of it is derived: the rigid body linearised about the locked
+precession and forced at `omega_p` by the turning (below its nutation, `...locked_nutation_rate` =
+`{_expr('field_line_trap.magnet_cone.locked_nutation_rate')}`, so never resonant on a prolate body) swings by
+`{_expr('field_line_trap.magnet_cone.turning_swing_factor')}` times `eps` (`...turning_swing_factor`), 0.786 on the 2U's
+start cone: the non-uniform precession shrinks the circling, but not to the measured 0.681 (flatley-henretty) and 0.534
+(limiting loop) of the derived history's (ratios printed by
+`validation.locked_cone.locked_cone_run(model, orbits=6)['summary']`). The bare body (no rods, fixed `|B|`) on a field
+line turning uniformly (`validation.locked_cone.turning_swing_run(0.004, 0.012, 0.3, 2.33, r)`) swings by 0.796, 0.804,
+0.821 and 0.860 times `eps` at `Omega_b/omega_p` = 0.005, 0.01, 0.02 and 0.05 (eps 0.99°, 1.98°, 3.95°, 9.93°): the
+factor is the small-`eps` limit (0.788 extrapolated), and at the orbit's `eps` the bare body's swing is larger, so the
+remaining shortfall of the full runs comes from what the bare run lacks (the orbit's `|B|`, the rods), not derived. The
 satellite's energy has no measurable trend with flatley-henretty rods ({_m(fh + 'energy_change_uJ_per_orbit', '.2g')} µJ
 per orbit against a swing of {_m(fh + 'energy_swing_uJ', '.2g')} µJ, `H_field` {_m(fh + 'H_field_change_pct_per_orbit', '.2g')} %
 per orbit), and falls at {_m(ll + 'energy_change_uJ_per_orbit', '.2g')} µJ per orbit with the limiting loop, `H_field` at

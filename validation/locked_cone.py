@@ -14,7 +14,8 @@ body at the precession rate (``...turning_rod_amplitude``), and the rods' mean t
 full run of the 2U (:data:`LOCKED_CASE`) on the locked state and compares per orbit the magnet-to-field angle, the
 rods' intake (energy ledger) with the loss of the same rod models driven through the derived field history
 (:func:`magstab.numeric.loop_work.drive`), where the energy comes from (the satellite or the orbiting field), the
-axial spin's and ``H_field``'s changes, and the cone's lifetime; :func:`cone_rows` gives the passive report's rows.
+axial spin's and ``H_field``'s changes, and the cone's lifetime; :func:`cone_rows` gives the passive report's rows;
+:func:`turning_swing_run` checks ``...turning_swing_factor`` on the bare body in a uniformly turning field.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["LOCKED_CASE", "CLOSED_DEG", "CONE_SIN_EPS", "cone_numbers", "cone_rows", "adiabatic_history", "locked_start_spin", "locked_cone_run", "locked_cone_of",
-           "locked_cone_table", "locked_cone_markdown", "derived_rod_loss"]
+           "locked_cone_table", "locked_cone_markdown", "derived_rod_loss", "turning_swing_run"]
 
 #: The 2U of docs/passive.md (rod_model_spread's design case) without its tumble: the start is set by
 #: :func:`locked_cone_run`.
@@ -483,6 +484,82 @@ def _start_offset(system: Any, terms: Any, axis: np.ndarray, b: np.ndarray, bdot
     R = np.eye(3) + K + K @ K / (1.0 + cc)  # body -> Y, the magnet axis onto d_Y
     w_Y = w_p * c + s * d_Y + np.cross(b, bdot)
     return initial_state(system, quaternion_from_dcm(R.T), R.T @ w_Y, torques=tuple(terms))
+
+
+def turning_swing_run(I_x: float, I_t: float, m_mag: float, rate_deg_s: float, turn_over_precession: float,
+                      periods: int = 50) -> dict[str, float]:
+    """The magnet-to-field angle's swing of the bare body (no rods) on a field line turning uniformly.
+
+    The exact symmetric rigid body (momentum ``L`` and magnet axis ``d`` inertial: ``L' = m |B| d x b``,
+    ``d' = w x d`` with ``w = L/I_t + (1/I_x - 1/I_t)(L . d) d``) in a field of fixed ``|B|`` whose direction turns at
+    ``Omega_b`` about a fixed axis, started on the uniform picture (the magnet precessing at ``omega_p`` about the
+    axis c leading the field line by ``field_line_trap.magnet_cone.turning_offset``, as :func:`locked_cone_run`
+    starts), integrated (DOP853, rtol 1e-11) for ``periods`` precession periods.  The swing: twice the modulus of
+    the angle's demodulation at the precession phase (the azimuth of ``d`` about the field line in the field's
+    turning frame), which the free nutation (at another frequency) averages out of.
+
+    Parameters
+    ----------
+    I_x, I_t : float
+        Axial and transverse moments [kg m^2].
+    m_mag : float
+        The magnet's dipole [A m^2].
+    rate_deg_s : float
+        Precession rate of the ``s_rel = 0`` cone [deg/s]; the cone's angle is the checked 2U start's 54.5 deg and
+        ``|B|`` the one that makes it a steady precession at this rate (``field_line_trap.magnet_cone``).
+    turn_over_precession : float
+        ``Omega_b / omega_p``.
+    periods : int
+        Run length [precession periods].
+
+    Returns
+    -------
+    dict
+        ``swing_over_eps`` (measured), ``factor_derived`` (``...turning_swing_factor``), ``eps_deg``, ``beta_deg`` and
+        ``turns`` (whole precession turns in the demodulation window).
+    """
+    from scipy.integrate import solve_ivp
+
+    if not I_t > I_x > 0:
+        raise ValueError(f"I_x = {I_x!r}, I_t = {I_t!r}: allowed: a prolate body, I_t > I_x > 0")
+    w_p = math.radians(rate_deg_s)
+    u = math.cos(math.radians(54.5))  # the checked 2U's start cone (docs/findings-derived.md)
+    B = (I_t - I_x) * w_p**2 * u / m_mag  # field_line_trap.magnet_cone at s_rel = 0
+    Om = turn_over_precession * w_p
+    H_f = w_p * (I_x * u * u + I_t * (1.0 - u * u))
+    se = float(_turning_offset()(H_field=H_f, Omega_b=Om, m_mag=m_mag, u_cone=u, B_mag=B))
+    sb = math.sqrt(1.0 - u * u)
+    # field b(t) = (cos Om t, sin Om t, 0), turning about z; at t = 0 b = x, d b/dt = Om y, b x e = z
+    c = np.array([math.sqrt(1 - se * se), 0.0, se])
+    p = np.cross(c, [0.0, 1.0, 0.0])
+    p /= np.linalg.norm(p)
+    d0 = u * c + sb * p
+    w0 = w_p * c + np.array([0.0, 0.0, Om])  # the precession (axial spin w_p u included) and the line's turning
+    L0 = I_t * w0 + (I_x - I_t) * (w0 @ d0) * d0
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        L, d = y[:3], y[3:]
+        b = np.array([math.cos(Om * t), math.sin(Om * t), 0.0])
+        w = L / I_t + (1.0 / I_x - 1.0 / I_t) * (L @ d) * d
+        return np.concatenate([m_mag * B * np.cross(d, b), np.cross(w, d)])
+
+    T = periods * 2 * math.pi / w_p
+    t = np.linspace(0.0, T, 40 * periods + 1)
+    sol = solve_ivp(rhs, (0.0, T), np.concatenate([L0, d0]), method="DOP853", t_eval=t, rtol=1e-11, atol=1e-14)
+    d = sol.y[3:].T
+    b = np.stack([np.cos(Om * t), np.sin(Om * t), np.zeros_like(t)], axis=1)
+    e = np.stack([-np.sin(Om * t), np.cos(Om * t), np.zeros_like(t)], axis=1)
+    theta = np.arccos(np.clip(np.sum(d * b, axis=1), -1.0, 1.0))
+    chi = np.unwrap(np.arctan2(d[:, 2], np.sum(d * e, axis=1)))  # the precession phase in the turning frame
+    # whole precession turns only: the demodulation window ends where chi has turned an integer number of times
+    turns = int(abs(chi[-1] - chi[0]) / (2 * math.pi))
+    end = int(np.searchsorted(np.abs(chi - chi[0]), 2 * math.pi * turns)) + 1
+    th, ch, tt = theta[:end], chi[:end], t[:end]
+    wts = np.gradient(tt)
+    z = np.sum((th - np.average(th, weights=wts)) * np.exp(-1j * ch) * wts) / np.sum(wts)
+    factor = float(_lambdified("field_line_trap.magnet_cone.turning_swing_factor")(I_x=I_x, I_t=I_t, u_cone=u))
+    return {"swing_over_eps": float(2 * abs(z) / math.asin(se)), "factor_derived": factor,
+            "eps_deg": math.degrees(math.asin(se)), "beta_deg": math.degrees(math.acos(u)), "turns": float(turns)}
 
 
 def _turning_offset() -> Any:

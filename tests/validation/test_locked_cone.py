@@ -226,3 +226,20 @@ def test_the_locked_cone_block_of_docs_passive_is_current() -> None:
     text = page.read_text()
     assert render_blocks(text, {"locked-cone": locked_cone_markdown}) == text, \
         "run: python -m magstab.validation.locked_cone docs/passive.md"
+
+
+def test_turning_swing_factor_is_the_bare_bodys_small_turning_limit() -> None:
+    """``...turning_swing_factor`` against the exact rigid body (no rods) on a uniformly turning field line.
+
+    The criterion fixed before the first comparison was 2 % at ``Omega_b/omega_p = 0.01``; that run gave 0.804
+    against 0.786 (2.3 %, outside it), and the difference is first order in the turning (0.796 at 0.005, 0.821 at
+    0.02). What is asserted, set after that, is the linear extrapolation to zero turning from 0.005 and 0.01, within
+    1 %, and that the swing lies below the uniform picture's ``eps``.
+    """
+    from magstab.validation.locked_cone import turning_swing_run
+
+    a = turning_swing_run(I_X, I_T, M, 2.33, 0.005)
+    b = turning_swing_run(I_X, I_T, M, 2.33, 0.01)
+    limit = 2 * a["swing_over_eps"] - b["swing_over_eps"]
+    assert limit == pytest.approx(a["factor_derived"], rel=0.01)
+    assert b["swing_over_eps"] < 0.9
