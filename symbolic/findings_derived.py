@@ -325,14 +325,21 @@ factor of {_ratio(fh + 'circling_derived_deg', fh + 'circling_deg')} even where 
 loop, whose loss is about linear in the amplitude. Part of it is derived: the rigid body linearised about the locked
 precession and forced at `omega_p` by the turning (below its nutation, `...locked_nutation_rate` =
 `{_expr('field_line_trap.magnet_cone.locked_nutation_rate')}`, so never resonant on a prolate body) swings by
-`{_expr('field_line_trap.magnet_cone.turning_swing_factor')}` times `eps` (`...turning_swing_factor`), 0.786 on the 2U's
-start cone: the non-uniform precession shrinks the circling, but not to the measured 0.681 (flatley-henretty) and 0.534
-(limiting loop) of the derived history's (ratios printed by
-`validation.locked_cone.locked_cone_run(model, orbits=6)['summary']`). The bare body (no rods, fixed `|B|`) on a field
-line turning uniformly (`validation.locked_cone.turning_swing_run(0.004, 0.012, 0.3, 2.33, r)`) swings by 0.796, 0.804,
-0.821 and 0.860 times `eps` at `Omega_b/omega_p` = 0.005, 0.01, 0.02 and 0.05 (eps 0.99°, 1.98°, 3.95°, 9.93°): the
-factor is the small-`eps` limit (0.788 extrapolated), and at the orbit's `eps` the bare body's swing is larger, so the
-remaining shortfall of the full runs comes from what the bare run lacks (the orbit's `|B|`, the rods), not derived. The
+`{_expr('field_line_trap.magnet_cone.turning_swing_factor')}` times `eps` (`...turning_swing_factor`),
+{_m('locked_cone.swing_factor_start', '.3g')} on the start cone. Checked on the bare body (exact equations, no rods,
+fixed `|B|`) on a field line turning uniformly (`test_turning_swing_factor_is_the_bare_bodys_small_turning_limit`):
+{_m('locked_cone.bare_swing_over_eps.0.005', '.3g')}, {_m('locked_cone.bare_swing_over_eps.0.01', '.3g')},
+{_m('locked_cone.bare_swing_over_eps.0.02', '.3g')} and {_m('locked_cone.bare_swing_over_eps.0.05', '.3g')} times `eps` at
+`Omega_b/omega_p` = 0.005, 0.01, 0.02 and 0.05 (`eps` {_m('locked_cone.bare_eps_deg.0.005', '.2g')}°,
+{_m('locked_cone.bare_eps_deg.0.01', '.3g')}°, {_m('locked_cone.bare_eps_deg.0.02', '.3g')}°,
+{_m('locked_cone.bare_eps_deg.0.05', '.3g')}°): the tolerance fixed before comparing, 2 % at 0.01, is missed (the
+difference is first order in the turning); the linear extrapolation to no turning, {_m('locked_cone.bare_swing_limit', '.3g')},
+is within 1 % (a criterion set after that miss). Scaled by the factor, the derived history's circling is
+{_m(fh + 'circling_swing_factor_deg', '.3g')}°: **the factor does not close the gap** (measured over it
+{_ratio(fh + 'circling_deg', fh + 'circling_swing_factor_deg')} with flatley-henretty rods,
+{_ratio(ll + 'circling_deg', ll + 'circling_swing_factor_deg')} with the limiting loop), and at the orbit's `eps` the bare
+body swings by more than the factor, not less; the rest of the shortfall is not derived, and the rods are still
+driven through the uniform circling. The
 satellite's energy has no measurable trend with flatley-henretty rods ({_m(fh + 'energy_change_uJ_per_orbit', '.2g')} µJ
 per orbit against a swing of {_m(fh + 'energy_swing_uJ', '.2g')} µJ, `H_field` {_m(fh + 'H_field_change_pct_per_orbit', '.2g')} %
 per orbit), and falls at {_m(ll + 'energy_change_uJ_per_orbit', '.2g')} µJ per orbit with the limiting loop, `H_field` at

@@ -356,6 +356,13 @@ def locked_cone_of(cfg: Any, rate_deg_s: float, orbits: int, every: int = 2) -> 
     impulse = integ["axial"]
     loss_sweep, _ = derived_rod_loss(rods, t, H_sweep, T, h)
     beta_d_full = np.degrees(np.arccos(np.clip(b_d @ axis, -1, 1)))
+    # the same history with the circling's radius scaled by ...turning_swing_factor (the forced response of the
+    # rigid body; compared below, not used for the rods)
+    sw = np.clip(sin_eps * _lambdified("field_line_trap.magnet_cone.turning_swing_factor")(
+        I_x=I_x, I_t=I_t, u_cone=u_d), 0.0, 1.0)
+    b_sw = (np.sqrt(1.0 - sw**2)[:, None] * c_b + sw[:, None] * (np.cos(phi)[:, None] * e_a
+                                                               + np.sin(phi)[:, None] * e_b))
+    beta_sw = np.degrees(np.arccos(np.clip(b_sw @ axis, -1, 1)))
     series = ledger_series(system, x, y)
     intake = rods_intake(series)
     E = series[KINETIC] + series[potential_output(Magnet.label)]
@@ -390,11 +397,12 @@ def locked_cone_of(cfg: Any, rate_deg_s: float, orbits: int, every: int = 2) -> 
     # one period), its amplitude sqrt(2) x rms, measured and derived (the derived circling's radius is eps)
     n_p = max(3, int(round(2 * math.pi / float(np.mean(wp_d)) / (t[1] - t[0]))))
     fast_amp = []
-    for v in (beta, beta_d):
+    for v in (beta, beta_d, beta_sw):
         f = (v - np.convolve(v, np.ones(n_p) / n_p, mode="same"))[n_p:-n_p]
         fast_amp.append(float(math.sqrt(2.0) * np.std(f[t[n_p:-n_p] >= T])))
     summary = {
         "circling_amplitude_deg": fast_amp[0], "circling_amplitude_derived_deg": fast_amp[1],
+        "circling_amplitude_swing_factor_deg": fast_amp[2],
         # the least-squares slope averages the rods' stored energy (which swings with the field) out
         "intake_per_orbit_J": float(np.polyfit(t[win], intake[win], 1)[0] * T),
         "intake_derived_per_orbit_J": float(np.mean(loss[1:])),

@@ -139,6 +139,8 @@ def test_locked_cone_rods_intake_against_the_derived_loss(measurement) -> None:
                     "orbits 2-6: amplitude of beta's change within a precession period [deg]")
         measurement(key + "circling_derived_deg", sm["circling_amplitude_derived_deg"],
                     "the same of the derived history (the lead eps) [deg]")
+        measurement(key + "circling_swing_factor_deg", sm["circling_amplitude_swing_factor_deg"],
+                    "the same with the circling scaled by ...turning_swing_factor [deg]")
         assert r["Omega_b_over_omega_p"] < 0.1  # the adiabatic premise holds on this case
     measurement("locked_cone.start_beta_deg", r["start_beta_deg"], "the start's cone angle [deg]")
     measurement("locked_cone.start_s_rel_deg_s", r["start_s_rel_deg_s"], "the start's relative spin [deg/s]")
@@ -228,7 +230,7 @@ def test_the_locked_cone_block_of_docs_passive_is_current() -> None:
         "run: python -m magstab.validation.locked_cone docs/passive.md"
 
 
-def test_turning_swing_factor_is_the_bare_bodys_small_turning_limit() -> None:
+def test_turning_swing_factor_is_the_bare_bodys_small_turning_limit(measurement) -> None:
     """``...turning_swing_factor`` against the exact rigid body (no rods) on a uniformly turning field line.
 
     The criterion fixed before the first comparison was 2 % at ``Omega_b/omega_p = 0.01``; that run gave 0.804
@@ -238,8 +240,14 @@ def test_turning_swing_factor_is_the_bare_bodys_small_turning_limit() -> None:
     """
     from magstab.validation.locked_cone import turning_swing_run
 
-    a = turning_swing_run(I_X, I_T, M, 2.33, 0.005)
-    b = turning_swing_run(I_X, I_T, M, 2.33, 0.01)
+    runs = {r: turning_swing_run(I_X, I_T, M, 2.33, r) for r in (0.005, 0.01, 0.02, 0.05)}
+    for r, out in runs.items():
+        measurement(f"locked_cone.bare_swing_over_eps.{r:g}", out["swing_over_eps"],
+                    f"bare body on a uniformly turning field line, Omega_b/omega_p = {r:g}: swing over eps")
+        measurement(f"locked_cone.bare_eps_deg.{r:g}", out["eps_deg"], f"the same run's eps [deg]")
+    a, b = runs[0.005], runs[0.01]
     limit = 2 * a["swing_over_eps"] - b["swing_over_eps"]
+    measurement("locked_cone.bare_swing_limit", limit, "linear extrapolation of the swing over eps to no turning")
+    measurement("locked_cone.swing_factor_start", a["factor_derived"], "...turning_swing_factor on the start cone")
     assert limit == pytest.approx(a["factor_derived"], rel=0.01)
     assert b["swing_over_eps"] < 0.9
