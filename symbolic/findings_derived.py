@@ -322,9 +322,24 @@ circling itself. The part of the magnet-to-field angle that changes within a pre
 {_m(fh + 'circling_deg', '.3g')}° (flatley-henretty) and {_m(ll + 'circling_deg', '.3g')}° (limiting loop) against
 {_m(fh + 'circling_derived_deg', '.3g')}° in the derived history: the first-order lead overstates the circling by a
 factor of {_ratio(fh + 'circling_derived_deg', fh + 'circling_deg')} even where the rods hardly act, more with the limiting
-loop, whose loss is about linear in the amplitude. A likely cause, not derived: with the field off the cone's axis the
-magnet's torque about that axis makes the precession non-uniform, which shifts the magnet's mean direction at the same
-order as the lead (the balance above takes it as `u c`). The
+loop, whose loss is about linear in the amplitude. Part of it is derived: the rigid body linearised about the locked
+precession and forced at `omega_p` by the turning (below its nutation, `...locked_nutation_rate` =
+`{_expr('field_line_trap.magnet_cone.locked_nutation_rate')}`, so never resonant on a prolate body) swings by
+`{_expr('field_line_trap.magnet_cone.turning_swing_factor')}` times `eps` (`...turning_swing_factor`),
+{_m('locked_cone.swing_factor_start', '.3g')} on the start cone. Checked on the bare body (exact equations, no rods,
+fixed `|B|`) on a field line turning uniformly (`test_turning_swing_factor_is_the_bare_bodys_small_turning_limit`):
+{_m('locked_cone.bare_swing_over_eps.0.005', '.3g')}, {_m('locked_cone.bare_swing_over_eps.0.01', '.3g')},
+{_m('locked_cone.bare_swing_over_eps.0.02', '.3g')} and {_m('locked_cone.bare_swing_over_eps.0.05', '.3g')} times `eps` at
+`Omega_b/omega_p` = 0.005, 0.01, 0.02 and 0.05 (`eps` {_m('locked_cone.bare_eps_deg.0.005', '.2g')}°,
+{_m('locked_cone.bare_eps_deg.0.01', '.3g')}°, {_m('locked_cone.bare_eps_deg.0.02', '.3g')}°,
+{_m('locked_cone.bare_eps_deg.0.05', '.3g')}°): the tolerance fixed before comparing, 2 % at 0.01, is missed (the
+difference is first order in the turning); the linear extrapolation to no turning, {_m('locked_cone.bare_swing_limit', '.3g')},
+is within 1 % (a criterion set after that miss). Scaled by the factor, the derived history's circling is
+{_m(fh + 'circling_swing_factor_deg', '.3g')}°: **the factor does not close the gap** (measured over it
+{_ratio(fh + 'circling_deg', fh + 'circling_swing_factor_deg')} with flatley-henretty rods,
+{_ratio(ll + 'circling_deg', ll + 'circling_swing_factor_deg')} with the limiting loop), and at the orbit's `eps` the bare
+body swings by more than the factor, not less; the rest of the shortfall is not derived, and the rods are still
+driven through the uniform circling. The
 satellite's energy has no measurable trend with flatley-henretty rods ({_m(fh + 'energy_change_uJ_per_orbit', '.2g')} µJ
 per orbit against a swing of {_m(fh + 'energy_swing_uJ', '.2g')} µJ, `H_field` {_m(fh + 'H_field_change_pct_per_orbit', '.2g')} %
 per orbit), and falls at {_m(ll + 'energy_change_uJ_per_orbit', '.2g')} µJ per orbit with the limiting loop, `H_field` at
