@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["trap_check", "lag_study", "lag_table", "field_turning", "trap_numbers", "trap_rows", "MAGNET_CASE", "magnet_cone_run",
-           "symmetric_moments", "nutation_mean_angle", "ROD_CONE_CASE", "rod_cone_run", "rod_cone_table",
+           "symmetric_moments", "magnet_top", "nutation_mean_angle", "ROD_CONE_CASE", "rod_cone_run", "rod_cone_table",
            "start_on_precession", "field_at_start_Y"]
 
 
@@ -348,6 +348,50 @@ MAGNET_CASE: dict[str, Any] = {
 }
 
 
+def magnet_top(cfg: Any, what: str) -> tuple[np.ndarray, float, np.ndarray, float, float, list]:
+    """A passive case as the magnet cone's formulas see it: a symmetric top with rods across its magnet.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        A case with a magnet and rods.
+    what : str
+        What the formulas derive, for the error (e.g. "the cone's rod power").
+
+    Returns
+    -------
+    inertia : array, shape (3, 3)
+        [kg m^2].
+    m_mag : float
+        The magnet's dipole [A m^2].
+    axis : array, shape (3,)
+        Its unit direction in body axes.
+    I_x, I_t : float
+        Axial and transverse moments (:func:`symmetric_moments`).
+    rods : list
+        The rod groups (:func:`magstab.validation.cases.case_model.rods_for`).
+
+    Raises
+    ------
+    ValueError
+        When the body is not symmetric about the magnet axis (:func:`symmetric_moments`) or a rod
+        is not across that axis.
+    """
+    from magstab.validation.cases.case_model import rods_for
+
+    J = np.asarray(cfg.satellite.inertia, float)
+    m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
+    m_mag = float(np.linalg.norm(m_vec))
+    axis = m_vec / m_mag
+    I_x, I_t = symmetric_moments(J, axis)
+    rods = rods_for(cfg)
+    for j, r in enumerate(rods):
+        if abs(float(np.asarray(r.axis) @ axis)) > 1e-9:
+            raise ValueError(f"rods[{j}].axis = {list(r.axis)} is not across the magnet axis {axis.tolist()}: {what} "
+                             "is derived for rods perpendicular to it (allowed: axis . magnet = 0)")
+    return J, m_mag, axis, I_x, I_t, rods
+
+
 def symmetric_moments(inertia: np.ndarray, axis: np.ndarray) -> tuple[float, float]:
     """Axial and transverse moments ``(I_x, I_t)`` of a body symmetric about ``axis`` [kg m^2].
 
@@ -668,7 +712,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     """
     from magstab.numeric.integrators import simulate
     from magstab.symbolic.constants import MU0
-    from magstab.validation.cases.case_model import build_system, rods_for
+    from magstab.validation.cases.case_model import build_system
     from magstab.validation.cases.config import config_from_dict
     from magstab.numeric.energy_ledger import field_on_dipole_state, interaction_output
     from magstab.numeric.torques import Rods
@@ -680,16 +724,7 @@ def rod_cone_run(hysteresis: str = "flatley-henretty", count: int = 2, rate_deg_
     raw["rods"] = [{**r, "hysteresis": hysteresis, "count": int(count)} for r in raw["rods"]]
     cfg = config_from_dict(raw, where="rod cone check")
     system, _orbit, terms = build_system(cfg, energy_ledger=True)
-    J = np.asarray(cfg.satellite.inertia, float)
-    m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
-    m_mag = float(np.linalg.norm(m_vec))
-    axis = m_vec / m_mag
-    I_x, I_t = symmetric_moments(J, axis)
-    rods = rods_for(cfg)
-    for j, r in enumerate(rods):
-        if abs(float(np.asarray(r.axis) @ axis)) > 1e-9:
-            raise ValueError(f"rods[{j}].axis = {list(r.axis)} is not across the magnet axis {axis.tolist()}: the "
-                             "cone's rod power is derived for rods perpendicular to it (allowed: axis . magnet = 0)")
+    J, m_mag, axis, I_x, I_t, rods = magnet_top(cfg, "the cone's rod power")
     s0 = math.radians(s_rel_deg_s)
     x0, w_p0 = start_on_precession(cfg, system, terms, math.radians(rate_deg_s), s0, I_x, I_t, m_mag, axis)
     tr = simulate(system, x0, t_end=t_end_s, dt=cfg.run.step_s, output_every=every)

@@ -268,23 +268,14 @@ def locked_cone_of(cfg: Any, rate_deg_s: float, orbits: int, every: int = 2) -> 
     from magstab.numeric.integrators import simulate
     from magstab.numeric.torques import Magnet, Rods
     from magstab.symbolic.constants import MU0
-    from magstab.validation.cases.case_model import build_system, rods_for
-    from magstab.validation.field_line_trap import field_at_start_Y, start_on_precession, symmetric_moments
+    from magstab.validation.cases.case_model import build_system
+    from magstab.validation.field_line_trap import field_at_start_Y, magnet_top, start_on_precession
     from magstab.validation.passive_energy import ledger_series, rods_intake
 
     if int(orbits) < 2:
         raise ValueError(f"orbits = {orbits!r}: allowed: >= 2 (the first orbit is the rods' virgin one)")
     system, _orbit, terms = build_system(cfg, energy_ledger=True)
-    J = np.asarray(cfg.satellite.inertia, float)
-    m_vec = np.asarray(cfg.magnet.dipole_A_m2, float)
-    m_mag = float(np.linalg.norm(m_vec))
-    axis = m_vec / m_mag
-    I_x, I_t = symmetric_moments(J, axis)
-    rods = rods_for(cfg)
-    for j, r in enumerate(rods):
-        if abs(float(np.asarray(r.axis) @ axis)) > 1e-9:
-            raise ValueError(f"rods[{j}].axis = {list(r.axis)} is not across the magnet axis {axis.tolist()}: the "
-                             "locked cone's rod field is derived for rods perpendicular to it (allowed: axis . magnet = 0)")
+    J, m_mag, axis, I_x, I_t, rods = magnet_top(cfg, "the locked cone's rod field")
     T, h = cfg.orbit.period_s, cfg.run.step_s
     # |B| and the field direction along one orbit (attitude-independent): a probe run of the s_rel = 0 start
     x_probe, _ = start_on_precession(cfg, system, terms, math.radians(rate_deg_s), 0.0, I_x, I_t, m_mag, axis)
