@@ -1100,27 +1100,54 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
     z = Z[0].copy()
     n_per_call = samples_per_call(grid.k)
     n_blocks, n_rest = divmod(grid.n_samples_full, n_per_call)
-    if n_blocks:
-        block = _Buffered(_rk4_block_function(system, grid.k, n_per_call, compiled, segments), p)
-        for _ in range(n_blocks):
-            if stop():
-                raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
-            block(z, grid.dt, Z[n_done : n_done + n_per_call])
-            z = accept(n_per_call)
+    # Every sample comes from one compiled block of n_per_call samples; the samples left after its
+    # whole calls are the first n_rest of one more call (the rest of that call is discarded), and
+    # with one step per sample the final partial step too (the first sample of a call with
+    # h = h_last).  Only the steps after the last full sample (fewer than output_every) and, then,
+    # the partial step use the one-step chunk: at most two compiled blocks a run, whatever its
+    # length, where a chunk of output_every steps and one of r_steps steps were compiled besides.
+    # Each sample is the same steps in the same order as before.  The left-over samples' time now
+    # accumulates t + h inside the call, as every whole call's always did, where one chunk call a
+    # sample restarted from the exact grid time: the same numbers bit for bit when the grid times
+    # are sums of dt without rounding (dt = 1 s, 0.5 s, ...), else t differs by rounding.
+    block_fn: _Buffered | None = None
+    scratch: np.ndarray | None = None
+
+    def block() -> _Buffered:
+        nonlocal block_fn
+        if block_fn is None:
+            block_fn = _Buffered(_rk4_block_function(system, grid.k, n_per_call, compiled, segments), p)
+        return block_fn
+
+    def first_of_call(z: np.ndarray, h: float, n: int) -> None:
+        """The first ``n`` samples of one block call from ``z`` with step ``h``, into ``Z``."""
+        nonlocal scratch
+        if scratch is None:
+            scratch = np.empty((n_per_call, nz))
+        block()(z, h, scratch)
+        Z[n_done : n_done + n] = scratch[:n]
+
+    for _ in range(n_blocks):
+        if stop():
+            raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
+        block()(z, grid.dt, Z[n_done : n_done + n_per_call])
+        z = accept(n_per_call)
     if n_rest:
-        chunk = _Buffered(rk4_chunk_function(system, grid.k, compiled=compiled, segments=segments), p)
-        for j in range(n_rest):
-            if j % 64 == 0 and stop():
-                raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
-            chunk(z, grid.dt, Z[n_done : n_done + 1])
-            z = accept(1)
+        if stop():
+            raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
+        first_of_call(z, grid.dt, n_rest)
+        z = accept(n_rest)
     if grid.r_steps or grid.h_last:
         last = Z[n_done : n_done + 1]
-        if grid.r_steps:
-            _Buffered(rk4_chunk_function(system, grid.r_steps, compiled=compiled, segments=segments), p)(z, grid.dt, last)
-            z = last[0].copy()
-        if grid.h_last:
-            _Buffered(rk4_chunk_function(system, 1, compiled=compiled, segments=segments), p)(z, grid.h_last, last)
+        if grid.k == 1:  # r_steps is 0: the partial step is a block's first sample
+            first_of_call(z, grid.h_last, 1)
+        else:
+            one = _Buffered(rk4_chunk_function(system, 1, compiled=compiled, segments=segments), p)
+            for _ in range(grid.r_steps):
+                one(z, grid.dt, last)
+                z = last[0].copy()
+            if grid.h_last:
+                one(z, grid.h_last, last)
         accept(1)
     Z[:, 0] = times
     return times, Z[:, 1:].copy()
@@ -1341,11 +1368,12 @@ def simulate_batch(
             take(C)
     if grid.r_steps or grid.h_last:
         C = np.empty((nb, 1, nz))
-        if grid.r_steps:
-            runner(grid.r_steps, 1)(Zcur, grid.dt, C)
+        one = runner(1, 1)  # the r_steps steps one a call: no block of r_steps steps compiled for them
+        for _ in range(grid.r_steps):
+            one(Zcur, grid.dt, C)
             Zcur[:] = C[:, 0, :]
         if grid.h_last:
-            runner(1, 1)(Zcur, grid.h_last, C)
+            one(Zcur, grid.h_last, C)
         take(C)
     return BatchTrajectory(times, out, diverged_at, system.state_names)
 

@@ -426,3 +426,39 @@ def test_openmp_batch_is_the_thread_maps_numbers():
     np.testing.assert_array_equal(a.x[3], one.x)
     with pytest.raises(InputError, match="backend"):
         simulate_batch(sysm, X0, [1.4, 1.6, 2.0], backend="gpu", **kw)
+
+
+@pytest.mark.parametrize("every, t_end", [(1, 4100.25), (3, 700.0), (3, 700.25)])
+def test_left_over_samples_come_from_the_block_bit_for_bit(every, t_end, monkeypatch):
+    """The samples after a run's whole compiled calls, the steps after its last full sample and
+    its partial step are the chunk-by-chunk route's numbers bit for bit (dt exact in binary), and
+    no chunk longer than one step is compiled for them."""
+    import magstab.numeric.integrators as I
+
+    sysm = rigid_body()
+    x0 = [1.0, 0.0, 0.0, 0.0, 0.3, -0.2, 0.5]
+    p = np.array([1.4, 1.6, 2.0])
+    dt = 0.5
+    asked = []
+    real_chunk = I.rk4_chunk_function
+    monkeypatch.setattr(I, "rk4_chunk_function", lambda s, n, **kw: asked.append(n) or real_chunk(s, n, **kw))
+    got = simulate(sysm, x0, p, t_end=t_end, dt=dt, output_every=every)
+    assert set(asked) <= {1}
+    # the reference: one chunk call per sample from the grid time, a chunk of the remaining
+    # steps, one of the partial step (the route before the left-overs came from the block)
+    grid = I._grid(0.0, t_end, dt, every)
+    z = np.concatenate([[0.0], x0])
+    ref = [z[1:]]
+    chunk = real_chunk(sysm, every)
+    for j in range(grid.n_samples_full):
+        z = np.asarray(chunk(z, p, dt)).ravel()
+        z[0] = (j + 1) * every * dt
+        ref.append(z[1:])
+    if grid.r_steps:
+        z = np.asarray(real_chunk(sysm, grid.r_steps)(z, p, dt)).ravel()
+    if grid.h_last:
+        z = np.asarray(real_chunk(sysm, 1)(z, p, grid.h_last)).ravel()
+    if grid.r_steps or grid.h_last:
+        ref.append(z[1:])
+    assert (grid.r_steps > 0) == (t_end == 700.0 or t_end == 700.25) and (grid.h_last > 0) == (t_end % 0.5 != 0)
+    np.testing.assert_array_equal(got.x, np.array(ref))
