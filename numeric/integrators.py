@@ -1368,7 +1368,12 @@ def simulate_batch(
             take(C)
     if grid.r_steps or grid.h_last:
         C = np.empty((nb, 1, nz))
-        one = runner(1, 1)  # the r_steps steps one a call: no block of r_steps steps compiled for them
+        # the steps after the last full sample (fewer than output_every) and the partial step, one a
+        # call, by the one-step chunk of a single member mapped over the batch: no block of r_steps
+        # steps compiled for them, and for lanes a block a fraction of a lane block's size (the
+        # lanes' numbers bit for bit: a lane's arithmetic is the single member's)
+        fn = rk4_chunk_function(system, 1, compiled=compiled, segments=segments)
+        one = _BufferedMap(fn.map(nb, "thread", int(n_threads)) if nb > 1 else fn, nb, P)
         for _ in range(grid.r_steps):
             one(Zcur, grid.dt, C)
             Zcur[:] = C[:, 0, :]
