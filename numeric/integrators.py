@@ -1100,12 +1100,13 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
     z = Z[0].copy()
     n_per_call = samples_per_call(grid.k)
     n_blocks, n_rest = divmod(grid.n_samples_full, n_per_call)
-    # Every sample comes from one compiled block of n_per_call samples; the samples left after its
-    # whole calls are the first n_rest of one more call (the rest of that call is discarded), and
-    # with one step per sample the final partial step too (the first sample of a call with
-    # h = h_last).  Only the steps after the last full sample (fewer than output_every) and, then,
-    # the partial step use the one-step chunk: at most two compiled blocks a run, whatever its
-    # length, where a chunk of output_every steps and one of r_steps steps were compiled besides.
+    # Compiled, every sample comes from one block of n_per_call samples; the samples left after its
+    # whole calls are the first n_rest of one more call (the rest of that call is discarded; see
+    # rest_from_block below), and with one step per sample the final partial step too (the first
+    # sample of a call with h = h_last).  Only the steps after the last full sample (fewer than
+    # output_every) and, then, the partial step use the one-step chunk: at most two compiled blocks
+    # a run, whatever its length, where a chunk of output_every steps and one of r_steps steps were
+    # compiled besides.
     # Each sample is the same steps in the same order as before.  The left-over samples' time now
     # accumulates t + h inside the call, as every whole call's always did, where one chunk call a
     # sample restarted from the exact grid time: the same numbers bit for bit when the grid times
@@ -1132,14 +1133,25 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
             raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
         block()(z, grid.dt, Z[n_done : n_done + n_per_call])
         z = accept(n_per_call)
-    if n_rest:
+    # the left-over samples from one more block call only when the steps it discards are at most
+    # one call's worth (_MIN_STEPS_PER_CALL); samples of many steps each (an end state only) keep
+    # the chunk of output_every steps, a call a sample
+    rest_from_block = compiled and (n_per_call - n_rest) * grid.k <= _MIN_STEPS_PER_CALL
+    if n_rest and rest_from_block:
         if stop():
             raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
         first_of_call(z, grid.dt, n_rest)
         z = accept(n_rest)
+    elif n_rest:  # a chunk call a sample (the VM compiles nothing: no discarded steps)
+        chunk = _Buffered(rk4_chunk_function(system, grid.k, compiled=compiled, segments=segments), p)
+        for j in range(n_rest):
+            if j % 64 == 0 and stop():
+                raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
+            chunk(z, grid.dt, Z[n_done : n_done + 1])
+            z = accept(1)
     if grid.r_steps or grid.h_last:
         last = Z[n_done : n_done + 1]
-        if grid.k == 1:  # r_steps is 0: the partial step is a block's first sample
+        if grid.k == 1 and compiled:  # r_steps is 0: the partial step is a block's first sample
             first_of_call(z, grid.h_last, 1)
         else:
             one = _Buffered(rk4_chunk_function(system, 1, compiled=compiled, segments=segments), p)

@@ -428,11 +428,18 @@ def test_openmp_batch_is_the_thread_maps_numbers():
         simulate_batch(sysm, X0, [1.4, 1.6, 2.0], backend="gpu", **kw)
 
 
-@pytest.mark.parametrize("every, t_end", [(1, 4100.25), (3, 700.0), (3, 700.25)])
-def test_left_over_samples_come_from_the_block_bit_for_bit(every, t_end, monkeypatch):
+@pytest.mark.parametrize("every, t_end, compiled, chunks", [
+    (1, 4100.25, True, {1}), (3, 700.0, True, {1}), (3, 700.25, True, {1}),
+    # samples of many steps (an end state): the chunk of output_every steps, no discarded block
+    (700, 2100.25, True, {1, 700}),
+    # the VM compiles nothing: a chunk call a sample
+    (3, 700.25, False, {1, 3}),
+])
+def test_left_over_samples_come_from_the_block_bit_for_bit(every, t_end, compiled, chunks, monkeypatch):
     """The samples after a run's whole compiled calls, the steps after its last full sample and
     its partial step are the chunk-by-chunk route's numbers bit for bit (dt exact in binary), and
-    no chunk longer than one step is compiled for them."""
+    no chunk longer than one step is compiled for them unless the block would discard more than a
+    call's worth of steps."""
     import magstab.numeric.integrators as I
 
     sysm = rigid_body()
@@ -442,23 +449,23 @@ def test_left_over_samples_come_from_the_block_bit_for_bit(every, t_end, monkeyp
     asked = []
     real_chunk = I.rk4_chunk_function
     monkeypatch.setattr(I, "rk4_chunk_function", lambda s, n, **kw: asked.append(n) or real_chunk(s, n, **kw))
-    got = simulate(sysm, x0, p, t_end=t_end, dt=dt, output_every=every)
-    assert set(asked) <= {1}
+    got = simulate(sysm, x0, p, t_end=t_end, dt=dt, output_every=every, compiled=compiled)
+    assert set(asked) <= chunks
     # the reference: one chunk call per sample from the grid time, a chunk of the remaining
     # steps, one of the partial step (the route before the left-overs came from the block)
     grid = I._grid(0.0, t_end, dt, every)
     z = np.concatenate([[0.0], x0])
     ref = [z[1:]]
-    chunk = real_chunk(sysm, every)
+    chunk = real_chunk(sysm, every, compiled=compiled)
     for j in range(grid.n_samples_full):
         z = np.asarray(chunk(z, p, dt)).ravel()
         z[0] = (j + 1) * every * dt
         ref.append(z[1:])
     if grid.r_steps:
-        z = np.asarray(real_chunk(sysm, grid.r_steps)(z, p, dt)).ravel()
+        z = np.asarray(real_chunk(sysm, grid.r_steps, compiled=compiled)(z, p, dt)).ravel()
     if grid.h_last:
-        z = np.asarray(real_chunk(sysm, 1)(z, p, grid.h_last)).ravel()
+        z = np.asarray(real_chunk(sysm, 1, compiled=compiled)(z, p, grid.h_last)).ravel()
     if grid.r_steps or grid.h_last:
         ref.append(z[1:])
-    assert (grid.r_steps > 0) == (t_end == 700.0 or t_end == 700.25) and (grid.h_last > 0) == (t_end % 0.5 != 0)
+    assert (grid.r_steps > 0) == (every == 3) and (grid.h_last > 0) == (t_end % 0.5 != 0)
     np.testing.assert_array_equal(got.x, np.array(ref))
