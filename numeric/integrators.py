@@ -1076,6 +1076,15 @@ class _BufferedMap:
         self._eval()
 
 
+def _sums_land_on(t_samples: np.ndarray, dt: float, k: int) -> bool:
+    """Whether ``t + dt`` summed ``k`` times per sample from ``t_samples[0]`` (the time a compiled
+    call carries from step to step) gives every later ``t_samples[j]`` exactly."""
+    n = len(t_samples) - 1
+    steps = np.full(n * k + 1, float(dt))
+    steps[0] = t_samples[0]
+    return bool(np.array_equal(np.add.accumulate(steps)[k::k], t_samples[1:]))
+
+
 def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: False,
                   segments: int = 1) -> tuple[np.ndarray, np.ndarray]:
     times = grid.times
@@ -1107,10 +1116,8 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
     # output_every) and, then, the partial step use the one-step chunk: at most two compiled blocks
     # a run, whatever its length, where a chunk of output_every steps and one of r_steps steps were
     # compiled besides.
-    # Each sample is the same steps in the same order as before.  The left-over samples' time now
-    # accumulates t + h inside the call, as every whole call's always did, where one chunk call a
-    # sample restarted from the exact grid time: the same numbers bit for bit when the grid times
-    # are sums of dt without rounding (dt = 1 s, 0.5 s, ...), else t differs by rounding.
+    # Each sample is the same steps in the same order as before, on the same times (see
+    # rest_from_block): the same numbers bit for bit.
     block_fn: _Buffered | None = None
     scratch: np.ndarray | None = None
 
@@ -1134,9 +1141,12 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
         block()(z, grid.dt, Z[n_done : n_done + n_per_call])
         z = accept(n_per_call)
     # the left-over samples from one more block call only when the steps it discards are at most
-    # one call's worth (_MIN_STEPS_PER_CALL); samples of many steps each (an end state only) keep
-    # the chunk of output_every steps, a call a sample
-    rest_from_block = compiled and (n_per_call - n_rest) * grid.k <= _MIN_STEPS_PER_CALL
+    # one call's worth (_MIN_STEPS_PER_CALL; samples of many steps each, an end state only, keep
+    # the chunk of output_every steps, a call a sample), and when the time summed step by step
+    # inside the call lands on each sample's grid time exactly, as the chunk calls restarted from
+    # (else the chunk route too: the numbers of the chunk calls and of a batch, bit for bit)
+    rest_from_block = (compiled and n_rest > 0 and (n_per_call - n_rest) * grid.k <= _MIN_STEPS_PER_CALL
+                       and _sums_land_on(times[n_done - 1 :][: n_rest + 1], grid.dt, grid.k))
     if n_rest and rest_from_block:
         if stop():
             raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
