@@ -469,3 +469,28 @@ def test_left_over_samples_come_from_the_block_bit_for_bit(every, t_end, compile
         ref.append(z[1:])
     assert (grid.r_steps > 0) == (every == 3) and (grid.h_last > 0) == (t_end % 0.5 != 0)
     np.testing.assert_array_equal(got.x, np.array(ref))
+
+
+def test_batch_in_lanes_ends_with_the_single_runs_last_steps_bit_for_bit():
+    """Members sharing p run in lanes; the steps after the last full sample and the partial step
+    are taken by the single member's one-step chunk mapped over the batch: each member's result
+    is its own single run bit for bit, on every sample."""
+    from magstab.numeric.integrators import BATCH_LANES, _grid
+    from magstab.numeric.models import direct_dipole_model
+    from magstab.numeric.orbit import CircularOrbit
+
+    orbit = CircularOrbit.from_altitude(750e3, 75.0, raan_deg=20.0, u0_deg=10.0)
+    s = direct_dipole_model([1.4, 1.6, 2.0], orbit, bdot_gain=5e5)
+    w0 = 0.02
+    x0 = np.array([math.cos(0.4), math.sin(0.4) * 0.6, math.sin(0.4) * 0.8, 0.0, w0, -w0, 1.5 * w0])
+    rng = np.random.default_rng(3)
+    X0 = np.tile(x0, (5, 1))
+    X0[:, 4:] *= rng.uniform(-2, 2, (5, 3))
+    t_end = 2500.5
+    grid = _grid(0.0, t_end, 1.0, 700)
+    assert BATCH_LANES > 1 and grid.r_steps and grid.h_last
+    bt = simulate_batch(s, X0, t_end=t_end, dt=1.0, output_every=700, n_threads=2)
+    for b in range(5):
+        one = simulate(s, X0[b], t_end=t_end, dt=1.0, output_every=700)
+        np.testing.assert_array_equal(bt.x[b], one.x)
+    np.testing.assert_array_equal(bt.t, one.t)
