@@ -1087,6 +1087,15 @@ class _BufferedMap:
         self._eval()
 
 
+def _sums_land_on(t_samples: np.ndarray, dt: float, k: int) -> bool:
+    """Whether ``t + dt`` summed ``k`` times per sample from ``t_samples[0]`` (the time a compiled
+    call carries from step to step) gives every later ``t_samples[j]`` exactly."""
+    n = len(t_samples) - 1
+    steps = np.full(n * k + 1, float(dt))
+    steps[0] = t_samples[0]
+    return bool(np.array_equal(np.add.accumulate(steps)[k::k], t_samples[1:]))
+
+
 def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: False,
                   segments: int = 1) -> tuple[np.ndarray, np.ndarray]:
     times = grid.times
@@ -1111,14 +1120,50 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
     z = Z[0].copy()
     n_per_call = samples_per_call(grid.k)
     n_blocks, n_rest = divmod(grid.n_samples_full, n_per_call)
-    if n_blocks:
-        block = _Buffered(_rk4_block_function(system, grid.k, n_per_call, compiled, segments), p)
-        for _ in range(n_blocks):
-            if stop():
-                raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
-            block(z, grid.dt, Z[n_done : n_done + n_per_call])
-            z = accept(n_per_call)
-    if n_rest:
+    # Compiled, every sample comes from one block of n_per_call samples; the samples left after its
+    # whole calls are the first n_rest of one more call (the rest of that call is discarded; see
+    # rest_from_block below), and with one step per sample the final partial step too (the first
+    # sample of a call with h = h_last).  Only the steps after the last full sample (fewer than
+    # output_every) and, then, the partial step use the one-step chunk: at most two compiled blocks
+    # a run, whatever its length, where a chunk of output_every steps and one of r_steps steps were
+    # compiled besides.
+    # Each sample is the same steps in the same order as before, on the same times (see
+    # rest_from_block): the same numbers bit for bit.
+    block_fn: _Buffered | None = None
+    scratch: np.ndarray | None = None
+
+    def block() -> _Buffered:
+        nonlocal block_fn
+        if block_fn is None:
+            block_fn = _Buffered(_rk4_block_function(system, grid.k, n_per_call, compiled, segments), p)
+        return block_fn
+
+    def first_of_call(z: np.ndarray, h: float, n: int) -> None:
+        """The first ``n`` samples of one block call from ``z`` with step ``h``, into ``Z``."""
+        nonlocal scratch
+        if scratch is None:
+            scratch = np.empty((n_per_call, nz))
+        block()(z, h, scratch)
+        Z[n_done : n_done + n] = scratch[:n]
+
+    for _ in range(n_blocks):
+        if stop():
+            raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
+        block()(z, grid.dt, Z[n_done : n_done + n_per_call])
+        z = accept(n_per_call)
+    # the left-over samples from one more block call only when the steps it discards are at most
+    # one call's worth (_MIN_STEPS_PER_CALL; samples of many steps each, an end state only, keep
+    # the chunk of output_every steps, a call a sample), and when the time summed step by step
+    # inside the call lands on each sample's grid time exactly, as the chunk calls restarted from
+    # (else the chunk route too: the numbers of the chunk calls and of a batch, bit for bit)
+    rest_from_block = (compiled and n_rest > 0 and (n_per_call - n_rest) * grid.k <= _MIN_STEPS_PER_CALL
+                       and _sums_land_on(times[n_done - 1 :][: n_rest + 1], grid.dt, grid.k))
+    if n_rest and rest_from_block:
+        if stop():
+            raise _interrupted(system, p, times, Z[:, 1:], n_done, grid, compiled)
+        first_of_call(z, grid.dt, n_rest)
+        z = accept(n_rest)
+    elif n_rest:  # a chunk call a sample (the VM compiles nothing: no discarded steps)
         chunk = _Buffered(rk4_chunk_function(system, grid.k, compiled=compiled, segments=segments), p)
         for j in range(n_rest):
             if j % 64 == 0 and stop():
@@ -1127,11 +1172,15 @@ def _simulate_rk4(system, x0, p, grid: _Grid, max_abs, compiled, stop=lambda: Fa
             z = accept(1)
     if grid.r_steps or grid.h_last:
         last = Z[n_done : n_done + 1]
-        if grid.r_steps:
-            _Buffered(rk4_chunk_function(system, grid.r_steps, compiled=compiled, segments=segments), p)(z, grid.dt, last)
-            z = last[0].copy()
-        if grid.h_last:
-            _Buffered(rk4_chunk_function(system, 1, compiled=compiled, segments=segments), p)(z, grid.h_last, last)
+        if grid.k == 1 and compiled:  # r_steps is 0: the partial step is a block's first sample
+            first_of_call(z, grid.h_last, 1)
+        else:
+            one = _Buffered(rk4_chunk_function(system, 1, compiled=compiled, segments=segments), p)
+            for _ in range(grid.r_steps):
+                one(z, grid.dt, last)
+                z = last[0].copy()
+            if grid.h_last:
+                one(z, grid.h_last, last)
         accept(1)
     Z[:, 0] = times
     return times, Z[:, 1:].copy()
@@ -1362,11 +1411,17 @@ def simulate_batch(
             take(C)
     if grid.r_steps or grid.h_last:
         C = np.empty((nb, 1, nz))
-        if grid.r_steps:
-            runner(grid.r_steps, 1)(Zcur, grid.dt, C)
+        # the steps after the last full sample (fewer than output_every) and the partial step, one a
+        # call, by the one-step chunk of a single member mapped over the batch: no block of r_steps
+        # steps compiled for them, and for lanes a block a fraction of a lane block's size (the
+        # lanes' numbers bit for bit: a lane's arithmetic is the single member's)
+        fn = rk4_chunk_function(system, 1, compiled=compiled, segments=segments)
+        one = _BufferedMap(fn.map(nb, "thread", int(n_threads)) if nb > 1 else fn, nb, P)
+        for _ in range(grid.r_steps):
+            one(Zcur, grid.dt, C)
             Zcur[:] = C[:, 0, :]
         if grid.h_last:
-            runner(1, 1)(Zcur, grid.h_last, C)
+            one(Zcur, grid.h_last, C)
         take(C)
     return BatchTrajectory(times, out, diverged_at, system.state_names)
 

@@ -426,3 +426,71 @@ def test_openmp_batch_is_the_thread_maps_numbers():
     np.testing.assert_array_equal(a.x[3], one.x)
     with pytest.raises(InputError, match="backend"):
         simulate_batch(sysm, X0, [1.4, 1.6, 2.0], backend="gpu", **kw)
+
+
+@pytest.mark.parametrize("every, t_end, compiled, chunks", [
+    (1, 4100.25, True, {1}), (3, 700.0, True, {1}), (3, 700.25, True, {1}),
+    # samples of many steps (an end state): the chunk of output_every steps, no discarded block
+    (700, 2100.25, True, {1, 700}),
+    # the VM compiles nothing: a chunk call a sample
+    (3, 700.25, False, {1, 3}),
+])
+def test_left_over_samples_come_from_the_block_bit_for_bit(every, t_end, compiled, chunks, monkeypatch):
+    """The samples after a run's whole compiled calls, the steps after its last full sample and
+    its partial step are the chunk-by-chunk route's numbers bit for bit (dt exact in binary), and
+    no chunk longer than one step is compiled for them unless the block would discard more than a
+    call's worth of steps."""
+    import magstab.numeric.integrators as I
+
+    sysm = rigid_body()
+    x0 = [1.0, 0.0, 0.0, 0.0, 0.3, -0.2, 0.5]
+    p = np.array([1.4, 1.6, 2.0])
+    dt = 0.5
+    asked = []
+    real_chunk = I.rk4_chunk_function
+    monkeypatch.setattr(I, "rk4_chunk_function", lambda s, n, **kw: asked.append(n) or real_chunk(s, n, **kw))
+    got = simulate(sysm, x0, p, t_end=t_end, dt=dt, output_every=every, compiled=compiled)
+    assert set(asked) <= chunks
+    # the reference: one chunk call per sample from the grid time, a chunk of the remaining
+    # steps, one of the partial step (the route before the left-overs came from the block)
+    grid = I._grid(0.0, t_end, dt, every)
+    z = np.concatenate([[0.0], x0])
+    ref = [z[1:]]
+    chunk = real_chunk(sysm, every, compiled=compiled)
+    for j in range(grid.n_samples_full):
+        z = np.asarray(chunk(z, p, dt)).ravel()
+        z[0] = (j + 1) * every * dt
+        ref.append(z[1:])
+    if grid.r_steps:
+        z = np.asarray(real_chunk(sysm, grid.r_steps, compiled=compiled)(z, p, dt)).ravel()
+    if grid.h_last:
+        z = np.asarray(real_chunk(sysm, 1, compiled=compiled)(z, p, grid.h_last)).ravel()
+    if grid.r_steps or grid.h_last:
+        ref.append(z[1:])
+    assert (grid.r_steps > 0) == (every == 3) and (grid.h_last > 0) == (t_end % 0.5 != 0)
+    np.testing.assert_array_equal(got.x, np.array(ref))
+
+
+def test_batch_in_lanes_ends_with_the_single_runs_last_steps_bit_for_bit():
+    """Members sharing p run in lanes; the steps after the last full sample and the partial step
+    are taken by the single member's one-step chunk mapped over the batch: each member's result
+    is its own single run bit for bit, on every sample."""
+    from magstab.numeric.integrators import BATCH_LANES, _grid
+    from magstab.numeric.models import direct_dipole_model
+    from magstab.numeric.orbit import CircularOrbit
+
+    orbit = CircularOrbit.from_altitude(750e3, 75.0, raan_deg=20.0, u0_deg=10.0)
+    s = direct_dipole_model([1.4, 1.6, 2.0], orbit, bdot_gain=5e5)
+    w0 = 0.02
+    x0 = np.array([math.cos(0.4), math.sin(0.4) * 0.6, math.sin(0.4) * 0.8, 0.0, w0, -w0, 1.5 * w0])
+    rng = np.random.default_rng(3)
+    X0 = np.tile(x0, (5, 1))
+    X0[:, 4:] *= rng.uniform(-2, 2, (5, 3))
+    t_end = 2500.5
+    grid = _grid(0.0, t_end, 1.0, 700)
+    assert BATCH_LANES > 1 and grid.r_steps and grid.h_last
+    bt = simulate_batch(s, X0, t_end=t_end, dt=1.0, output_every=700, n_threads=2)
+    for b in range(5):
+        one = simulate(s, X0[b], t_end=t_end, dt=1.0, output_every=700)
+        np.testing.assert_array_equal(bt.x[b], one.x)
+    np.testing.assert_array_equal(bt.t, one.t)
