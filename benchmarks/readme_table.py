@@ -50,15 +50,21 @@ def _reasons(res: dict) -> list[str]:
         if v["met"] is not False:
             continue
         if v["ratio"] == "numba-batch/magstab-batch":
+            omp, ser = b["seconds"][f"magstab-omp{thr}"], b["seconds"]["magstab-serial"]
+            # whether the second thread paid in this run decides which sentence is true
+            threads = (f"the {thr}-thread runner took {omp:.3g} s against `magstab-serial` {ser:.3g} s "
+                       f"({ser / omp:.2f}x from the threads"
+                       if ser / omp > 1.2 else
+                       f"no {thr}-thread runner gained from the second thread in wall time: `magstab-omp{thr}` "
+                       f"{omp:.3g} s against `magstab-serial` {ser:.3g} s (the cores were taken, load above")
             out.append(
-                f"- *Batch*: in this run no two-thread runner gained from the second thread in wall time: "
-                f"`magstab-omp{thr}` {b['seconds'][f'magstab-omp{thr}']:.3g} s against `magstab-serial` "
-                f"{b['seconds']['magstab-serial']:.3g} s at the same CPU time ({b['cpu_seconds'][f'magstab-omp{thr}']:.3g} "
-                f"vs {b['cpu_seconds']['magstab-serial']:.3g} s; casadi's thread map: {b['seconds'][f'magstab-thread{thr}']:.3g} s); "
-                f"numba's `prange` ran at {ns(f'numba-prange{thr}', False) / ns(f'numba-prange{thr}'):.2f} wall/CPU like its serial kernel "
-                f"({ns('numba-serial', False) / ns('numba-serial'):.2f}): the cores were taken (load above). What decides is the work "
-                f"per trajectory-step: numba's `prange` kernel {ns(f'numba-prange{thr}'):.0f} CPU ns, its serial kernel "
-                f"{ns('numba-serial'):.0f}, magstab's lanes {ns('magstab-serial'):.0f}.")
+                f"- *Batch*: {threads}; CPU {b['cpu_seconds'][f'magstab-omp{thr}']:.3g} vs "
+                f"{b['cpu_seconds']['magstab-serial']:.3g} s; casadi's thread map: {b['seconds'][f'magstab-thread{thr}']:.3g} s). "
+                f"What decides is the work per trajectory-step: numba's `prange` kernel {ns(f'numba-prange{thr}'):.0f} CPU ns "
+                f"(wall/CPU {ns(f'numba-prange{thr}', False) / ns(f'numba-prange{thr}'):.2f}), its serial kernel "
+                f"{ns('numba-serial'):.0f}, magstab's lanes {ns('magstab-serial'):.0f} "
+                f"({ns('magstab-serial') / ns(f'numba-prange{thr}'):.2f}x numba's parallel kernel, which does less work "
+                "per step than numba's own serial kernel).")
         elif v["ratio"] == "magstab-rk4/numba":
             out.append(f"- *Kernel*: {v['value']:.3g} in wall time, {v['cpu_value']:.3g} in CPU time "
                        f"(`magstab-rk4` {res['cpu_seconds']['magstab-rk4']:.4g} s, `numba` {res['cpu_seconds']['numba']:.4g} s of CPU).")
@@ -150,15 +156,19 @@ def _cold_validate_lines(v: dict) -> list[str]:
                f"{tot.get('compiles', 0)} blocks compiled ({tot.get('distinct_keys', 0)} distinct content keys, "
                f"gcc {tot.get('gcc_s', 0):.0f} s CPU, C generation {tot.get('generate_s', 0):.1f} s, casadi graphs "
                f"{tot.get('graph_build_s', 0):.1f} s, {tot.get('models_built', 0)} models built from sympy in "
-               f"{tot.get('model_build_s', 0):.1f} s) and `derive --check` in {c['derive_check'].get('pieces')} pieces "
-               f"beside the runs ({tot.get('derive_s', 0):.0f} s of the pieces' wall time)."]
+               f"{tot.get('model_build_s', 0):.1f} s) and "
+               + ("the derivations not regenerated (`symbolic/` matched the record `magstab derive` committed)."
+                  if c["derive_check"].get("reused") else
+                  f"`derive --check` in {c['derive_check'].get('pieces')} pieces beside the runs "
+                  f"({tot.get('derive_s', 0):.0f} s of the pieces' wall time).")]
     if tl.get("same_name"):
         out[-1] += " Blocks of one name compiled under several keys (constants in their C differ): " + "; ".join(
             f"`{n}` {d['keys']} keys, gcc {d['gcc_s']:.1f} s" for n, d in tl["same_name"].items()) + "."
     if "derive_not_reused" in v:
         d = v["derive_not_reused"]
-        out[-1] += (f" Warm models without the derivation check's record (after an edit of `symbolic/` or the README): "
-                    f"{d['wall_s']:.0f} s wall, {d['cpu_s']:.0f} s CPU.")
+        out[-1] += (f" Warm models with `--rederive` (`derive --check` regenerated, in {d['derive_check'].get('pieces')} "
+                    f"pieces beside the runs: what an edit of `symbolic/` costs): {d['wall_s']:.0f} s wall, "
+                    f"{d['cpu_s']:.0f} s CPU, {'the same verdicts' if v['same_verdicts'] else 'DIFFERENT verdicts'}.")
     if "target_cold" in v and not v["target_cold"]["met"]:
         out += ["", f"*validate from an empty cache (not met in this run)*: {c['cpu_s']:.0f} s of CPU need at least "
                     f"{c['cpu_s'] / 2:.0f} s on two free cores; the job had {c['cpu_s'] / c['wall_s']:.2f} of them."]
@@ -182,7 +192,7 @@ def _job_lines(j: dict | None, batch: dict | None = None) -> list[str]:
         lines.append(f"| `magstab validate --quick` <= 120 s on 2 cores, same verdicts: wall, 2 workers | "
                      f"{w2['wall_s']:.0f} s | {'yes' if v['target']['met'] else 'no'} |")
         if "target_cold" in v:
-            lines.append(f"| the same from an empty code cache (every model compiled, `derive --check` run): wall, 2 workers | "
+            lines.append(f"| the same from an empty code cache (every model compiled; a fresh clone): wall, 2 workers | "
                          f"{v['cold']['wall_s']:.0f} s | {'yes' if v['target_cold']['met'] else 'no'} |")
     if sw:
         loc, dk = sw["local"], sw["dask"]
