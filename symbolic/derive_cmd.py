@@ -52,19 +52,10 @@ def run(check: bool = False, as_json: bool = False, groups: Sequence[str] | None
         sys.stdout.write("\n")
         return 0
     if check:
-        from magstab.symbolic import findings
-
         problems = registry.check_artifacts(derivations)
-        if not groups and not findings.check_readme():
-            print("derive --check: docs/findings.md's findings table differs from the one generated from "
-                  "symbolic/derived/*.json and symbolic/measured.json", file=sys.stderr)
-            print("run `magstab derive` and review the diff of docs/findings.md", file=sys.stderr)
-            return 1
-        from magstab.symbolic import findings_derived
-
-        if not groups and not findings_derived.check_doc():
-            print("derive --check: docs/findings-derived.md differs from the page generated from "
-                  "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive`", file=sys.stderr)
+        stale = None if groups else pages_problem()
+        if stale is not None:
+            print(stale, file=sys.stderr)
             return 1
         if not problems:
             n = sum(len(d.results) for d in derivations)
@@ -89,3 +80,26 @@ def run(check: bool = False, as_json: bool = False, groups: Sequence[str] | None
         # every group and both pages regenerated: record their hashes (validate --quick reads them)
         print(f"wrote {fingerprint.write_record()}")
     return 0
+
+
+def pages_problem() -> str | None:
+    """What is stale among the pages generated from the artifacts (None: both current).
+
+    ``derive --check`` of every group compares them; so does the piece of ``validate``'s split
+    check that carries them (:func:`magstab.validation.validate.derive_pieces`).
+
+    Returns
+    -------
+    str or None
+        The message naming the stale page and the command that regenerates it.
+    """
+    from magstab.symbolic import findings, findings_derived
+
+    if not findings.check_readme():
+        return ("derive --check: docs/findings.md's findings table differs from the one generated from "
+                "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive` and review the diff of "
+                "docs/findings.md")
+    if not findings_derived.check_doc():
+        return ("derive --check: docs/findings-derived.md differs from the page generated from "
+                "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive`")
+    return None

@@ -149,29 +149,31 @@ def derivation_fingerprint() -> str:
 
 
 def derive_check(*, reuse: bool = False) -> dict[str, Any]:
-    """Run ``magstab derive --check``; returns ``{"ok", "returncode", "output", "time_s", "fingerprint"}``.
+    """Run ``magstab derive --check`` of every group, as one piece of :func:`validate`'s job would;
+    returns ``{"ok", "returncode", "output", "time_s", "fingerprint"}``.
 
     Parameters
     ----------
     reuse : bool
-        Skip the regeneration when a check of exactly these inputs (:func:`derivation_fingerprint`)
-        passed before on this machine (a marker in the compile cache folder): ``--quick`` takes the
-        regeneration off its critical path, ``--full`` (and CI) always regenerates.
+        Skip the regeneration, as ``validate --quick`` does, when a check of exactly these inputs
+        (:func:`derivation_fingerprint`) passed before on this machine (a marker in the compile
+        cache folder) or the files are what ``magstab derive`` recorded; ``--full`` (and CI)
+        always regenerates.
     """
-    from magstab.numeric.codegen import cache_dir
-
-    t0 = time.perf_counter()
     fp = derivation_fingerprint()
     if reuse:
-        hit = _reused_check(fp, t0)
+        hit = _not_regenerated(fp, time.perf_counter())
         if hit is not None:
             return hit
-    res = _derive_subprocess(None)
-    out = (res.stdout + res.stderr).strip()
-    if res.returncode == 0:
-        _derive_marker(fp).write_text(out[-4000:] + "\n", encoding="utf-8")
-    return {"ok": res.returncode == 0, "returncode": res.returncode, "output": out[-4000:], "fingerprint": fp,
-            "time_s": time.perf_counter() - t0}
+    step = Step("derive:all", _derive_step, ((), False))
+    done = {step.key: _derive_step((), False, progress=lambda m: None, should_stop=lambda: False)}
+    return _gather_derive(fp, [step], done, set(), [])
+
+
+def _not_regenerated(fp: str, t0: float) -> dict[str, Any] | None:
+    """The check's record when the derivations need not be regenerated (a passing check of the
+    inputs ``fp`` on this machine, or the committed derivation record matching), else None."""
+    return _reused_check(fp, t0) or _recorded_check(t0)
 
 
 def _derive_marker(fp: str) -> Path:
@@ -186,8 +188,8 @@ def _reused_check(fp: str, t0: float) -> dict[str, Any] | None:
     if not _derive_marker(fp).is_file():
         return None
     return {"ok": True, "returncode": 0, "reused": True, "fingerprint": fp, "time_s": time.perf_counter() - t0,
-            "output": f"not regenerated: symbolic/ and README.md (content hash {fp[:12]}) are unchanged since a "
-                      f"passing derive --check on this machine; `validate --full` regenerates"}
+            "output": f"not regenerated: symbolic/ and the findings pages (content hash {fp[:12]}) are unchanged "
+                      f"since a passing derive --check on this machine; `validate --full` regenerates"}
 
 
 def _recorded_check(t0: float) -> dict[str, Any] | None:
@@ -255,14 +257,11 @@ def _derive_step(groups: tuple[str, ...], pages: bool, *, progress: Callable[[st
     res = _derive_subprocess(groups or None)
     out, code = (res.stdout + res.stderr).strip(), res.returncode
     if pages and code == 0:
-        from magstab.symbolic import findings, findings_derived
+        from magstab.symbolic.derive_cmd import pages_problem
 
-        if not findings.check_readme():
-            code, out = 1, out + ("\nderive --check: docs/findings.md's findings table differs from the one generated from "
-                                  "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive`")
-        elif not findings_derived.check_doc():
-            code, out = 1, out + ("\nderive --check: docs/findings-derived.md differs from the page generated from "
-                                  "symbolic/derived/*.json and symbolic/measured.json; run `magstab derive`")
+        stale = pages_problem()
+        if stale is not None:
+            code, out = 1, out + "\n" + stale
     progress(f"derive --check of {what}: {'ok' if code == 0 else 'FAILED'} ({time.perf_counter() - t0:.0f} s)")
     return {"ok": code == 0, "returncode": code, "output": out[-4000:], "time_s": time.perf_counter() - t0}
 
@@ -473,7 +472,7 @@ def _validate_in(
         dc = {"ok": True, "skipped": True, "returncode": None, "output": "skipped", "time_s": 0.0}
     else:
         fp = derivation_fingerprint()
-        dc = (_reused_check(fp, time.perf_counter()) or _recorded_check(time.perf_counter())) if quick and not rederive else None
+        dc = _not_regenerated(fp, time.perf_counter()) if quick and not rederive else None
         if dc is not None:
             progress(f"derive --check: not regenerated ({dc['output']})")
         else:

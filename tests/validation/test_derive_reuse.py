@@ -11,6 +11,7 @@ from magstab.validation import validate as V
 
 def test_a_passing_check_of_the_same_inputs_is_reused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MAGSTAB_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(V, "_recorded_check", lambda t0: None)  # as if the committed record were stale
     fp = V.derivation_fingerprint()
     assert fp == V.derivation_fingerprint() and len(fp) == 64
     calls: list[list[str]] = []
@@ -30,6 +31,7 @@ def test_a_passing_check_of_the_same_inputs_is_reused(tmp_path: Path, monkeypatc
 
 def test_a_failing_check_leaves_no_marker(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MAGSTAB_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(V, "_recorded_check", lambda t0: None)  # as if the committed record were stale
 
     class Failed:
         returncode, stdout, stderr = 1, "", "derive --check: bdot.json differs"
