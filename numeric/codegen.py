@@ -558,12 +558,18 @@ def compile_described(
     fn, info = _compile(graph, flags, cache)
     _last_info = info
     if info.path is not None:
-        with contextlib.suppress(OSError):
-            alias.parent.mkdir(parents=True, exist_ok=True)
-            tmp = alias.with_name(f".{alias.stem}.{os.getpid()}.{threading.get_ident()}.tmp")
-            tmp.write_text(json.dumps({"name": fn.name(), "key": info.key}))
-            os.replace(tmp, alias)
+        _write_alias(alias, {"name": fn.name(), "key": info.key})
     return fn
+
+
+def _write_alias(alias: Path, entry: dict) -> None:
+    """Write a described alias atomically (temporary file + rename), best effort: a read-only
+    cache only costs the next process a build."""
+    with contextlib.suppress(OSError):
+        alias.parent.mkdir(parents=True, exist_ok=True)
+        tmp = alias.with_name(f".{alias.stem}.{os.getpid()}.{threading.get_ident()}.tmp")
+        tmp.write_text(json.dumps(entry))
+        os.replace(tmp, alias)
 
 
 def compile_library(name: str, source: str, *, extra_flags: Sequence[str] = (), cache: Path | str | None = None) -> Path | None:
@@ -652,9 +658,5 @@ def compile_library_described(
     trace("build", name=name, description={"library": description}, build_s=time.perf_counter() - t_build)
     so = compile_library(name, source, extra_flags=extra_flags, cache=cache)
     if so is not None:
-        with contextlib.suppress(OSError):
-            alias.parent.mkdir(parents=True, exist_ok=True)
-            tmp = alias.with_name(f".{alias.stem}.{os.getpid()}.{threading.get_ident()}.tmp")
-            tmp.write_text(json.dumps({"key": so.name[: -len(".so")], "meta": meta}))
-            os.replace(tmp, alias)
+        _write_alias(alias, {"key": so.name[: -len(".so")], "meta": meta})
     return so, meta
