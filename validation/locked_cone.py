@@ -607,20 +607,14 @@ def locked_cone_table(results: list[dict[str, Any]]) -> str:
 
 
 def _orbit_field(cfg: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``|B|`` [T] and the field line's turning rate ``|d b_hat/dt|`` [rad/s] over one orbit of the case's model (both
-    attitude-independent), sampled every 10 s."""
-    from magstab.numeric.integrators import simulate
-    from magstab.validation.cases.case_model import build_system, initial_state_for
+    """``|B|`` [T] and the field line's turning rate ``|d b_hat/dt|`` [rad/s] over one orbit of the case (both
+    attitude-independent: :func:`magstab.validation.passive_transients.field_rate_Y`), every 10 s."""
+    from magstab.validation.passive_transients import field_rate_Y
 
-    system, _orbit, terms = build_system(cfg)
-    x0 = initial_state_for(cfg, system, terms)
-    every = max(1, int(round(10.0 / cfg.run.step_s)))
-    tr = simulate(system, x0, t_end=cfg.orbit.period_s, dt=cfg.run.step_s, output_every=every)
-    idx = [system.output_names.index(f"B_body{k}") for k in (1, 2, 3)]
-    B_Y = np.einsum("nji,nj->ni", _dcm(np.asarray(tr.x)[:, 0:4]), np.asarray(tr.outputs)[:, idx])
-    Bn = np.linalg.norm(B_Y, axis=1)
-    Om = np.linalg.norm(np.gradient(B_Y / Bn[:, None], np.asarray(tr.t), axis=0), axis=1)
-    return Bn, Om
+    T = cfg.orbit.period_s
+    t = np.append(np.arange(0.0, T, max(1, int(round(10.0 / cfg.run.step_s))) * cfg.run.step_s), T)
+    B_Y, turning = field_rate_Y(cfg, t)
+    return np.linalg.norm(B_Y, axis=1), np.linalg.norm(turning, axis=1)
 
 
 def _rod_cone() -> Any:

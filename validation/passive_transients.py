@@ -38,7 +38,7 @@ from magstab.validation.runs.answers import stays_below_since
 from magstab.validation.claims import Claim
 from magstab.validation.cases.config import CaseConfig, config_from_dict, constructed_case, scenario_paths
 
-__all__ = ["CUBESAT_1U", "AVERAGED_CASES", "case_from", "full_transient", "averaged_case", "compare_averaged",
+__all__ = ["CUBESAT_1U", "AVERAGED_CASES", "case_from", "field_rate_Y", "full_transient", "averaged_case", "compare_averaged",
            "top_case", "averaged_answer", "averaged_model_for", "averaged_refusal", "regime_of", "AveragedAnswer",
            "settling_time", "section5_claims", "SECTION5", "dissipation_budget"]
 
@@ -95,11 +95,26 @@ def _transverse_inertia(cfg: CaseConfig) -> float:
     return float(transverse_moment(cfg.satellite.inertia, cfg.magnet.dipole_A_m2))
 
 
-def _field_rate_Y(cfg: CaseConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def field_rate_Y(cfg: CaseConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The field ``B_Y`` [T] and its direction's turning rate ``h x dh/dt`` [rad/s] in Y at times ``t``.
 
     The averaged theory's energy is relative to the field-following (magnetic) frame, which turns
     at up to 3 omega0 at the magnetic equator: not negligible next to a libration of tens of omega0.
+    Both depend on the orbit and the field model only (not on the attitude): the stand-alone field
+    Function along the orbit, no simulation.
+
+    Parameters
+    ----------
+    cfg : CaseConfig
+        The case (its orbit and field model).
+    t : array
+        Times [s] after the case's ``t = 0``.
+
+    Returns
+    -------
+    B_Y : ndarray, shape (n, 3)
+    turning : ndarray, shape (n, 3)
+        ``h x dh/dt`` with ``h = B_Y / |B_Y|`` (its norm: the field line's turning rate).
     """
     from magstab.numeric.field import ORBIT_PARAMS, field_function
     from magstab.numeric.system_cache import cached_function
@@ -135,7 +150,7 @@ def _full_run(cfg: CaseConfig, t_end_s: float, every: int, energy_ledger: bool =
 def _field_frame_rates(cfg: CaseConfig, t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Along a full run: the field in body axes [T] and the body rate relative to the
     field-following frame (the averaged theory's) [rad/s], both ``(n, 3)``."""
-    B_Y, wh_Y = _field_rate_Y(cfg, t)
+    B_Y, wh_Y = field_rate_Y(cfg, t)
     A = dcm_from_quaternion(x[:, 0:4])
     return np.einsum("nij,nj->ni", A, B_Y), x[:, 4:7] - np.einsum("nij,nj->ni", A, wh_Y)
 
@@ -203,7 +218,7 @@ def averaged_case(cfg: CaseConfig):
     specs = tuple(RodSpec(r.material, r.N_d, r.volume_m3, float(np.linalg.norm(np.cross(np.asarray(r.axis), e)))) for r in rods_for(cfg))
     # initial transverse energy relative to the field-following frame, at t = 0: the field from
     # the case's numeric field model (no full model is built: the averaged path answers fast)
-    B_Y, wh_Y = _field_rate_Y(cfg, np.array([0.0]))
+    B_Y, wh_Y = field_rate_Y(cfg, np.array([0.0]))
     A = np.array(cfg.initial.dcm) @ dcm_ref_to_Y(cfg)
     B_body, wh_body = A @ B_Y[0], A @ wh_Y[0]
     w = np.asarray(cfg.initial.rate_rad_s, dtype=float) - wh_body
