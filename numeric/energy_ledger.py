@@ -52,43 +52,50 @@ import numpy as np
 from magstab.errors import InputError
 from magstab.numeric.torques import TermContext, TermParts, TorqueTerm
 
-__all__ = ["EnergyLedger", "KINETIC", "KINETIC_AXIAL", "axial_state", "explicit_state", "field_on_dipole_state",
-           "interaction_output", "potential_output", "work_state"]
+__all__ = ["EnergyLedger", "KINETIC", "KINETIC_AXIAL", "WORK", "EXPLICIT", "FIELD_ON_DIPOLE", "OUTPUT", "POTENTIAL",
+           "AXIAL", "axial_state", "explicit_state", "field_on_dipole_state", "interaction_output", "potential_output",
+           "work_state"]
+
+#: Prefixes of the ledger's name families (a reader selects a family by them) and the axial suffix.
+WORK, EXPLICIT, FIELD_ON_DIPOLE = "W.", "Wt.", "Wf."
+#: Every ledger output starts with OUTPUT; the potentials with POTENTIAL.
+OUTPUT, POTENTIAL = "energy.", "energy.U."
+AXIAL = ".axial"
 
 #: Output: kinetic energy (1/2) w.J w [J].
-KINETIC = "energy.kinetic"
+KINETIC = f"{OUTPUT}kinetic"
 #: Output: axial kinetic energy (1/2) (e.J e) (w.e)^2 [J] about the ledger's axis.
-KINETIC_AXIAL = "energy.kinetic_axial"
+KINETIC_AXIAL = f"{OUTPUT}kinetic_axial"
 
 
 def work_state(label: str) -> str:
     """State name of a non-conservative term's work ``int w.tau dt`` [J]."""
-    return f"W.{label}"
+    return f"{WORK}{label}"
 
 
 def axial_state(label: str) -> str:
     """State name of the axial part of a term's work [J]."""
-    return f"W.{label}.axial"
+    return f"{WORK}{label}{AXIAL}"
 
 
 def explicit_state(label: str) -> str:
     """State name of a conservative term's explicit-time work ``int (dU/dt)_explicit dt`` [J]."""
-    return f"Wt.{label}"
+    return f"{EXPLICIT}{label}"
 
 
 def field_on_dipole_state(label: str) -> str:
     """State name of the orbiting field's direct work ``int m . A dB_Y/dt dt`` on a dipole [J]."""
-    return f"Wf.{label}"
+    return f"{FIELD_ON_DIPOLE}{label}"
 
 
 def interaction_output(label: str) -> str:
     """Output name of a non-conservative dipole's ``m . B_body`` [J]."""
-    return f"energy.mB.{label}"
+    return f"{OUTPUT}mB.{label}"
 
 
 def potential_output(label: str) -> str:
     """Output name of a conservative term's potential energy [J]."""
-    return f"energy.U.{label}"
+    return f"{POTENTIAL}{label}"
 
 
 @dataclass(frozen=True)

@@ -26,16 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from magstab.numeric.energy_ledger import (KINETIC, KINETIC_AXIAL, axial_state, explicit_state, field_on_dipole_state,
-                                           interaction_output, potential_output, work_state)
+from magstab.numeric.energy_ledger import (AXIAL, EXPLICIT, FIELD_ON_DIPOLE, KINETIC, KINETIC_AXIAL, OUTPUT, POTENTIAL,
+                                           WORK, axial_state, field_on_dipole_state, interaction_output, work_state)
 from magstab.numeric.torques import Rods
 
-#: The ledger's names of the rods' columns and the prefixes of its families (numeric.energy_ledger's functions).
+#: The ledger's names of the rods' columns (numeric.energy_ledger's functions).
 _W_RODS, _WF_RODS, _MB_RODS = work_state(Rods.label), field_on_dipole_state(Rods.label), interaction_output(Rods.label)
 _W_RODS_AXIAL = axial_state(Rods.label)
-_W, _WT, _WF, _U = work_state(""), explicit_state(""), field_on_dipole_state(""), potential_output("")
-_AXIAL_SUFFIX = axial_state("")[len(work_state("")):]  # ".axial"
-_ENERGY = KINETIC.split(".")[0] + "."  # every ledger output starts with it
 
 __all__ = ["rods_intake", "CLOSURE_FRACTION", "DRIFT_FRACTION", "axial_energy_flow", "energy_budget", "energy_closure",
            "ledger_series"]
@@ -174,8 +171,8 @@ def ledger_series(system, x: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]
     x, y : ndarray, shape (M, nx), (M, ny)
         States and outputs at the logged samples.
     """
-    out = {n: x[:, k] for k, n in enumerate(system.state_names) if n.startswith((_W, _WT, _WF))}
-    out.update({n: y[:, k] for k, n in enumerate(system.output_names) if n.startswith(_ENERGY)})
+    out = {n: x[:, k] for k, n in enumerate(system.state_names) if n.startswith((WORK, EXPLICIT, FIELD_ON_DIPOLE))}
+    out.update({n: y[:, k] for k, n in enumerate(system.output_names) if n.startswith(OUTPUT)})
     return out
 
 
@@ -221,9 +218,9 @@ def energy_closure(cfg, t: np.ndarray, series: dict[str, np.ndarray], signs: dic
     """
     signs = dict(signs or {})
     days = (t[-1] - t[0]) / 86400.0
-    U = sum((v for n, v in series.items() if n.startswith(_U)), np.zeros_like(t))
+    U = sum((v for n, v in series.items() if n.startswith(POTENTIAL)), np.zeros_like(t))
     E = series[KINETIC] + U
-    works = {n: v for n, v in series.items() if n.startswith((_W, _WT)) and not n.endswith(_AXIAL_SUFFIX)}  # on the satellite
+    works = {n: v for n, v in series.items() if n.startswith((WORK, EXPLICIT)) and not n.endswith(AXIAL)}  # on the satellite
     W = sum((signs.get(n, 1.0) * v for n, v in works.items()), np.zeros_like(t))
     residual = E - E[0] - W
     intake = rods_intake(series)
@@ -309,9 +306,9 @@ def _axial_split(cfg, series: dict[str, np.ndarray]) -> dict[str, Any]:
                 "reason": "the magnet axis is not a symmetry axis of J: the axial kinetic energy is not "
                           "changed by the axial torque alone"}
     Ka, K = series[KINETIC_AXIAL], series[KINETIC]
-    U = sum((v for n, v in series.items() if n.startswith(_U)), np.zeros_like(K))
-    axial_w = {n: float(v[-1] - v[0]) for n, v in series.items() if n.endswith(_AXIAL_SUFFIX)}
-    total_w = {n[:-len(_AXIAL_SUFFIX)]: float(series[n[:-len(_AXIAL_SUFFIX)]][-1] - series[n[:-len(_AXIAL_SUFFIX)]][0])
+    U = sum((v for n, v in series.items() if n.startswith(POTENTIAL)), np.zeros_like(K))
+    axial_w = {n: float(v[-1] - v[0]) for n, v in series.items() if n.endswith(AXIAL)}
+    total_w = {n[:-len(AXIAL)]: float(series[n[:-len(AXIAL)]][-1] - series[n[:-len(AXIAL)]][0])
                for n in axial_w}
     res = (Ka - Ka[0]) - sum((series[n] - series[n][0] for n in axial_w), np.zeros_like(Ka))
     return {
@@ -320,7 +317,7 @@ def _axial_split(cfg, series: dict[str, np.ndarray]) -> dict[str, Any]:
         "axial_works_J": axial_w,
         "transverse_energy_change_J": float((K - Ka + U)[-1] - (K - Ka + U)[0]),
         "transverse_works_J": {n: total_w[n] - axial_w[f"{n}.axial"] for n in total_w},
-        "field_work_J": {n: float(v[-1] - v[0]) for n, v in series.items() if n.startswith(_WT)},
+        "field_work_J": {n: float(v[-1] - v[0]) for n, v in series.items() if n.startswith(EXPLICIT)},
         "axial_residual_max_J": float(np.max(np.abs(res))),
         "meaning": "the axial kinetic energy (1/2) J_e (w.e)^2 changes only by the terms' axial work; the "
                    "transverse energy (kinetic - axial + potentials) by the rest of the works and the field's",
@@ -376,11 +373,11 @@ def energy_flows(cfg, days: float, *, sample_s: float = 60.0, bin_days: float | 
     e = e / np.linalg.norm(e)
     w_ax = np.degrees(x[:, 4:7] @ e)
     ang = np.degrees(y[:, system.output_names.index("angle_magnet_field")])
-    U = sum((v for n, v in s.items() if n.startswith(_U)), np.zeros_like(t))
+    U = sum((v for n, v in s.items() if n.startswith(POTENTIAL)), np.zeros_like(t))
     E = s[KINETIC] + U
     Ka = s[KINETIC_AXIAL]
-    Wnc = sum((v for n, v in s.items() if n.startswith(_W) and not n.endswith(_AXIAL_SUFFIX)), np.zeros_like(t))
-    Wt = sum((v for n, v in s.items() if n.startswith(_WT)), np.zeros_like(t))
+    Wnc = sum((v for n, v in s.items() if n.startswith(WORK) and not n.endswith(AXIAL)), np.zeros_like(t))
+    Wt = sum((v for n, v in s.items() if n.startswith(EXPLICIT)), np.zeros_like(t))
     intake = rods_intake(s)
     T = cfg.orbit.period_s
     if isinstance(bin_days, (int, float)):
